@@ -1,0 +1,82 @@
+//! Forward-mode AD defaults for [`Dynamics`](crate::Dynamics).
+//!
+//! Stable Rust cannot size a dual vector by NX + NU, so x and u are differentiated in separate
+//! passes; that is also cheaper than one pass over the stacked vector (DESIGN, measured facts).
+
+use nalgebra::{Const, SVector, U1};
+use num_dual::{Dual2SVec64, DualNum, DualSVec64, HyperDualSVec64};
+
+use crate::{Dynamics, Linearization, SecondOrder};
+
+/// A vector of duals seeded with the identity: entry i carries ∂/∂v_i = 1.
+#[inline]
+pub(crate) fn seeded_dual<const N: usize>(v: &SVector<f64, N>) -> SVector<DualSVec64<N>, N> {
+    SVector::from_fn(|i, _| DualSVec64::<N>::from_re(v[i]).derivative(i))
+}
+
+/// A vector of second-order duals seeded with the identity.
+#[inline]
+pub(crate) fn seeded_dual2<const N: usize>(v: &SVector<f64, N>) -> SVector<Dual2SVec64<N>, N> {
+    SVector::from_fn(|i, _| Dual2SVec64::<N>::from_re(v[i]).derivative(i))
+}
+
+pub(crate) fn linearize<M, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    out: &mut Linearization<NX, NU>,
+) where
+    M: Dynamics<NX, NU> + ?Sized,
+{
+    let fx = model.step(&seeded_dual(x), &u.map(DualSVec64::<NX>::from_re));
+    for (i, fi) in fx.iter().enumerate() {
+        out.f[i] = fi.re;
+        let row = fi.eps.clone().unwrap_generic(Const::<NX>, U1);
+        out.f_x.row_mut(i).copy_from(&row.transpose());
+    }
+    let fu = model.step(&x.map(DualSVec64::<NU>::from_re), &seeded_dual(u));
+    for (i, fi) in fu.iter().enumerate() {
+        let row = fi.eps.clone().unwrap_generic(Const::<NU>, U1);
+        out.f_u.row_mut(i).copy_from(&row.transpose());
+    }
+}
+
+pub(crate) fn contract_second_order<M, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    lambda: &SVector<f64, NX>,
+    out: &mut SecondOrder<NX, NU>,
+) where
+    M: Dynamics<NX, NU> + ?Sized,
+{
+    // λᵀf with second-order duals on x.
+    let fxx = model.step(&seeded_dual2(x), &u.map(Dual2SVec64::<NX>::from_re));
+    let cx = contract(&fxx, lambda);
+    out.xx = cx.v2.unwrap_generic(Const::<NX>, Const::<NX>);
+
+    let fuu = model.step(&x.map(Dual2SVec64::<NU>::from_re), &seeded_dual2(u));
+    let cu = contract(&fuu, lambda);
+    out.uu = cu.v2.unwrap_generic(Const::<NU>, Const::<NU>);
+
+    // Mixed partials: eps1 on u (NU), eps2 on x (NX) → eps1eps2 is NU × NX.
+    let xh: SVector<HyperDualSVec64<NU, NX>, NX> =
+        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(x[i]).derivative2(i));
+    let uh: SVector<HyperDualSVec64<NU, NX>, NU> =
+        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(u[i]).derivative1(i));
+    let fux = model.step(&xh, &uh);
+    let cux = contract(&fux, lambda);
+    out.ux = cux.eps1eps2.unwrap_generic(Const::<NU>, Const::<NX>);
+}
+
+#[inline]
+fn contract<D: DualNum<Primitive = f64> + Copy, const NX: usize>(
+    f: &SVector<D, NX>,
+    lambda: &SVector<f64, NX>,
+) -> D {
+    let mut acc = D::from(0.0);
+    for i in 0..NX {
+        acc += f[i] * lambda[i];
+    }
+    acc
+}

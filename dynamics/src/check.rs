@@ -1,0 +1,97 @@
+//! Central finite differences of a [`Dynamics`], the independent truth that automatic
+//! differentiation and analytic overrides are checked against.
+//!
+//! ```
+//! use sinew_dynamics::{check, models::Unicycle, Dynamics, Linearization, SVector};
+//!
+//! let (x, u) = (SVector::from([0.3, -0.2, 0.7]), SVector::from([0.5, -1.0]));
+//! let mut ad = Linearization::default();
+//! Unicycle::default().linearize(&x, &u, &mut ad);
+//! let fd = check::finite_difference_linearization(&Unicycle::default(), &x, &u, 1e-6);
+//! assert!(check::max_relative_error(ad.f_x.as_slice(), fd.f_x.as_slice()) < 1e-8);
+//! ```
+
+use nalgebra::SVector;
+
+use crate::{Dynamics, Linearization, SecondOrder};
+
+/// f, f_x, f_u by central differences with step `h` (relative to max(1, |x_i|)).
+pub fn finite_difference_linearization<D, const NX: usize, const NU: usize>(
+    model: &D,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    h: f64,
+) -> Linearization<NX, NU>
+where
+    D: Dynamics<NX, NU> + ?Sized,
+{
+    let mut out = Linearization {
+        f: model.step(x, u),
+        ..Default::default()
+    };
+    for j in 0..NX {
+        let step = h * x[j].abs().max(1.0);
+        let (mut xp, mut xm) = (*x, *x);
+        xp[j] += step;
+        xm[j] -= step;
+        let column = (model.step(&xp, u) - model.step(&xm, u)) / (2.0 * step);
+        out.f_x.set_column(j, &column);
+    }
+    for j in 0..NU {
+        let step = h * u[j].abs().max(1.0);
+        let (mut up, mut um) = (*u, *u);
+        up[j] += step;
+        um[j] -= step;
+        let column = (model.step(x, &up) - model.step(x, &um)) / (2.0 * step);
+        out.f_u.set_column(j, &column);
+    }
+    out
+}
+
+/// The Hessian blocks of λᵀf by central differences of the (AD-free) finite-difference Jacobian.
+pub fn finite_difference_second_order<D, const NX: usize, const NU: usize>(
+    model: &D,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    lambda: &SVector<f64, NX>,
+    h: f64,
+) -> SecondOrder<NX, NU>
+where
+    D: Dynamics<NX, NU> + ?Sized,
+{
+    // Gradients of λᵀf by central differences of central differences (step h each).
+    let gradient =
+        |xe: &SVector<f64, NX>, ue: &SVector<f64, NU>| -> (SVector<f64, NX>, SVector<f64, NU>) {
+            let lin: Linearization<NX, NU> = finite_difference_linearization(model, xe, ue, h);
+            (lin.f_x.transpose() * lambda, lin.f_u.transpose() * lambda)
+        };
+    let mut out = SecondOrder::<NX, NU>::default();
+    for j in 0..NX {
+        let step = h * x[j].abs().max(1.0);
+        let (mut xp, mut xm) = (*x, *x);
+        xp[j] += step;
+        xm[j] -= step;
+        let (gxp, gup) = gradient(&xp, u);
+        let (gxm, gum) = gradient(&xm, u);
+        out.xx.set_column(j, &((gxp - gxm) / (2.0 * step)));
+        out.ux.set_column(j, &((gup - gum) / (2.0 * step)));
+    }
+    for j in 0..NU {
+        let step = h * u[j].abs().max(1.0);
+        let (mut up, mut um) = (*u, *u);
+        up[j] += step;
+        um[j] -= step;
+        let (_, gup) = gradient(x, &up);
+        let (_, gum) = gradient(x, &um);
+        out.uu.set_column(j, &((gup - gum) / (2.0 * step)));
+    }
+    out
+}
+
+/// max_i |a_i − b_i| / max(1, |b_i|): a relative error that stays meaningful near zero.
+pub fn max_relative_error(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0, f64::max)
+}
