@@ -1,0 +1,171 @@
+//! Solver options. Defaults follow Tassa's `iLQG.m` (REFERENCE §6) unless noted.
+
+use std::time::Duration;
+
+use crate::{BoxQpOptions, ProblemError};
+
+/// Which second-order model of the dynamics the backward pass uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// iLQR (Gauss–Newton): the dynamics' second derivatives are dropped. Cheaper per
+    /// iteration, Q_uu stays positive definite for convex costs.
+    #[default]
+    IterativeLqr,
+    /// Full DDP: adds V'_x·f_xx, V'_x·f_ux, V'_x·f_uu (paper eq. 11–13).
+    FullDdp,
+}
+
+/// Where the Levenberg–Marquardt term λ is added.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RegularizationKind {
+    /// λI added to Q_uu (`iLQG.m` regType 1).
+    #[default]
+    Control,
+    /// λI added to V'_xx inside Q_uu and Q_ux (regType 2, Tassa IROS 2012): the step stays
+    /// invariant to the control parameterisation.
+    State,
+}
+
+/// The regularisation schedule (REFERENCE §6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Regularization {
+    /// Where λ is added.
+    pub kind: RegularizationKind,
+    /// λ at the first iteration (1).
+    pub initial: f64,
+    /// Growth factor of the schedule (1.6).
+    pub factor: f64,
+    /// Below this λ is set to 0 (1e-6).
+    pub min: f64,
+    /// Above this the solve stops (1e10).
+    pub max: f64,
+}
+
+impl Default for Regularization {
+    fn default() -> Self {
+        Self {
+            kind: RegularizationKind::Control,
+            initial: 1.0,
+            factor: 1.6,
+            min: 1e-6,
+            max: 1e10,
+        }
+    }
+}
+
+/// Options of [`Solver`](crate::Solver).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// iLQR or full DDP.
+    pub mode: Mode,
+    /// Maximum iterations (backward passes), 500.
+    pub max_iterations: usize,
+    /// Converged when an accepted step lowers the cost by less than this (cost units), 1e-7.
+    pub tolerance_cost: f64,
+    /// Converged when mean_k max_i |k_i| / (|u_i| + 1) is below this while λ < 1e-5, 1e-4.
+    pub tolerance_gradient: f64,
+    /// Converged when the expected reduction of a full step, −(kᵀQ_u + ½kᵀQ_uu k) summed over
+    /// the horizon, is below this while λ < 1e-5 (crocoddyl's `th_stop`), 1e-9.
+    pub tolerance_expected_reduction: f64,
+    /// Regularisation schedule.
+    pub regularization: Regularization,
+    /// Line-search step lengths, tried in order: 10^linspace(0, −3, 11).
+    pub step_lengths: Vec<f64>,
+    /// A step is accepted when actual / expected reduction exceeds this (0).
+    pub min_reduction_ratio: f64,
+    /// Box-QP tuning.
+    pub box_qp: BoxQpOptions,
+    /// Stop (status [`TimeBudget`](crate::Status::TimeBudget)) once a solve has run this long;
+    /// the trajectory is the last accepted one. `None`: no limit.
+    pub time_budget: Option<Duration>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            mode: Mode::IterativeLqr,
+            max_iterations: 500,
+            tolerance_cost: 1e-7,
+            tolerance_gradient: 1e-4,
+            tolerance_expected_reduction: 1e-9,
+            regularization: Regularization::default(),
+            step_lengths: (0..11).map(|i| 10f64.powf(-0.3 * i as f64)).collect(),
+            min_reduction_ratio: 0.0,
+            box_qp: BoxQpOptions::default(),
+            time_budget: None,
+        }
+    }
+}
+
+impl Options {
+    /// Full DDP with default settings.
+    pub fn full_ddp() -> Self {
+        Self {
+            mode: Mode::FullDdp,
+            ..Self::default()
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ProblemError> {
+        let nonneg = |name, value: f64| {
+            if value.is_nan() || value < 0.0 {
+                Err(ProblemError::InvalidOption {
+                    name,
+                    value,
+                    reason: "must be ≥ 0",
+                })
+            } else {
+                Ok(())
+            }
+        };
+        nonneg("tolerance_cost", self.tolerance_cost)?;
+        nonneg("tolerance_gradient", self.tolerance_gradient)?;
+        nonneg(
+            "tolerance_expected_reduction",
+            self.tolerance_expected_reduction,
+        )?;
+        nonneg("regularization.initial", self.regularization.initial)?;
+        nonneg("regularization.min", self.regularization.min)?;
+        let r = &self.regularization;
+        if r.factor.is_nan() || r.factor <= 1.0 {
+            return Err(ProblemError::InvalidOption {
+                name: "regularization.factor",
+                value: r.factor,
+                reason: "must be > 1",
+            });
+        }
+        if r.max.is_nan() || r.max < r.min {
+            return Err(ProblemError::InvalidOption {
+                name: "regularization.max",
+                value: r.max,
+                reason: "must be ≥ regularization.min",
+            });
+        }
+        if self.step_lengths.is_empty() {
+            return Err(ProblemError::InvalidOption {
+                name: "step_lengths",
+                value: 0.0,
+                reason: "needs at least one step length",
+            });
+        }
+        if let Some(&bad) = self
+            .step_lengths
+            .iter()
+            .find(|a| !(**a > 0.0 && **a <= 1.0))
+        {
+            return Err(ProblemError::InvalidOption {
+                name: "step_lengths",
+                value: bad,
+                reason: "each step length must be in (0, 1]",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(ProblemError::InvalidOption {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,203 @@
+//! The optimal-control problem: dynamics, cost, horizon and control constraints.
+
+use nalgebra::SVector;
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use crate::ProblemError;
+
+/// Box limits on the controls, the same at every knot: lower ≤ u ≤ upper (control units).
+/// Infinite entries mean "no bound".
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlBounds<const NU: usize> {
+    /// Lower limits (−∞ for none).
+    pub lower: SVector<f64, NU>,
+    /// Upper limits (+∞ for none).
+    pub upper: SVector<f64, NU>,
+}
+
+impl<const NU: usize> ControlBounds<NU> {
+    /// lower ≤ u ≤ upper.
+    pub fn new(lower: SVector<f64, NU>, upper: SVector<f64, NU>) -> Self {
+        Self { lower, upper }
+    }
+
+    /// −limit ≤ u ≤ limit.
+    pub fn symmetric(limit: SVector<f64, NU>) -> Self {
+        Self {
+            lower: -limit,
+            upper: limit,
+        }
+    }
+
+    /// No bound at all.
+    pub fn unbounded() -> Self {
+        Self {
+            lower: SVector::repeat(f64::NEG_INFINITY),
+            upper: SVector::repeat(f64::INFINITY),
+        }
+    }
+
+    /// True when at least one limit is finite.
+    pub fn is_active(&self) -> bool {
+        self.lower
+            .iter()
+            .chain(self.upper.iter())
+            .any(|b| b.is_finite())
+    }
+
+    /// Clamps u into the box.
+    #[inline]
+    pub fn clamp(&self, u: &SVector<f64, NU>) -> SVector<f64, NU> {
+        u.zip_zip_map(&self.lower, &self.upper, |v, lo, hi| v.min(hi).max(lo))
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ProblemError> {
+        for index in 0..NU {
+            let (lower, upper) = (self.lower[index], self.upper[index]);
+            if lower.is_nan() {
+                return Err(ProblemError::NanBound {
+                    index,
+                    side: "lower",
+                });
+            }
+            if upper.is_nan() {
+                return Err(ProblemError::NanBound {
+                    index,
+                    side: "upper",
+                });
+            }
+            if lower > upper || lower == f64::INFINITY || upper == f64::NEG_INFINITY {
+                return Err(ProblemError::InvertedBounds {
+                    index,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One general linear constraint on the controls: lower ≤ aᵀu ≤ upper (the same at every knot).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearConstraint<const NU: usize> {
+    /// Row a.
+    pub row: SVector<f64, NU>,
+    /// Lower limit (−∞ for none).
+    pub lower: f64,
+    /// Upper limit (+∞ for none).
+    pub upper: f64,
+}
+
+/// An optimal-control problem: minimise Σ_{k<T} l(k, x_k, u_k) + l_T(x_T) subject to
+/// x_{k+1} = f(x_k, u_k), x_0 given, control bounds and optional general linear constraints
+/// on u (e.g. a total current budget across two motors).
+///
+/// ```
+/// use sinew_ddp::{ControlBounds, Problem};
+/// use sinew_costs::QuadraticCost;
+/// use sinew_dynamics::{models::Unicycle, SMatrix, SVector};
+///
+/// let cost = QuadraticCost::new(SMatrix::<f64, 3, 3>::identity() * 100.0, SMatrix::<f64, 2, 2>::identity())
+///     .with_terminal(SMatrix::identity() * 100.0, SVector::zeros());
+/// let problem = Problem::new(Unicycle::default(), cost, 20)
+///     .with_bounds(ControlBounds::symmetric(SVector::from([1.0, 1.0])));
+/// assert_eq!(problem.horizon(), 20);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Problem<D, C, const NX: usize, const NU: usize> {
+    pub(crate) dynamics: D,
+    pub(crate) cost: C,
+    pub(crate) horizon: usize,
+    pub(crate) bounds: ControlBounds<NU>,
+    pub(crate) constraints: Vec<LinearConstraint<NU>>,
+}
+
+impl<D, C, const NX: usize, const NU: usize> Problem<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// An unconstrained problem over `horizon` knots (T controls, T + 1 states).
+    pub fn new(dynamics: D, cost: C, horizon: usize) -> Self {
+        Self {
+            dynamics,
+            cost,
+            horizon,
+            bounds: ControlBounds::unbounded(),
+            constraints: Vec::new(),
+        }
+    }
+
+    /// Adds box limits on u.
+    pub fn with_bounds(mut self, bounds: ControlBounds<NU>) -> Self {
+        self.bounds = bounds;
+        self
+    }
+
+    /// Adds a general linear constraint lower ≤ aᵀu ≤ upper (solved with clarabel).
+    pub fn with_linear_constraint(mut self, row: SVector<f64, NU>, lower: f64, upper: f64) -> Self {
+        self.constraints
+            .push(LinearConstraint { row, lower, upper });
+        self
+    }
+
+    /// The horizon T (knots).
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+
+    /// The dynamics.
+    pub fn dynamics(&self) -> &D {
+        &self.dynamics
+    }
+
+    /// The dynamics, mutable (e.g. to change a known disturbance between MPC solves).
+    pub fn dynamics_mut(&mut self) -> &mut D {
+        &mut self.dynamics
+    }
+
+    /// The cost.
+    pub fn cost(&self) -> &C {
+        &self.cost
+    }
+
+    /// The cost, mutable (e.g. to move references in place between MPC solves).
+    pub fn cost_mut(&mut self) -> &mut C {
+        &mut self.cost
+    }
+
+    /// The control bounds.
+    pub fn bounds(&self) -> &ControlBounds<NU> {
+        &self.bounds
+    }
+
+    /// The general linear constraints.
+    pub fn constraints(&self) -> &[LinearConstraint<NU>] {
+        &self.constraints
+    }
+
+    /// Checks the horizon, bounds and constraints.
+    pub fn validate(&self) -> Result<(), ProblemError> {
+        if self.horizon == 0 {
+            return Err(ProblemError::ZeroHorizon);
+        }
+        self.bounds.validate()?;
+        for (row, c) in self.constraints.iter().enumerate() {
+            if let Some((index, value)) = c.row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(ProblemError::InvalidConstraint {
+                    row,
+                    reason: format!("coefficient a[{index}] = {value} is not finite"),
+                });
+            }
+            if c.lower.is_nan() || c.upper.is_nan() || c.lower > c.upper {
+                return Err(ProblemError::InvalidConstraint {
+                    row,
+                    reason: format!("limits [{}, {}] are not an interval", c.lower, c.upper),
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,548 @@
+//! The DDP / iLQR solver: Tassa's control-limited DDP (ICRA 2014) with the paper's backward
+//! pass (eq. 9–17), the iLQG regularisation schedule and a backtracking line search.
+
+use std::time::Instant;
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+use sinew_costs::{Cost, CostDerivatives, TerminalDerivatives};
+use sinew_dynamics::{Dynamics, Linearization, SecondOrder};
+
+use crate::linear_qp::LinearQp;
+use crate::{
+    solve_box_qp, IterationLog, Mode, Options, Problem, ProblemError, Quantity, RegularizationKind,
+    Solution, SolveError, Status,
+};
+
+/// How the controls of a solve are initialised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WarmStart<'a, const NU: usize> {
+    /// u = 0 (clamped into the bounds).
+    Zeros,
+    /// The controls of the previous solve (zeros before the first one).
+    Previous,
+    /// These controls (T of them, clamped into the bounds).
+    Controls(&'a [SVector<f64, NU>]),
+}
+
+/// The outcome of one backward pass.
+enum BackwardPass {
+    Done {
+        expected: [f64; 2],
+        gradient_norm: f64,
+    },
+    /// Q_uu not positive definite, or the stage QP failed, at this knot.
+    Failed,
+}
+
+/// A DDP / iLQR solver that owns its problem and every buffer it needs.
+///
+/// [`Solver::new`] allocates once; [`Solver::solve`] then runs without heap allocation on
+/// problems with box bounds only (general linear constraints go through clarabel, which
+/// allocates).
+///
+/// ```
+/// use sinew_ddp::{ControlBounds, Options, Problem, Solver, WarmStart};
+/// use sinew_costs::QuadraticCost;
+/// use sinew_dynamics::{models::Unicycle, SMatrix, SVector};
+///
+/// // crocoddyl's unicycle towards the origin, T = 20.
+/// let cost = QuadraticCost::new(SMatrix::<f64, 3, 3>::identity() * 100.0, SMatrix::<f64, 2, 2>::identity())
+///     .with_terminal(SMatrix::identity() * 100.0, SVector::zeros());
+/// let problem = Problem::new(Unicycle::default(), cost, 20);
+/// let mut solver = Solver::new(problem, Options::default()).unwrap();
+/// let solution = solver.solve(&SVector::from([-1.0, -1.0, 1.0]), WarmStart::Zeros).unwrap();
+/// assert!(solution.converged());
+/// assert!((solution.cost - 249.5608979).abs() < 1e-4);
+/// ```
+pub struct Solver<D, C, const NX: usize, const NU: usize> {
+    problem: Problem<D, C, NX, NU>,
+    options: Options,
+    solution: Solution<NX, NU>,
+    x_trial: Vec<SVector<f64, NX>>,
+    u_trial: Vec<SVector<f64, NU>>,
+    feedforward_work: Vec<SVector<f64, NU>>,
+    gains_work: Vec<SMatrix<f64, NU, NX>>,
+    linearizations: Vec<Linearization<NX, NU>>,
+    cost_derivatives: Vec<CostDerivatives<NX, NU>>,
+    terminal_derivatives: TerminalDerivatives<NX>,
+    linear_qp: Option<LinearQp<NU>>,
+    lambda: f64,
+    lambda_change: f64,
+}
+
+impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// Validates the problem and options and allocates every buffer.
+    pub fn new(problem: Problem<D, C, NX, NU>, options: Options) -> Result<Self, ProblemError> {
+        problem.validate()?;
+        options.validate()?;
+        let t = problem.horizon;
+        let linear_qp = (!problem.constraints.is_empty())
+            .then(|| LinearQp::new(&problem.bounds, &problem.constraints));
+        Ok(Self {
+            solution: Solution::with_capacity(t, options.max_iterations),
+            x_trial: vec![SVector::zeros(); t + 1],
+            u_trial: vec![SVector::zeros(); t],
+            feedforward_work: vec![SVector::zeros(); t],
+            gains_work: vec![SMatrix::zeros(); t],
+            linearizations: vec![Linearization::default(); t],
+            cost_derivatives: vec![CostDerivatives::default(); t],
+            terminal_derivatives: TerminalDerivatives::default(),
+            linear_qp,
+            lambda: options.regularization.initial,
+            lambda_change: 1.0,
+            problem,
+            options,
+        })
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &Problem<D, C, NX, NU> {
+        &self.problem
+    }
+
+    /// The problem, mutable: change references, disturbances or weights in place between
+    /// solves (the horizon and constraint structure are fixed at construction).
+    pub fn problem_mut(&mut self) -> &mut Problem<D, C, NX, NU> {
+        &mut self.problem
+    }
+
+    /// The options.
+    pub fn options(&self) -> &Options {
+        &self.options
+    }
+
+    /// The last solution: after an error, the last valid trajectory.
+    pub fn solution(&self) -> &Solution<NX, NU> {
+        &self.solution
+    }
+
+    /// Solves from the initial state `x0`.
+    ///
+    /// Returns the solution (also kept in [`Solver::solution`]). Errors on a non-finite x0 or
+    /// warm start, or when a model or cost evaluation along an accepted trajectory turns
+    /// non-finite (the solution then keeps the last valid trajectory). A trial step of the
+    /// line search that produces NaN is simply rejected.
+    pub fn solve(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+    ) -> Result<&Solution<NX, NU>, SolveError> {
+        let started = Instant::now();
+        if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SolveError::NonFiniteInitialState { index, value });
+        }
+        self.initial_rollout(x0, warm_start)?;
+
+        let regularization = self.options.regularization;
+        self.lambda = regularization.initial;
+        self.lambda_change = 1.0;
+        self.solution.log.clear();
+        self.solution.iterations = 0;
+        self.solution.status = Status::MaxIterations;
+        let mut derivatives_stale = true;
+
+        for iteration in 1..=self.options.max_iterations {
+            if let Some(budget) = self.options.time_budget {
+                if iteration > 1 && started.elapsed() >= budget {
+                    self.solution.status = Status::TimeBudget;
+                    break;
+                }
+            }
+            if derivatives_stale {
+                if let Err(error) = self.compute_derivatives() {
+                    self.solution.status = Status::NumericalError;
+                    return Err(error);
+                }
+                derivatives_stale = false;
+            }
+            self.solution.iterations = iteration;
+
+            // Backward pass, raising λ until Q_uu is positive definite and the QPs succeed.
+            let mut failures = 0;
+            let (expected, gradient_norm) = loop {
+                match self.backward_pass() {
+                    Ok(BackwardPass::Done {
+                        expected,
+                        gradient_norm,
+                    }) => break (Some(expected), gradient_norm),
+                    Ok(BackwardPass::Failed) => {
+                        failures += 1;
+                        self.increase_regularization();
+                        if self.lambda > regularization.max {
+                            break (None, f64::NAN);
+                        }
+                    }
+                    Err(error) => {
+                        self.solution.status = Status::NumericalError;
+                        return Err(error);
+                    }
+                }
+            };
+            let mut entry = IterationLog {
+                iteration,
+                cost: self.solution.cost,
+                expected_reduction: 0.0,
+                actual_reduction: 0.0,
+                step_length: 0.0,
+                regularization: self.lambda,
+                gradient_norm,
+                backward_pass_failures: failures,
+                elapsed_s: 0.0,
+            };
+            let Some(expected) = expected else {
+                self.solution.status = Status::RegularizationLimit;
+                self.push_log(entry, started);
+                break;
+            };
+            std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
+            std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
+
+            // Stopping tests on the step itself, trusted only when λ is small.
+            if self.lambda < 1e-5 {
+                if gradient_norm < self.options.tolerance_gradient {
+                    self.decrease_regularization();
+                    self.solution.status = Status::ConvergedGradient;
+                    self.push_log(entry, started);
+                    break;
+                }
+                if -(expected[0] + expected[1]) < self.options.tolerance_expected_reduction {
+                    self.solution.status = Status::ConvergedExpectedReduction;
+                    self.push_log(entry, started);
+                    break;
+                }
+            }
+
+            // Backtracking line search on the ratio of actual to expected reduction.
+            let mut accepted = None;
+            for index in 0..self.options.step_lengths.len() {
+                let alpha = self.options.step_lengths[index];
+                let Some(trial_cost) = self.trial_rollout(x0, alpha) else {
+                    continue;
+                };
+                let actual = self.solution.cost - trial_cost;
+                let predicted = -alpha * (expected[0] + alpha * expected[1]);
+                let ratio = if predicted > 0.0 {
+                    actual / predicted
+                } else {
+                    actual.signum()
+                };
+                if ratio > self.options.min_reduction_ratio {
+                    accepted = Some((alpha, trial_cost, actual, predicted));
+                    break;
+                }
+            }
+
+            match accepted {
+                Some((alpha, trial_cost, actual, predicted)) => {
+                    self.decrease_regularization();
+                    std::mem::swap(&mut self.solution.x, &mut self.x_trial);
+                    std::mem::swap(&mut self.solution.u, &mut self.u_trial);
+                    self.solution.cost = trial_cost;
+                    derivatives_stale = true;
+                    entry.cost = trial_cost;
+                    entry.step_length = alpha;
+                    entry.actual_reduction = actual;
+                    entry.expected_reduction = predicted;
+                    self.push_log(entry, started);
+                    if actual < self.options.tolerance_cost {
+                        self.solution.status = Status::ConvergedCost;
+                        break;
+                    }
+                }
+                None => {
+                    self.increase_regularization();
+                    self.push_log(entry, started);
+                    if self.lambda > regularization.max {
+                        self.solution.status = Status::RegularizationLimit;
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(&self.solution)
+    }
+
+    fn push_log(&mut self, mut entry: IterationLog, started: Instant) {
+        entry.elapsed_s = started.elapsed().as_secs_f64();
+        // Capacity is max_iterations + 1: this never reallocates.
+        if self.solution.log.len() < self.solution.log.capacity() {
+            self.solution.log.push(entry);
+        }
+    }
+
+    /// λ ← max(λ·dλ, λ_min) with dλ ← max(dλ·factor, factor) (iLQG).
+    fn increase_regularization(&mut self) {
+        let r = &self.options.regularization;
+        self.lambda_change = (self.lambda_change * r.factor).max(r.factor);
+        self.lambda = (self.lambda * self.lambda_change).max(r.min);
+    }
+
+    /// dλ ← min(dλ/factor, 1/factor), λ ← λ·dλ, 0 below λ_min (iLQG).
+    fn decrease_regularization(&mut self) {
+        let r = &self.options.regularization;
+        self.lambda_change = (self.lambda_change / r.factor).min(1.0 / r.factor);
+        self.lambda *= self.lambda_change;
+        if self.lambda <= r.min {
+            self.lambda = 0.0;
+        }
+    }
+
+    /// Rolls out the warm-start controls from x0 into the trial buffers, then adopts them.
+    fn initial_rollout(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+    ) -> Result<(), SolveError> {
+        let t = self.problem.horizon;
+        match warm_start {
+            WarmStart::Zeros => self.u_trial.iter_mut().for_each(|u| *u = SVector::zeros()),
+            WarmStart::Previous => self.u_trial.copy_from_slice(&self.solution.u),
+            WarmStart::Controls(controls) => {
+                if controls.len() != t {
+                    return Err(SolveError::WarmStartLength {
+                        got: controls.len(),
+                        expected: t,
+                    });
+                }
+                for (knot, u) in controls.iter().enumerate() {
+                    if let Some((index, &value)) =
+                        u.iter().enumerate().find(|(_, v)| !v.is_finite())
+                    {
+                        return Err(SolveError::NonFiniteWarmStart { knot, index, value });
+                    }
+                }
+                self.u_trial.copy_from_slice(controls);
+            }
+        }
+        let problem = &self.problem;
+        self.x_trial[0] = *x0;
+        let mut cost = 0.0;
+        for k in 0..t {
+            let u = problem.bounds.clamp(&self.u_trial[k]);
+            let u = match &self.linear_qp {
+                Some(qp) => qp.project_feasible(&u),
+                None => u,
+            };
+            self.u_trial[k] = u;
+            let x = self.x_trial[k];
+            let l = problem.cost.running(k, &x, &u);
+            if !l.is_finite() {
+                return Err(non_finite(k, Quantity::RunningCost, "initial rollout"));
+            }
+            cost += l;
+            let next = problem.dynamics.step(&x, &u);
+            if !next.iter().all(|v| v.is_finite()) {
+                return Err(non_finite(k, Quantity::State, "initial rollout"));
+            }
+            self.x_trial[k + 1] = next;
+        }
+        let terminal = problem.cost.terminal(&self.x_trial[t]);
+        if !terminal.is_finite() {
+            return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
+        }
+        std::mem::swap(&mut self.solution.x, &mut self.x_trial);
+        std::mem::swap(&mut self.solution.u, &mut self.u_trial);
+        self.solution.cost = cost + terminal;
+        Ok(())
+    }
+
+    /// f_x, f_u and the cost derivatives along the current trajectory.
+    pub fn compute_derivatives(&mut self) -> Result<(), SolveError> {
+        let problem = &self.problem;
+        let (x, u) = (&self.solution.x, &self.solution.u);
+        for k in 0..problem.horizon {
+            let lin = &mut self.linearizations[k];
+            problem.dynamics.linearize(&x[k], &u[k], lin);
+            if !lin.is_finite() {
+                return Err(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"));
+            }
+            let cd = &mut self.cost_derivatives[k];
+            problem.cost.running_derivatives(k, &x[k], &u[k], cd);
+            if !cd.is_finite() {
+                return Err(non_finite(
+                    k,
+                    Quantity::RunningCostDerivatives,
+                    "derivatives",
+                ));
+            }
+        }
+        let t = problem.horizon;
+        problem
+            .cost
+            .terminal_derivatives(&x[t], &mut self.terminal_derivatives);
+        if !self.terminal_derivatives.is_finite() {
+            return Err(non_finite(
+                t,
+                Quantity::TerminalCostDerivatives,
+                "derivatives",
+            ));
+        }
+        Ok(())
+    }
+
+    /// One backward pass about the current trajectory with the current λ (paper eq. 9–17).
+    /// Public for benchmarking; [`Solver::solve`] drives it.
+    #[doc(hidden)]
+    pub fn bench_backward_pass(&mut self) -> Result<bool, SolveError> {
+        Ok(matches!(self.backward_pass()?, BackwardPass::Done { .. }))
+    }
+
+    fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
+        let t = self.problem.horizon;
+        let lambda = self.lambda;
+        let full_ddp = self.options.mode == Mode::FullDdp;
+        let bounded = self.problem.bounds.is_active();
+        let mut v_x = self.terminal_derivatives.l_x;
+        let mut v_xx = self.terminal_derivatives.l_xx;
+        let mut expected = [0.0; 2];
+        let mut gradient_norm = 0.0;
+        let mut second_order = SecondOrder::<NX, NU>::default();
+
+        for k in (0..t).rev() {
+            let lin = &self.linearizations[k];
+            let c = &self.cost_derivatives[k];
+            let (f_x, f_u) = (&lin.f_x, &lin.f_u);
+            let f_u_t = f_u.transpose();
+            let v_xx_f_x = v_xx * f_x;
+            let v_xx_f_u = v_xx * f_u;
+
+            // (9)–(13), Gauss–Newton part.
+            let q_x = c.l_x + f_x.transpose() * v_x;
+            let q_u = c.l_u + f_u_t * v_x;
+            let mut q_xx = c.l_xx + f_x.transpose() * v_xx_f_x;
+            let mut q_ux = c.l_ux + f_u_t * v_xx_f_x;
+            let mut q_uu = c.l_uu + f_u_t * v_xx_f_u;
+            if full_ddp {
+                // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13).
+                let (x, u) = (&self.solution.x[k], &self.solution.u[k]);
+                self.problem
+                    .dynamics
+                    .contract_second_order(x, u, &v_x, &mut second_order);
+                if !second_order.is_finite() {
+                    return Err(non_finite(
+                        k,
+                        Quantity::DynamicsSecondOrder,
+                        "backward pass",
+                    ));
+                }
+                q_xx += second_order.xx;
+                q_ux += second_order.ux;
+                q_uu += second_order.uu;
+            }
+
+            // Regularised Q_uu, Q_ux used for the step and the gains.
+            let (q_uu_reg, q_ux_reg) = match self.options.regularization.kind {
+                RegularizationKind::Control => {
+                    (q_uu + SMatrix::<f64, NU, NU>::identity() * lambda, q_ux)
+                }
+                RegularizationKind::State => {
+                    (q_uu + f_u_t * f_u * lambda, q_ux + f_u_t * f_x * lambda)
+                }
+            };
+            let q_uu_reg = (q_uu_reg + q_uu_reg.transpose()) * 0.5;
+
+            // (14): the control step, within the box [u_lo − u, u_hi − u].
+            let (step, gain) = if let Some(qp) = &mut self.linear_qp {
+                match qp.solve(&q_uu_reg, &q_u, &q_ux_reg, &self.solution.u[k]) {
+                    Some(result) => result,
+                    None => return Ok(BackwardPass::Failed),
+                }
+            } else if bounded {
+                let u = &self.solution.u[k];
+                let bounds = &self.problem.bounds;
+                let warm = if k + 1 < t {
+                    self.feedforward_work[k + 1]
+                } else {
+                    self.solution.feedforward[k]
+                };
+                let qp = solve_box_qp(
+                    &q_uu_reg,
+                    &q_u,
+                    &(bounds.lower - u),
+                    &(bounds.upper - u),
+                    &warm,
+                    &self.options.box_qp,
+                );
+                if !qp.status.is_success() {
+                    return Ok(BackwardPass::Failed);
+                }
+                (qp.x, qp.free_solve(&q_ux_reg))
+            } else {
+                let Some(factor) = Cholesky::new(q_uu_reg) else {
+                    return Ok(BackwardPass::Failed);
+                };
+                (-factor.solve(&q_u), -factor.solve(&q_ux_reg))
+            };
+            if !step.iter().chain(gain.iter()).all(|v| v.is_finite()) {
+                return Ok(BackwardPass::Failed);
+            }
+
+            // (15)–(17), in the form that stays exact when the step is clamped (Tassa 2014).
+            let gain_t = gain.transpose();
+            let q_uu_step = q_uu * step;
+            expected[0] += step.dot(&q_u);
+            expected[1] += 0.5 * step.dot(&q_uu_step);
+            v_x = q_x + gain_t * q_uu_step + gain_t * q_u + q_ux.transpose() * step;
+            let cross = gain_t * q_ux;
+            v_xx = q_xx + gain_t * q_uu * gain + cross + cross.transpose();
+            v_xx = (v_xx + v_xx.transpose()) * 0.5;
+
+            let u = &self.solution.u[k];
+            gradient_norm += step
+                .iter()
+                .zip(u.iter())
+                .map(|(s, u)| s.abs() / (u.abs() + 1.0))
+                .fold(0.0, f64::max);
+            self.feedforward_work[k] = step;
+            self.gains_work[k] = gain;
+        }
+        if !v_xx.iter().all(|v| v.is_finite()) {
+            return Ok(BackwardPass::Failed);
+        }
+        Ok(BackwardPass::Done {
+            expected,
+            gradient_norm: gradient_norm / t as f64,
+        })
+    }
+
+    /// Rolls out u = u + α·k + K(x_trial − x) into the trial buffers; `None` if it turns
+    /// non-finite. Controls are clamped to the box (and kept inside general constraints).
+    fn trial_rollout(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
+        let problem = &self.problem;
+        let s = &self.solution;
+        let t = problem.horizon;
+        self.x_trial[0] = *x0;
+        let mut cost = 0.0;
+        for k in 0..t {
+            let x = self.x_trial[k];
+            let feedback = s.gains[k] * (x - s.x[k]);
+            let u = match &self.linear_qp {
+                Some(qp) => qp.feasible_update(&s.u[k], &(s.feedforward[k] * alpha), &feedback),
+                None => problem
+                    .bounds
+                    .clamp(&(s.u[k] + s.feedforward[k] * alpha + feedback)),
+            };
+            self.u_trial[k] = u;
+            cost += problem.cost.running(k, &x, &u);
+            let next = problem.dynamics.step(&x, &u);
+            if !(cost.is_finite() && next.iter().all(|v| v.is_finite())) {
+                return None;
+            }
+            self.x_trial[k + 1] = next;
+        }
+        cost += problem.cost.terminal(&self.x_trial[t]);
+        cost.is_finite().then_some(cost)
+    }
+}
+
+fn non_finite(knot: usize, quantity: Quantity, phase: &'static str) -> SolveError {
+    SolveError::NonFinite {
+        knot,
+        quantity,
+        phase,
+    }
+}
