@@ -1,2 +1,58 @@
-//! placeholder
+//! # Sinew
+//!
+//! Optimal control of flexible robot actuators: a box-constrained DDP / iLQR engine with
+//! derivatives by forward-mode automatic differentiation, written for series-elastic joints
+//! such as the screw-nut-cable actuator of the humanoid Romeo.
+//!
+//! This facade re-exports the member crates:
+//!
+//! - [`dynamics`] (`sinew-dynamics`): the [`Dynamics`](dynamics::Dynamics) trait, integrators,
+//!   textbook models;
+//! - [`costs`] (`sinew-costs`): the [`Cost`](costs::Cost) trait and reusable terms;
+//! - [`ddp`] (`sinew-ddp`): [`Problem`](ddp::Problem), [`Solver`](ddp::Solver), box-QP;
+//!
+//! and adds [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
+//! crocoddyl on).
+//!
+//! ```
+//! use sinew::prelude::*;
+//!
+//! // A damped pendulum swung up from rest (θ = 0 hanging, θ = π up) with |τ| ≤ 5 N·m.
+//! let pendulum = Discretized::new(Pendulum::default(), Rk4, 0.05);
+//! let cost = TrackingCost::new(
+//!     60,
+//!     SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([0.0, 0.0])),
+//!     SVector::from([std::f64::consts::PI, 0.0]),
+//!     SMatrix::<f64, 1, 1>::from_element(0.02),
+//!     SVector::<f64, 1>::zeros(),
+//! )
+//! .with_terminal_weight(SMatrix::from_diagonal(&SVector::from([200.0, 20.0])));
+//! let problem = Problem::new(pendulum, cost, 60).with_bounds(ControlBounds::symmetric(SVector::from([5.0])));
+//! let mut solver = Solver::new(problem, Options::default()).unwrap();
+//! let solution = solver.solve(&SVector::zeros(), WarmStart::Zeros).unwrap();
+//! assert!((solution.x[60][0] - std::f64::consts::PI).abs() < 0.05);
+//! ```
 #![deny(missing_docs)]
+
+pub mod benchmarks;
+
+pub use sinew_costs as costs;
+pub use sinew_ddp as ddp;
+pub use sinew_dynamics as dynamics;
+
+/// The names most programs need.
+pub mod prelude {
+    pub use sinew_costs::{
+        Cost, CostDerivatives, CostExt, QuadraticCost, Reference, Residual, ResidualCost,
+        StateLimitBarrier, StepReference, TerminalDerivatives, TrackingCost, TrajectoryReference,
+    };
+    pub use sinew_ddp::{
+        ControlBounds, Mode, Options, Problem, ProblemError, Solution, SolveError, Solver, Status,
+        WarmStart,
+    };
+    pub use sinew_dynamics::models::{CartPole, LinearDynamics, Pendulum, Unicycle};
+    pub use sinew_dynamics::{
+        ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Rk4, SMatrix, SVector, Scalar,
+        SemiImplicitEuler,
+    };
+}

@@ -77,7 +77,7 @@ fn jacobian_rows<const NR: usize, const N: usize>(
     let mut jac = SMatrix::<f64, NR, N>::zeros();
     for i in 0..NR {
         value[i] = r[i].re;
-        let row = r[i].eps.clone().unwrap_generic(Const::<N>, U1);
+        let row = r[i].eps.unwrap_generic(Const::<N>, U1);
         jac.row_mut(i).copy_from(&row.transpose());
     }
     (value, jac)

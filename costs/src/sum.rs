@@ -33,8 +33,9 @@ pub struct Scaled<C> {
 ///
 /// let tracking = QuadraticCost::<2, 1>::new(SMatrix::identity(), SMatrix::identity());
 /// let limits = StateLimitBarrier::new(SVector::from([-1.0, -10.0]), SVector::from([1.0, 10.0]));
-/// let cost = tracking.plus(limits.scaled(100.0));
-/// let x = SVector::from([1.5, 0.0]);
+/// // The barrier is a cost for any NU, so its `scaled` needs the dimensions spelled out.
+/// let cost = tracking.plus(CostExt::<2, 1>::scaled(limits, 100.0));
+/// let x = SVector::from([1.5_f64, 0.0]);
 /// // ½·1.5² + 100 · ½ (1.5 − 1)²
 /// assert!((cost.running(0, &x, &SVector::zeros()) - (1.125 + 12.5)).abs() < 1e-12);
 /// ```

@@ -75,6 +75,11 @@ pub struct Options {
     pub min_reduction_ratio: f64,
     /// Box-QP tuning.
     pub box_qp: BoxQpOptions,
+    /// After the last iteration, recompute k and K at the returned trajectory with λ = 0 when
+    /// the last backward pass was regularised or about an earlier trajectory (true): the
+    /// published gains are then the Riccati gains of the returned trajectory. Costs at most one
+    /// extra derivative evaluation and backward pass per solve.
+    pub exact_policy: bool,
     /// Stop (status [`TimeBudget`](crate::Status::TimeBudget)) once a solve has run this long;
     /// the trajectory is the last accepted one. `None`: no limit.
     pub time_budget: Option<Duration>,
@@ -92,6 +97,7 @@ impl Default for Options {
             step_lengths: (0..11).map(|i| 10f64.powf(-0.3 * i as f64)).collect(),
             min_reduction_ratio: 0.0,
             box_qp: BoxQpOptions::default(),
+            exact_policy: true,
             time_budget: None,
         }
     }

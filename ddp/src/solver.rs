@@ -144,6 +144,9 @@ where
         self.solution.iterations = 0;
         self.solution.status = Status::MaxIterations;
         let mut derivatives_stale = true;
+        // True when solution.feedforward/gains come from an unregularised backward pass at the
+        // current trajectory.
+        let mut policy_fresh = false;
 
         for iteration in 1..=self.options.max_iterations {
             if let Some(budget) = self.options.time_budget {
@@ -200,6 +203,7 @@ where
             };
             std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
             std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
+            policy_fresh = self.lambda == 0.0;
 
             // Stopping tests on the step itself, trusted only when λ is small.
             if self.lambda < 1e-5 {
@@ -230,7 +234,10 @@ where
                 } else {
                     actual.signum()
                 };
-                if ratio > self.options.min_reduction_ratio {
+                // Below the cost's round-off the comparison says nothing: trust the model.
+                let round_off = 1e-12 * self.solution.cost.abs().max(1.0);
+                let within_round_off = predicted.abs() <= round_off && actual >= -round_off;
+                if ratio > self.options.min_reduction_ratio || within_round_off {
                     accepted = Some((alpha, trial_cost, actual, predicted));
                     break;
                 }
@@ -243,6 +250,7 @@ where
                     std::mem::swap(&mut self.solution.u, &mut self.u_trial);
                     self.solution.cost = trial_cost;
                     derivatives_stale = true;
+                    policy_fresh = false;
                     entry.cost = trial_cost;
                     entry.step_length = alpha;
                     entry.actual_reduction = actual;
@@ -263,7 +271,36 @@ where
                 }
             }
         }
+        if self.options.exact_policy && !policy_fresh {
+            self.refresh_policy(derivatives_stale)?;
+        }
         Ok(&self.solution)
+    }
+
+    /// Recomputes k and K at the returned trajectory without regularisation, so that the
+    /// published policy is the Riccati policy of that trajectory (falls back to the current λ
+    /// if Q_uu is not positive definite there).
+    fn refresh_policy(&mut self, derivatives_stale: bool) -> Result<(), SolveError> {
+        if derivatives_stale {
+            if let Err(error) = self.compute_derivatives() {
+                self.solution.status = Status::NumericalError;
+                return Err(error);
+            }
+        }
+        let lambda = self.lambda;
+        for trial in [0.0, lambda] {
+            self.lambda = trial;
+            let pass = self.backward_pass().inspect_err(|_| {
+                self.solution.status = Status::NumericalError;
+            })?;
+            if let BackwardPass::Done { .. } = pass {
+                std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
+                std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
+                break;
+            }
+        }
+        self.lambda = lambda;
+        Ok(())
     }
 
     fn push_log(&mut self, mut entry: IterationLog, started: Instant) {

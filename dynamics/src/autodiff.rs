@@ -31,12 +31,12 @@ pub(crate) fn linearize<M, const NX: usize, const NU: usize>(
     let fx = model.step(&seeded_dual(x), &u.map(DualSVec64::<NX>::from_re));
     for (i, fi) in fx.iter().enumerate() {
         out.f[i] = fi.re;
-        let row = fi.eps.clone().unwrap_generic(Const::<NX>, U1);
+        let row = fi.eps.unwrap_generic(Const::<NX>, U1);
         out.f_x.row_mut(i).copy_from(&row.transpose());
     }
     let fu = model.step(&x.map(DualSVec64::<NU>::from_re), &seeded_dual(u));
     for (i, fi) in fu.iter().enumerate() {
-        let row = fi.eps.clone().unwrap_generic(Const::<NU>, U1);
+        let row = fi.eps.unwrap_generic(Const::<NU>, U1);
         out.f_u.row_mut(i).copy_from(&row.transpose());
     }
 }

@@ -89,9 +89,22 @@ where
 }
 
 /// max_i |a_i − b_i| / max(1, |b_i|): a relative error that stays meaningful near zero.
+///
+/// A NaN in either slice, or slices of different lengths, give +∞, so that a check
+/// `max_relative_error(..) < tol` fails (`f64::max` alone would silently drop a NaN).
 pub fn max_relative_error(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
     a.iter()
         .zip(b)
-        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .map(|(x, y)| {
+            let error = (x - y).abs() / y.abs().max(1.0);
+            if error.is_nan() {
+                f64::INFINITY
+            } else {
+                error
+            }
+        })
         .fold(0.0, f64::max)
 }

@@ -7,7 +7,7 @@ use crate::{Dynamics, Scalar};
 ///
 /// ```
 /// use sinew_dynamics::{models::Unicycle, Dynamics, SVector};
-/// let x1 = Unicycle::default().step(&SVector::from([0.0, 0.0, 0.0]), &SVector::from([1.0, 0.0]));
+/// let x1 = Unicycle::default().step(&SVector::from([0.0_f64, 0.0, 0.0]), &SVector::from([1.0, 0.0]));
 /// assert!((x1[0] - 0.1).abs() < 1e-15);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
