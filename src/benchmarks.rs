@@ -9,9 +9,13 @@ use std::time::Instant;
 
 use serde::Serialize;
 use sinew_costs::{Cost, QuadraticCost, TrackingCost};
-use sinew_ddp::{ControlBounds, Mode, Options, Problem, ProblemError, SolveError, Solver, WarmStart};
+use sinew_ddp::{
+    ControlBounds, Mode, Options, Problem, ProblemError, SolveError, Solver, WarmStart,
+};
 use sinew_dynamics::models::{LinearDynamics, Unicycle};
-use sinew_dynamics::{ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, SMatrix, SVector, Scalar};
+use sinew_dynamics::{
+    ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, SMatrix, SVector, Scalar,
+};
 
 /// The problems `sinew bench` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,7 +123,10 @@ pub fn unicycle_cost() -> QuadraticCost<3, 2> {
 }
 
 /// crocoddyl's unicycle problem over `horizon` knots (optionally |u| ≤ 1).
-pub fn unicycle_problem(horizon: usize, boxed: bool) -> Problem<Unicycle, QuadraticCost<3, 2>, 3, 2> {
+pub fn unicycle_problem(
+    horizon: usize,
+    boxed: bool,
+) -> Problem<Unicycle, QuadraticCost<3, 2>, 3, 2> {
     let problem = Problem::new(Unicycle::default(), unicycle_cost(), horizon);
     if boxed {
         problem.with_bounds(ControlBounds::symmetric(SVector::from([1.0, 1.0])))
@@ -133,9 +140,7 @@ pub const UNICYCLE_X0: [f64; 3] = [-1.0, -1.0, 1.0];
 
 /// crocoddyl's `ActionModelLQR(4, 1)`: A = I, B = [1 0 0 0]ᵀ, f = 0, Q = I, R = I, N = 0,
 /// q = 1, r = 1; the terminal node uses ½xᵀQx + qᵀx.
-pub fn lqr_problem(
-    horizon: usize,
-) -> Problem<LinearDynamics<4, 1>, QuadraticCost<4, 1>, 4, 1> {
+pub fn lqr_problem(horizon: usize) -> Problem<LinearDynamics<4, 1>, QuadraticCost<4, 1>, 4, 1> {
     let dynamics = LinearDynamics::new(SMatrix::identity(), SMatrix::identity(), SVector::zeros());
     let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity())
         .with_linear(SVector::repeat(1.0), SVector::repeat(1.0))
@@ -262,9 +267,21 @@ pub type ActuatorProblem = Problem<
 pub fn actuator_problem(horizon: usize, problem_c: bool) -> ActuatorProblem {
     let model = FlexibleJoint::anchors(1.0);
     let weights = if problem_c {
-        ActuatorWeights { q_ref: 1.0, w_q: 1e3, w_u: 1e-2, w_q_terminal: 1e3, w_v: 1e1 }
+        ActuatorWeights {
+            q_ref: 1.0,
+            w_q: 1e3,
+            w_u: 1e-2,
+            w_q_terminal: 1e3,
+            w_v: 1e1,
+        }
     } else {
-        ActuatorWeights { q_ref: 0.05, w_q: 1e4, w_u: 1e-3, w_q_terminal: 1e4, w_v: 1e2 }
+        ActuatorWeights {
+            q_ref: 0.05,
+            w_q: 1e4,
+            w_u: 1e-3,
+            w_q_terminal: 1e4,
+            w_v: 1e2,
+        }
     };
     let cost = actuator_cost(horizon, weights, model.reduction);
     Problem::new(Discretized::new(model, ExplicitEuler, 1e-4), cost, horizon)
@@ -320,7 +337,11 @@ where
 }
 
 /// Runs one benchmark problem with the default [`Options`] in its default mode.
-pub fn run(problem: BenchProblem, horizon: usize, repeat: usize) -> Result<BenchReport, BenchError> {
+pub fn run(
+    problem: BenchProblem,
+    horizon: usize,
+    repeat: usize,
+) -> Result<BenchReport, BenchError> {
     let options = Options {
         mode: problem.default_mode(),
         ..Options::default()
@@ -344,7 +365,13 @@ pub fn run_with(
             options,
             repeat,
         ),
-        BenchProblem::Lqr => time_solves(name, lqr_problem(horizon), SVector::zeros(), options, repeat),
+        BenchProblem::Lqr => time_solves(
+            name,
+            lqr_problem(horizon),
+            SVector::zeros(),
+            options,
+            repeat,
+        ),
         BenchProblem::ActuatorB | BenchProblem::ActuatorC => time_solves(
             name,
             actuator_problem(horizon, problem == BenchProblem::ActuatorC),

@@ -5,7 +5,7 @@ use sinew_dynamics::Scalar;
 
 use crate::{Cost, CostDerivatives, TerminalDerivatives};
 
-/// The sum of two costs, each with a weight: `weight_a · a + weight_b · b`.
+/// The sum of two costs `a + b` (weight a term with [`CostExt::scaled`]).
 ///
 /// Each term keeps its own (analytic or AD) derivatives. Build it with [`CostExt::plus`].
 #[derive(Clone, Copy, Debug, PartialEq)]

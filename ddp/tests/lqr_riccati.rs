@@ -25,7 +25,10 @@ fn problem_data() -> (LinearDynamics<NX, NU>, QuadraticCost<NX, NU>) {
     let n = SMatrix::<f64, NX, NU>::from_row_slice(&[0.05, 0.0, 0.0, 0.02, -0.01, 0.0, 0.0, 0.03]);
     let cost = QuadraticCost::new(q, r)
         .with_cross(n)
-        .with_linear(SVector::from([0.1, -0.2, 0.3, 0.0]), SVector::from([0.05, -0.1]))
+        .with_linear(
+            SVector::from([0.1, -0.2, 0.3, 0.0]),
+            SVector::from([0.05, -0.1]),
+        )
         .with_terminal(q * 10.0, SVector::from([0.0, 0.5, -0.5, 1.0]));
     (LinearDynamics::new(a, b, c), cost)
 }
@@ -105,7 +108,12 @@ fn check(mode: Mode, horizon: usize) {
         cost_ref
     );
     for k in 0..horizon {
-        assert!((s.u[k] - u_ref[k]).amax() < 1e-9, "u[{k}]: {} vs {}", s.u[k], u_ref[k]);
+        assert!(
+            (s.u[k] - u_ref[k]).amax() < 1e-9,
+            "u[{k}]: {} vs {}",
+            s.u[k],
+            u_ref[k]
+        );
         assert!((s.gains[k] - k_ref[k]).amax() < 1e-9, "K[{k}]");
     }
     for k in 0..=horizon {

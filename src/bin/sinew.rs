@@ -40,10 +40,19 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Bench { problem, horizon, repeat, json, mode } => {
+        Command::Bench {
+            problem,
+            horizon,
+            repeat,
+            json,
+            mode,
+        } => {
             let Some(which) = BenchProblem::from_name(&problem) else {
                 let names: Vec<_> = BenchProblem::ALL.iter().map(|p| p.name()).collect();
-                eprintln!("sinew bench: unknown problem `{problem}` (expected one of: {})", names.join(", "));
+                eprintln!(
+                    "sinew bench: unknown problem `{problem}` (expected one of: {})",
+                    names.join(", ")
+                );
                 return ExitCode::from(2);
             };
             let horizon = horizon.unwrap_or(which.default_horizon());
@@ -56,10 +65,16 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let options = Options { mode, ..Options::default() };
+            let options = Options {
+                mode,
+                ..Options::default()
+            };
             match benchmarks::run_with(which, horizon, repeat, options) {
                 Ok(report) if json => {
-                    println!("{}", serde_json::to_string(&report).expect("a report always serialises"));
+                    println!(
+                        "{}",
+                        serde_json::to_string(&report).expect("a report always serialises")
+                    );
                     ExitCode::SUCCESS
                 }
                 Ok(r) => {

@@ -1,0 +1,104 @@
+//! `Solver::solve` does not touch the heap once `Solver::new` has run: a counting global
+//! allocator (per thread, so the parallel test harness does not interfere) proves it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use sinew::benchmarks::{actuator_problem, unicycle_problem, UNICYCLE_X0};
+use sinew::prelude::*;
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations_during<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let result = f();
+    (ALLOCATIONS.with(Cell::get) - before, result)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let (count, v) = allocations_during(|| vec![1.0f64; 16]);
+    assert!(count >= 1 && v.len() == 16);
+}
+
+#[test]
+fn boxed_unicycle_full_ddp_solves_without_allocating() {
+    let options = Options {
+        mode: Mode::FullDdp,
+        ..Options::default()
+    };
+    let mut solver = Solver::new(unicycle_problem(100, true), options).unwrap();
+    let x0 = SVector::from(UNICYCLE_X0);
+    let (count, iterations) =
+        allocations_during(|| solver.solve(&x0, WarmStart::Zeros).unwrap().iterations);
+    assert!(
+        iterations > 10,
+        "the solve must actually iterate ({iterations})"
+    );
+    assert_eq!(count, 0, "{count} heap allocations during solve");
+    // A warm-started re-solve as MPC does it.
+    let (count, _) =
+        allocations_during(|| solver.solve(&x0, WarmStart::Previous).unwrap().iterations);
+    assert_eq!(count, 0);
+}
+
+#[test]
+fn actuator_ilqr_with_automatic_differentiation_solves_without_allocating() {
+    let mut solver = Solver::new(actuator_problem(1000, false), Options::default()).unwrap();
+    let (count, converged) = allocations_during(|| {
+        solver
+            .solve(&SVector::zeros(), WarmStart::Zeros)
+            .unwrap()
+            .converged()
+    });
+    assert!(converged);
+    assert_eq!(count, 0, "{count} heap allocations during solve");
+}
+
+#[test]
+fn pendulum_full_ddp_with_ad_costs_solves_without_allocating() {
+    // An AD cost (no analytic override) and AD second-order dynamics.
+    struct SwingUp;
+    impl Cost<2, 1> for SwingUp {
+        fn running<S: Scalar>(&self, _k: usize, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+            u[0] * u[0] * 0.01
+        }
+        fn terminal<S: Scalar>(&self, x: &SVector<S, 2>) -> S {
+            let dq = x[0] - std::f64::consts::PI;
+            dq * dq * 100.0 + x[1] * x[1] * 10.0
+        }
+    }
+    let dynamics = Discretized::new(Pendulum::default(), Rk4, 0.05);
+    let problem = Problem::new(dynamics, SwingUp, 60)
+        .with_bounds(ControlBounds::symmetric(SVector::from([5.0])));
+    let mut solver = Solver::new(problem, Options::full_ddp()).unwrap();
+    let (count, iterations) = allocations_during(|| {
+        solver
+            .solve(&SVector::zeros(), WarmStart::Zeros)
+            .unwrap()
+            .iterations
+    });
+    assert!(iterations > 3);
+    assert_eq!(count, 0, "{count} heap allocations during solve");
+}
