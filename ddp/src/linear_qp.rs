@@ -103,9 +103,9 @@ impl<const NU: usize> LinearQp<NU> {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
-            .tol_gap_abs(1e-12)
-            .tol_gap_rel(1e-12)
-            .tol_feas(1e-12)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
             .build()
             .ok()?;
         let cones = [SupportedConeT::NonnegativeConeT(m)];

@@ -31,7 +31,9 @@ pub enum RegularizationKind {
 pub struct Regularization {
     /// Where λ is added.
     pub kind: RegularizationKind,
-    /// λ at the first iteration (1).
+    /// λ at the first iteration (1e-6, the floor of the schedule). iLQG starts at 1 and
+    /// crocoddyl at 1e-9; on the anchor problems λ₀ = 1 costs 2–5 extra iterations (LQR: 5
+    /// instead of 2) and leads iLQR on the boxed unicycle to a worse local optimum.
     pub initial: f64,
     /// Growth factor of the schedule (1.6).
     pub factor: f64,
@@ -45,7 +47,7 @@ impl Default for Regularization {
     fn default() -> Self {
         Self {
             kind: RegularizationKind::Control,
-            initial: 1.0,
+            initial: 1e-6,
             factor: 1.6,
             min: 1e-6,
             max: 1e10,

@@ -44,9 +44,9 @@ fn clarabel_box_qp<const N: usize>(
     let a = CscMatrix::new_from_triplets(m, N, rows, cols, vals);
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
         .build()
         .unwrap();
     let cones = [SupportedConeT::NonnegativeConeT(m)];

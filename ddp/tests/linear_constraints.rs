@@ -107,9 +107,9 @@ fn condensed(x0: SVector<f64, 2>) -> (DVector<f64>, f64) {
     let a_c = CscMatrix::new_from_triplets(m, n, rows, cols, vals);
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
         .build()
         .unwrap();
     let mut solver = DefaultSolver::new(
