@@ -59,7 +59,7 @@ pub struct IterationLog {
 
 /// The result of a solve: the optimal trajectory, its affine policy and diagnostics.
 ///
-/// The policy is u_k(x) = u[k] + gains[k]·(x − x[k]) (`x` are the states of the returned
+/// The policy is `u_k(x) = u[k] + gains[k]·(x − x[k])` (`x` are the states of the returned
 /// trajectory); `feedforward` holds the last backward pass's step k (≈ 0 at convergence).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution<const NX: usize, const NU: usize> {
