@@ -111,8 +111,10 @@ fn check<const N: usize>(
     }
 }
 
-fn qp_inputs() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>, Vec<f64>)>
-{
+/// (L entries, g, box centre, box half-width, infinite-side mask, start point).
+type QpInputs = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>, Vec<f64>);
+
+fn qp_inputs() -> impl Strategy<Value = QpInputs> {
     (
         prop::collection::vec(-2.0..2.0f64, 16),
         prop::collection::vec(-5.0..5.0f64, 4),

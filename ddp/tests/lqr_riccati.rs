@@ -116,8 +116,8 @@ fn check(mode: Mode, horizon: usize) {
         );
         assert!((s.gains[k] - k_ref[k]).amax() < 1e-9, "K[{k}]");
     }
-    for k in 0..=horizon {
-        assert!((s.x[k] - x_ref[k]).amax() < 1e-9, "x[{k}]");
+    for (k, (x, x_expected)) in s.x.iter().zip(&x_ref).enumerate() {
+        assert!((x - x_expected).amax() < 1e-9, "x[{k}]");
     }
 }
 
