@@ -1,0 +1,153 @@
+//! Costs for the two tasks of the paper (§3): position control (the joint angle q tracks a
+//! reference) and torque control (the spring torque tracks a reference), with effort and
+//! terminal terms. Both have analytic derivatives.
+//!
+//! They work for any model whose output is a state component (position) or a linear function
+//! of the state (torque: τ_s = cᵀx, e.g. c = [k/R, 0, −k, 0] for the screw-cable actuator).
+
+use nalgebra::{SMatrix, SVector};
+use sinew_costs::{Cost, CostDerivatives, Reference, TerminalDerivatives};
+use sinew_dynamics::Scalar;
+
+/// Weights of a tracking task (units: cost per squared unit of the tracked quantity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskWeights<const NX: usize, const NU: usize> {
+    /// Running weight w on (y − y_ref)².
+    pub tracking: f64,
+    /// Running weights on u_i² (per A² for a current).
+    pub effort: SVector<f64, NU>,
+    /// Terminal weight on (y_T − y_ref(T))².
+    pub terminal_tracking: f64,
+    /// Terminal weights on x_T,i² (typically the velocities, to arrive at rest).
+    pub terminal_state: SVector<f64, NX>,
+}
+
+/// y = cᵀx tracks y_ref(k): l = w(cᵀx − y_ref(k))² + Σ w_u,i u_i²,
+/// l_T = w_T(cᵀx_T − y_ref(T))² + Σ w_x,i x_T,i². No dt factor.
+///
+/// ```
+/// use sinew_actuators::{tasks, ScrewCableSea};
+/// use sinew_costs::Cost;
+/// use sinew_dynamics::SVector;
+///
+/// let sea = ScrewCableSea::paper();
+/// let task = tasks::position(&sea, 100, SVector::from([0.5]));
+/// // 0.1 rad short of the 0.5 rad reference, no current: w_q · 0.1².
+/// let l = task.running(0, &SVector::from([0.0, 0.0, 0.4, 0.0]), &SVector::from([0.0]));
+/// assert!((l - task.weights.tracking * 0.01).abs() < 1e-12);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputTracking<const NX: usize, const NU: usize, R> {
+    /// Horizon T (knots): the terminal reference is read at T.
+    pub horizon: usize,
+    /// The output row c (output units per state unit).
+    pub output: SVector<f64, NX>,
+    /// The reference y_ref(k).
+    pub reference: R,
+    /// The weights.
+    pub weights: TaskWeights<NX, NU>,
+}
+
+impl<const NX: usize, const NU: usize, R: Reference<1>> OutputTracking<NX, NU, R> {
+    #[inline]
+    fn error<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+        let mut y = S::from(-self.reference.at(k)[0]);
+        for i in 0..NX {
+            y += x[i] * self.output[i];
+        }
+        y
+    }
+}
+
+impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputTracking<NX, NU, R> {
+    fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
+        let e = self.error(k, x);
+        let mut l = e * e * self.weights.tracking;
+        for i in 0..NU {
+            l += u[i] * u[i] * self.weights.effort[i];
+        }
+        l
+    }
+
+    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
+        let e = self.error(self.horizon, x);
+        let mut l = e * e * self.weights.terminal_tracking;
+        for i in 0..NX {
+            l += x[i] * x[i] * self.weights.terminal_state[i];
+        }
+        l
+    }
+
+    fn running_derivatives(
+        &self,
+        k: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        out: &mut CostDerivatives<NX, NU>,
+    ) {
+        let e = self.error(k, x);
+        let w = self.weights.tracking;
+        let effort = &self.weights.effort;
+        out.value = w * e * e + u.component_mul(u).dot(effort);
+        out.l_x = self.output * (2.0 * w * e);
+        out.l_u = u.component_mul(effort) * 2.0;
+        out.l_xx = self.output * self.output.transpose() * (2.0 * w);
+        out.l_uu = SMatrix::from_diagonal(&(effort * 2.0));
+        out.l_ux = SMatrix::zeros();
+    }
+
+    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
+        let e = self.error(self.horizon, x);
+        let w = self.weights.terminal_tracking;
+        let ws = &self.weights.terminal_state;
+        out.value = w * e * e + x.component_mul(x).dot(ws);
+        out.l_x = self.output * (2.0 * w * e) + x.component_mul(ws) * 2.0;
+        out.l_xx =
+            self.output * self.output.transpose() * (2.0 * w) + SMatrix::from_diagonal(&(ws * 2.0));
+    }
+}
+
+/// Position control of the screw-cable actuator: q = x[2] tracks `reference` (rad) with
+/// w_q = 1e4 /rad², w_i = 1e-3 /A², terminal w_qT = 1e4 and w_v on q̇² and (θ̇m/R)² = 1e2
+/// (the weights of the anchors' problem B).
+pub fn position<R: Reference<1>>(
+    sea: &crate::ScrewCableSea,
+    horizon: usize,
+    reference: R,
+) -> OutputTracking<4, 1, R> {
+    let r = sea.parameters.reduction;
+    OutputTracking {
+        horizon,
+        output: SVector::from([0.0, 0.0, 1.0, 0.0]),
+        reference,
+        weights: TaskWeights {
+            tracking: 1e4,
+            effort: SVector::from([1e-3]),
+            terminal_tracking: 1e4,
+            terminal_state: SVector::from([0.0, 1e2 / (r * r), 0.0, 1e2]),
+        },
+    }
+}
+
+/// Torque control of the screw-cable actuator (paper §3): the spring torque
+/// τ_s = k(θm/R − q) tracks `reference` (N·m) with w_τ = 1 /(N·m)², w_i = 1e-3 /A², terminal
+/// w_τT = 1 and 1e-2 on the velocities. (Linear in x; with the spring effects on, this is
+/// the nominal-stiffness torque.)
+pub fn torque<R: Reference<1>>(
+    sea: &crate::ScrewCableSea,
+    horizon: usize,
+    reference: R,
+) -> OutputTracking<4, 1, R> {
+    let p = &sea.parameters;
+    OutputTracking {
+        horizon,
+        output: SVector::from([p.stiffness / p.reduction, 0.0, -p.stiffness, 0.0]),
+        reference,
+        weights: TaskWeights {
+            tracking: 1.0,
+            effort: SVector::from([1e-3]),
+            terminal_tracking: 1.0,
+            terminal_state: SVector::from([0.0, 1e-2 / (p.reduction * p.reduction), 0.0, 1e-2]),
+        },
+    }
+}
