@@ -107,7 +107,7 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
     }
 }
 
-/// Position control of the screw-cable actuator: q = x[2] tracks `reference` (rad) with
+/// Position control of the screw-cable actuator: q = `x[2]` tracks `reference` (rad) with
 /// w_q = 1e4 /rad², w_i = 1e-3 /A², terminal w_qT = 1e4 and w_v on q̇² and (θ̇m/R)² = 1e2
 /// (the weights of the anchors' problem B).
 pub fn position<R: Reference<1>>(
