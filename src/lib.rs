@@ -10,8 +10,10 @@
 //!   textbook models;
 //! - [`costs`] (`sinew-costs`): the [`Cost`](costs::Cost) trait and reusable terms;
 //! - [`ddp`] (`sinew-ddp`): [`Problem`](ddp::Problem), [`Solver`](ddp::Solver), box-QP;
+//! - [`actuators`] (`sinew-actuators`): the screw-nut-cable SEA and other actuator models,
+//!   parameter files, the position and torque tasks;
 //!
-//! and adds [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
+//! and adds [`report`] (CSV, SVG and JSON output) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
 //!
 //! ```
@@ -35,18 +37,21 @@
 #![deny(missing_docs)]
 
 pub mod benchmarks;
+pub mod report;
 
 /// The README's code, compiled and run as a doc test so that it stays true.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
+pub use sinew_actuators as actuators;
 pub use sinew_costs as costs;
 pub use sinew_ddp as ddp;
 pub use sinew_dynamics as dynamics;
 
 /// The names most programs need.
 pub mod prelude {
+    pub use sinew_actuators::{tasks, Effects, ScrewCableSea};
     pub use sinew_costs::{
         Cost, CostDerivatives, CostExt, QuadraticCost, Reference, Residual, ResidualCost,
         StateLimitBarrier, StepReference, TerminalDerivatives, TrackingCost, TrajectoryReference,
