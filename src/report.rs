@@ -107,10 +107,15 @@ pub fn line_plot(
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    if !(x0 < x1) {
+    // No finite point, or a single abscissa / ordinate: give the axes a unit extent.
+    if !x0.is_finite() || !x1.is_finite() {
+        (x0, x1) = (0.0, 1.0);
+    } else if x1 <= x0 {
         x1 = x0 + 1.0;
     }
-    if !(y0 < y1) {
+    if !y0.is_finite() || !y1.is_finite() {
+        (y0, y1) = (0.0, 1.0);
+    } else if y1 <= y0 {
         y0 -= 0.5;
         y1 += 0.5;
     }
