@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 use crate::params::{Check, ParameterError};
 
 /// Friction that varies along the screw: the motor-side Coulomb level becomes
-/// C_f + a·sin(nφ) + b·cos(nφ) with φ = θm / screw_ratio (rad, the screw angle).
+/// C_f + a·sin(nφ) + b·cos(nφ) with φ = θm / screw_ratio (rad, the screw angle), i.e. eq. (1a)
+/// gains −(a·sin(nφ) + b·cos(nφ))·sgn(θ̇m).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PositionDependentFriction {
@@ -21,7 +22,8 @@ pub struct PositionDependentFriction {
     pub screw_ratio: f64,
 }
 
-/// Stribeck friction: + (F_s − F_c)·exp(−(θ̇m / v_s)²)·sgn(θ̇m) on the motor side.
+/// Stribeck friction: the motor-side dry-friction level gains (F_s − F_c)·exp(−(θ̇m / v_s)²),
+/// i.e. eq. (1a) gains −(F_s − F_c)·exp(−(θ̇m / v_s)²)·sgn(θ̇m) (it opposes the motion).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StribeckFriction {
@@ -31,7 +33,8 @@ pub struct StribeckFriction {
     pub stribeck_velocity: f64,
 }
 
-/// Dry friction at the joint: − F_L·sgn(q̇) on the load side.
+/// Dry friction at the joint: eq. (1b) gains − F_L·sgn(q̇), with sgn(q̇) ≈ tanh(c·|R|·q̇)
+/// (c the sign sharpness: the same transition width as on the motor side, θ̇m = R·q̇).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadCoulombFriction {
@@ -39,8 +42,9 @@ pub struct LoadCoulombFriction {
     pub coulomb: f64,
 }
 
-/// Friction that grows with the transmitted load (a constrained ball screw):
-/// + c₁·|τ_s| / R · sgn(θ̇m) on the motor side, τ_s the spring torque.
+/// Friction that grows with the transmitted load (a constrained ball screw): the motor-side
+/// dry-friction level gains c₁·|τ_s| / |R|, i.e. eq. (1a) gains −c₁·|τ_s| / |R| · sgn(θ̇m),
+/// τ_s the spring torque (|τ_s| smoothed over ~1 mN·m).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadDependentFriction {
@@ -48,7 +52,7 @@ pub struct LoadDependentFriction {
     pub coefficient: f64,
 }
 
-/// Cogging: + A·sin(N_c θm + ψ) on the motor side, independent of the direction of motion.
+/// Cogging: eq. (1a) gains + A·sin(N_c θm + ψ), independent of the direction of motion.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CoggingTorque {
@@ -61,7 +65,7 @@ pub struct CoggingTorque {
 }
 
 /// Direction-dependent stiffness (two cables of different lengths): k₊ = k + Δ/2 for δ > 0,
-/// k₋ = k − Δ/2 for δ < 0, i.e. τ_s = k·δ + (Δ/2)·|δ| (|δ| smoothed).
+/// k₋ = k − Δ/2 for δ < 0, i.e. τ_s = k·δ + (Δ/2)·|δ| (|δ| smoothed over ~1e-5 rad).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AsymmetricStiffness {

@@ -232,7 +232,10 @@ impl ScrewCableSea {
             dry += (-(ratio * ratio)).exp() * f.stiction_excess;
         }
         if let Some(f) = &e.load_dependent_friction {
-            dry += smooth_abs(spring, p.sign_sharpness) * (f.coefficient / p.reduction.abs());
+            // |τ_s| smoothed over ~1 mN·m (sharpness 1e3 per N·m), the order of k times the
+            // 1e-5 rad used for |δ| in `spring_torque`. Not the sign sharpness: that is in s/rad,
+            // for velocities, and at c = 1 it made |τ_s| 24 % low at 1 N·m.
+            dry += smooth_abs(spring, 1e3) * (f.coefficient / p.reduction.abs());
         }
         let mut motor_torque = current * (p.efficiency * p.torque_constant)
             - spring * (1.0 / p.reduction)
