@@ -6,6 +6,8 @@
 //!
 //! - [`ScrewCableSea`]: the screw-nut-cable series-elastic actuator of the humanoid Romeo
 //!   (paper eq. 1, Table 1), with switchable physical [`Effects`];
+//! - [`StiffSea`]: a stiff series-elastic actuator (motor, gearbox, stiff damped spring, torque
+//!   measured from deflection; REFERENCE §2), with a typical-values preset.
 //!
 //! Parameters load from TOML files (`presets/` holds one per preset); a bad file gets a
 //! [`ParameterError`] naming the file, the field and the value.
@@ -15,7 +17,9 @@ pub mod effects;
 mod params;
 mod screw_cable;
 pub mod smooth;
+mod stiff_sea;
 
 pub use effects::Effects;
 pub use params::ParameterError;
 pub use screw_cable::{ScrewCableParameters, ScrewCableSea};
+pub use stiff_sea::{StiffSea, StiffSeaParameters};

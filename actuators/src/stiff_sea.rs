@@ -1,0 +1,228 @@
+//! A stiff series-elastic actuator (REFERENCE §2, after Paine et al. 2015, Valkyrie): a motor
+//! behind a gearbox of ratio N drives the link through a stiff spring with damping, and the
+//! joint torque is measured from the spring deflection.
+//!
+//! J_m θ̈m = K_T i − b_m θ̇m − τ_fm(θ̇m) − τ_s/N                  (motor side)
+//! τ_s    = k_s(θm/N − q) + d_s(θ̇m/N − q̇)                      (spring)
+//! J_L q̈  = τ_s − b_L q̇ − τ_g(q) + τ_ext,   τ_g(q) = m g l sin q (link side)
+//!
+//! τ_fm(v) = C_f·sgn(v) is smoothed as C_f·tanh(c·v). With the output locked, the torque
+//! plant is τ_s/(N K_T i) = (d_s s + k_s)/(J_r s² + (b_r + d_s) s + k_s), J_r = N²J_m,
+//! b_r = N²b_m, resonance ω_n = √(k_s/J_r) (REFERENCE §2 writes it for d_s = 0).
+
+use std::path::Path;
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use sinew_dynamics::{ContinuousDynamics, Scalar};
+
+use crate::params::{parse_toml, read_toml, string_source, Check, ParameterError};
+use crate::smooth::smooth_sign;
+
+/// The model name in parameter files.
+const MODEL: &str = "stiff-sea";
+
+/// The parameters of the stiff SEA (REFERENCE §2 notation).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffSeaParameters {
+    /// Motor inertia J_m, rotor plus gearbox input referred to the motor shaft (kg·m²), > 0.
+    pub motor_inertia: f64,
+    /// Load (link) inertia J_L about the joint axis (kg·m²), > 0.
+    pub load_inertia: f64,
+    /// Spring stiffness k_s, output side (N·m/rad), > 0.
+    pub stiffness: f64,
+    /// Spring damping d_s, output side (N·m·s/rad), ≥ 0.
+    pub spring_damping: f64,
+    /// Gear ratio N (motor angle / output angle, –), ≠ 0.
+    pub reduction: f64,
+    /// Motor viscous friction b_m, motor side (N·m·s/rad), ≥ 0.
+    pub motor_damping: f64,
+    /// Load viscous friction b_L, joint side (N·m·s/rad), ≥ 0.
+    pub load_damping: f64,
+    /// Motor dry friction C_f, motor side (N·m), ≥ 0.
+    pub coulomb_friction: f64,
+    /// Sharpness c of the smooth sign sgn(v) ≈ tanh(c·v), v the motor velocity (s/rad), > 0.
+    pub sign_sharpness: f64,
+    /// Torque constant K_T (N·m/A), > 0.
+    pub torque_constant: f64,
+    /// Current limit |i| ≤ i_max (A), > 0.
+    pub current_limit: f64,
+    /// Link mass m in the gravity torque m·g·l·sin q (kg), ≥ 0.
+    pub link_mass: f64,
+    /// Distance l from the joint axis to the link's centre of mass (m), ≥ 0.
+    pub link_com_distance: f64,
+    /// Gravity g (m/s²), ≥ 0; q = 0 is the link hanging down.
+    pub gravity: f64,
+}
+
+impl StiffSeaParameters {
+    /// Range checks (positive inertias and stiffness, N ≠ 0, non-negative frictions, …).
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let c = Check::new("parameters");
+        c.positive("motor_inertia", self.motor_inertia)?;
+        c.positive("load_inertia", self.load_inertia)?;
+        c.positive("stiffness", self.stiffness)?;
+        c.non_negative("spring_damping", self.spring_damping)?;
+        c.non_zero("reduction", self.reduction)?;
+        c.non_negative("motor_damping", self.motor_damping)?;
+        c.non_negative("load_damping", self.load_damping)?;
+        c.non_negative("coulomb_friction", self.coulomb_friction)?;
+        c.positive("sign_sharpness", self.sign_sharpness)?;
+        c.positive("torque_constant", self.torque_constant)?;
+        c.positive("current_limit", self.current_limit)?;
+        c.non_negative("link_mass", self.link_mass)?;
+        c.non_negative("link_com_distance", self.link_com_distance)?;
+        c.non_negative("gravity", self.gravity)?;
+        Ok(())
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StiffSeaFile {
+    model: String,
+    parameters: StiffSeaParameters,
+}
+
+/// The stiff SEA: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], u = [i (A)], with a known
+/// external joint torque τ_ext (N·m) as a disturbance input. The command is applied directly
+/// (no current-loop lag); bound it by `parameters.current_limit` in the solver.
+///
+/// ```
+/// use sinew_actuators::StiffSea;
+/// use sinew_dynamics::{ContinuousDynamics, SVector};
+///
+/// let sea = StiffSea::preset();
+/// assert!(sea.locked_natural_frequency() / (2.0 * std::f64::consts::PI) >= 20.0); // Hz
+/// // At rest, a deflection of 1 mrad pushes the load with k_s·δ = 5 N·m (no gravity at q = 0).
+/// let x = SVector::from([100.0 * 1e-3, 0.0, 0.0, 0.0]);
+/// let xdot: SVector<f64, 4> = sea.derivative(&x, &SVector::from([0.0]));
+/// assert!((xdot[3] * sea.parameters.load_inertia - 5.0).abs() < 1e-9);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StiffSea {
+    /// The model parameters.
+    pub parameters: StiffSeaParameters,
+    /// Known external joint torque τ_ext (N·m), e.g. a contact force times its lever arm.
+    pub external_torque: f64,
+}
+
+impl StiffSea {
+    /// A typical stiff SEA (`presets/stiff_sea.toml`): typical engineering values inside the
+    /// ranges of REFERENCE §2, not a measured robot. k_s = 5000 N·m/rad, N = 100,
+    /// J_m = 2e-5 kg·m² (J_r = 0.2 kg·m²), ω_n = 158 rad/s = 25.2 Hz, 200 N·m peak output
+    /// torque at 20 A.
+    pub fn preset() -> Self {
+        Self::from_toml_str(include_str!("../presets/stiff_sea.toml"))
+            .expect("the shipped preset is valid")
+    }
+
+    /// A model from validated parameters, no external torque.
+    pub fn new(parameters: StiffSeaParameters) -> Result<Self, ParameterError> {
+        parameters.validate()?;
+        Ok(Self {
+            parameters,
+            external_torque: 0.0,
+        })
+    }
+
+    /// Loads a parameter file; errors name the file, the field and the value.
+    pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self, ParameterError> {
+        let path = path.as_ref();
+        let file: StiffSeaFile = read_toml(path)?;
+        Self::from_file(file).map_err(|e| e.in_file(path))
+    }
+
+    /// Parses parameter-file text (errors name `<string>` as the file).
+    pub fn from_toml_str(text: &str) -> Result<Self, ParameterError> {
+        Self::from_file(parse_toml(text)?)
+    }
+
+    fn from_file(file: StiffSeaFile) -> Result<Self, ParameterError> {
+        if file.model != MODEL {
+            return Err(ParameterError::WrongModel {
+                file: string_source(),
+                found: file.model,
+                expected: MODEL,
+            });
+        }
+        Self::new(file.parameters)
+    }
+
+    /// The parameter file text of this model, loadable again (τ_ext is not part of it).
+    pub fn to_toml(&self) -> String {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            model: &'static str,
+            parameters: &'a StiffSeaParameters,
+        }
+        toml::to_string(&Out {
+            model: MODEL,
+            parameters: &self.parameters,
+        })
+        .expect("plain numbers always serialise")
+    }
+
+    /// Motor inertia referred to the output, J_r = N²J_m (kg·m²).
+    pub fn reflected_inertia(&self) -> f64 {
+        let p = &self.parameters;
+        p.reduction * p.reduction * p.motor_inertia
+    }
+
+    /// Undamped resonance of the locked-output torque plant, ω_n = √(k_s/J_r) (rad/s).
+    pub fn locked_natural_frequency(&self) -> f64 {
+        (self.parameters.stiffness / self.reflected_inertia()).sqrt()
+    }
+
+    /// Spring deflection δ = θm/N − q (rad, output side). Being linear, the same map gives the
+    /// deflection rate δ̇ (rad/s) from the velocities (θ̇m, q̇).
+    #[inline]
+    pub fn spring_deflection<S: Scalar>(&self, motor_angle: S, joint_angle: S) -> S {
+        motor_angle * (1.0 / self.parameters.reduction) - joint_angle
+    }
+
+    /// The joint torque the actuator measures and transmits, τ_s = k_s·δ + d_s·δ̇ (N·m), from
+    /// the deflection δ (rad) and its rate δ̇ (rad/s).
+    #[inline]
+    pub fn spring_torque<S: Scalar>(&self, deflection: S, deflection_rate: S) -> S {
+        deflection * self.parameters.stiffness + deflection_rate * self.parameters.spring_damping
+    }
+
+    /// Gravity torque of the link τ_g(q) = m·g·l·sin q (N·m) at joint angle q (rad).
+    #[inline]
+    pub fn gravity_torque<S: Scalar>(&self, joint_angle: S) -> S {
+        let p = &self.parameters;
+        joint_angle.sin() * (p.link_mass * p.gravity * p.link_com_distance)
+    }
+}
+
+impl ContinuousDynamics<4, 1> for StiffSea {
+    #[inline]
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        let p = &self.parameters;
+        let (motor_angle, motor_velocity, joint_angle, joint_velocity) = (x[0], x[1], x[2], x[3]);
+        let spring = self.spring_torque(
+            self.spring_deflection(motor_angle, joint_angle),
+            self.spring_deflection(motor_velocity, joint_velocity),
+        );
+        let dry = smooth_sign(motor_velocity, p.sign_sharpness) * p.coulomb_friction;
+        let motor_torque = u[0] * p.torque_constant
+            - motor_velocity * p.motor_damping
+            - dry
+            - spring * (1.0 / p.reduction);
+        let joint_torque =
+            spring - joint_velocity * p.load_damping - self.gravity_torque(joint_angle)
+                + self.external_torque;
+        SVector::from([
+            motor_velocity,
+            motor_torque * (1.0 / p.motor_inertia),
+            joint_velocity,
+            joint_torque * (1.0 / p.load_inertia),
+        ])
+    }
+
+    fn is_velocity(&self, index: usize) -> bool {
+        index == 1 || index == 3
+    }
+}
