@@ -7,19 +7,23 @@
 //! - [`ScrewCableSea`]: the screw-nut-cable series-elastic actuator of the humanoid Romeo
 //!   (paper eq. 1, Table 1), with switchable physical [`Effects`];
 //! - [`StiffSea`]: a stiff series-elastic actuator (motor, gearbox, stiff damped spring, torque
-//!   measured from deflection; REFERENCE §2), with a typical-values preset.
+//!   measured from deflection; REFERENCE §2), with a typical-values preset;
+//! - [`McKibbenPair`]: an antagonistic pair of McKibben pneumatic muscles driving a link
+//!   through a pulley, with first-order pressure lags (REFERENCE §3, Das et al. 2016).
 //!
 //! Parameters load from TOML files (`presets/` holds one per preset); a bad file gets a
 //! [`ParameterError`] naming the file, the field and the value.
 #![deny(missing_docs)]
 
 pub mod effects;
+mod mckibben;
 mod params;
 mod screw_cable;
 pub mod smooth;
 mod stiff_sea;
 
 pub use effects::Effects;
+pub use mckibben::{McKibbenPair, McKibbenParameters};
 pub use params::ParameterError;
 pub use screw_cable::{ScrewCableParameters, ScrewCableSea};
 pub use stiff_sea::{StiffSea, StiffSeaParameters};

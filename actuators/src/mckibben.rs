@@ -1,0 +1,272 @@
+//! An antagonistic pair of McKibben pneumatic muscles on a pulley (REFERENCE §3; the setup of
+//! Das et al. 2016 and the LAAS code `pneumaticarm_model.cpp`).
+//!
+//! Muscle force (Tondu–Lopez), contraction ε = 1 − L/l₀:
+//!   F(P, ε) = πr₀²P·[a(1 − kε)² − b],  a = 3/tan²α₀,  b = 1/sin²α₀,
+//!   zero at ε_max = (1 − √(b/a))/k.
+//! Joint: agonist length l₀ − Rθ (ε₁ = Rθ/l₀), antagonist length l₀(1 − ε_max) + Rθ
+//! (ε₂ = ε_max − Rθ/l₀), torque τ = R(F₁ − F₂), link I θ̈ = τ − f_v θ̇ − m g (l/2) sin θ with
+//! I = ml²/3. Pressures follow their references through first-order lags Ṗᵢ = (uᵢ − Pᵢ)/τᵢ.
+//!
+//! **Beyond ε_max.** The law above turns negative for ε > ε_max, i.e. the muscle would push.
+//! It cannot: the force is clamped at zero, smoothly, F = πr₀²P·relu_w(a·h₊² − b) with
+//! h₊ = max(1 − kε, 0) and relu_w the [`smooth_relu`] of width w = `force_smoothing`. For
+//! ε ≤ ε_max this is the Tondu–Lopez force to within πr₀²P·w·ln 2 (reached at ε_max, and
+//! exponentially smaller away from it); beyond ε_max the force decays to 0 and stays there
+//! (h₊ keeps it from rising again past ε = 1/k, where (1 − kε)² would grow). For ε < 0 (a
+//! muscle stretched past its rest length) the law is extrapolated, as in the LAAS code.
+
+use std::path::Path;
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use sinew_dynamics::{ContinuousDynamics, Scalar};
+
+use crate::params::{parse_toml, read_toml, string_source, Check, ParameterError};
+use crate::smooth::smooth_relu;
+
+/// The model name in parameter files.
+const MODEL: &str = "mckibben-pair";
+
+/// The parameters of the antagonistic McKibben pair (REFERENCE §3 notation). Both muscles
+/// share the geometry; only their pressure lags differ.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct McKibbenParameters {
+    /// Rest length l₀ of each muscle (m), > 0.
+    pub rest_length: f64,
+    /// Initial braid angle α₀ (rad), in (0, arccos(1/√3)) = (0, 54.7°): beyond that the
+    /// muscle produces no force at rest (a ≤ b).
+    pub braid_angle: f64,
+    /// Rest radius r₀ (m), > 0.
+    pub rest_radius: f64,
+    /// End-effect correction k of the contraction (–), > 0 (≈ 1.25).
+    pub end_correction: f64,
+    /// Pulley radius R (m), > 0.
+    pub pulley_radius: f64,
+    /// Link mass m (kg), > 0.
+    pub link_mass: f64,
+    /// Link length l (m), > 0: a uniform rod, centre of mass at l/2, inertia ml²/3.
+    pub link_length: f64,
+    /// Joint viscous friction f_v (N·m·s/rad), ≥ 0.
+    pub viscous_friction: f64,
+    /// Gravity g (m/s²), ≥ 0; θ = 0 is the link hanging down.
+    pub gravity: f64,
+    /// Agonist pressure time constant τ₁ (s), > 0.
+    pub agonist_time_constant: f64,
+    /// Antagonist pressure time constant τ₂ (s), > 0.
+    pub antagonist_time_constant: f64,
+    /// Maximum gauge pressure P_max (Pa), > 0: the pressure references lie in [0, P_max].
+    pub pressure_limit: f64,
+    /// Width w of the smooth zero clamp of the force factor a(1 − kε)² − b (–), > 0.
+    pub force_smoothing: f64,
+}
+
+impl McKibbenParameters {
+    /// Range checks (positive lengths and mass, braid angle in (0, 54.7°), …).
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let c = Check::new("parameters");
+        c.positive("rest_length", self.rest_length)?;
+        c.within(
+            "braid_angle",
+            self.braid_angle,
+            f64::MIN_POSITIVE,
+            // a > b ⟺ 3cos²α₀ > 1; the bound itself is excluded by a strict margin.
+            (1.0 / 3.0f64.sqrt()).acos() - 1e-9,
+            "must be in (0, arccos(1/√3)) rad = (0°, 54.7°)",
+        )?;
+        c.positive("rest_radius", self.rest_radius)?;
+        c.positive("end_correction", self.end_correction)?;
+        c.positive("pulley_radius", self.pulley_radius)?;
+        c.positive("link_mass", self.link_mass)?;
+        c.positive("link_length", self.link_length)?;
+        c.non_negative("viscous_friction", self.viscous_friction)?;
+        c.non_negative("gravity", self.gravity)?;
+        c.positive("agonist_time_constant", self.agonist_time_constant)?;
+        c.positive("antagonist_time_constant", self.antagonist_time_constant)?;
+        c.positive("pressure_limit", self.pressure_limit)?;
+        c.positive("force_smoothing", self.force_smoothing)?;
+        Ok(())
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct McKibbenFile {
+    model: String,
+    parameters: McKibbenParameters,
+}
+
+/// The antagonistic McKibben pair: x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)],
+/// u = [P₁_ref (Pa), P₂_ref (Pa)], both references bounded to [0, [`pressure_limit`]] by the
+/// solver. Pressures are gauge pressures; with P(0) and the references in [0, P_max] the lags
+/// keep them there.
+///
+/// The parameters are read-only (through [`parameters`]) because the braid coefficients and
+/// ε_max are computed once in [`new`]; build a new model to change them.
+///
+/// ```
+/// use sinew_actuators::McKibbenPair;
+/// use sinew_dynamics::{ContinuousDynamics, SVector};
+///
+/// let pair = McKibbenPair::preset();
+/// // Agonist at rest length, full pressure: 1.28 kN (REFERENCE §3), 19 N·m on the pulley.
+/// let force: f64 = pair.muscle_force(0.4e6, 0.0);
+/// assert!((force - 1280.0).abs() < 5.0);
+/// let x = SVector::from([0.0, 0.0, 0.4e6, 0.0]);
+/// assert!((pair.joint_torque(&x) - 0.015 * force).abs() < 1e-9);
+/// ```
+///
+/// [`pressure_limit`]: McKibbenPair::pressure_limit
+/// [`parameters`]: McKibbenPair::parameters
+/// [`new`]: McKibbenPair::new
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct McKibbenPair {
+    parameters: McKibbenParameters,
+    /// a = 3/tan²α₀ (–).
+    a: f64,
+    /// b = 1/sin²α₀ (–).
+    b: f64,
+    /// ε_max = (1 − √(b/a))/k (–).
+    max_contraction: f64,
+}
+
+impl McKibbenPair {
+    /// The pair of REFERENCE §3, values read from its source (`presets/mckibben_pair.toml`):
+    /// l₀ = 0.185 m, α₀ = 20°, r₀ = 8.5 mm, k = 1.25, R = 15 mm, m = 2.6 kg, l = 0.32 m,
+    /// f_v = 0.25 N·m·s/rad, P_max = 0.4 MPa, τ₁ = 0.18 s, τ₂ = 0.13 s.
+    pub fn preset() -> Self {
+        Self::from_toml_str(include_str!("../presets/mckibben_pair.toml"))
+            .expect("the shipped preset is valid")
+    }
+
+    /// A model from validated parameters.
+    pub fn new(parameters: McKibbenParameters) -> Result<Self, ParameterError> {
+        parameters.validate()?;
+        let alpha = parameters.braid_angle;
+        let a = 3.0 / alpha.tan().powi(2);
+        let b = 1.0 / alpha.sin().powi(2);
+        Ok(Self {
+            parameters,
+            a,
+            b,
+            max_contraction: (1.0 - (b / a).sqrt()) / parameters.end_correction,
+        })
+    }
+
+    /// Loads a parameter file; errors name the file, the field and the value.
+    pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self, ParameterError> {
+        let path = path.as_ref();
+        let file: McKibbenFile = read_toml(path)?;
+        Self::from_file(file).map_err(|e| e.in_file(path))
+    }
+
+    /// Parses parameter-file text (errors name `<string>` as the file).
+    pub fn from_toml_str(text: &str) -> Result<Self, ParameterError> {
+        Self::from_file(parse_toml(text)?)
+    }
+
+    fn from_file(file: McKibbenFile) -> Result<Self, ParameterError> {
+        if file.model != MODEL {
+            return Err(ParameterError::WrongModel {
+                file: string_source(),
+                found: file.model,
+                expected: MODEL,
+            });
+        }
+        Self::new(file.parameters)
+    }
+
+    /// The parameter file text of this model, loadable again.
+    pub fn to_toml(&self) -> String {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            model: &'static str,
+            parameters: &'a McKibbenParameters,
+        }
+        toml::to_string(&Out {
+            model: MODEL,
+            parameters: &self.parameters,
+        })
+        .expect("plain numbers always serialise")
+    }
+
+    /// The model parameters.
+    pub fn parameters(&self) -> &McKibbenParameters {
+        &self.parameters
+    }
+
+    /// The pressure bound P_max (Pa): each reference uᵢ lies in [0, P_max].
+    pub fn pressure_limit(&self) -> f64 {
+        self.parameters.pressure_limit
+    }
+
+    /// The braid coefficients (a, b) = (3/tan²α₀, 1/sin²α₀) (–).
+    pub fn braid_coefficients(&self) -> (f64, f64) {
+        (self.a, self.b)
+    }
+
+    /// The contraction ε_max = (1 − √(b/a))/k (–) at which the Tondu–Lopez force vanishes.
+    pub fn max_contraction(&self) -> f64 {
+        self.max_contraction
+    }
+
+    /// Link inertia about the joint, I = ml²/3 (kg·m²).
+    pub fn link_inertia(&self) -> f64 {
+        let p = &self.parameters;
+        p.link_mass * p.link_length * p.link_length / 3.0
+    }
+
+    /// The contractions (ε₁, ε₂) (–) of agonist and antagonist at joint angle θ (rad):
+    /// ε₁ = Rθ/l₀ (length l₀ − Rθ), ε₂ = ε_max − Rθ/l₀ (length l₀(1 − ε_max) + Rθ).
+    #[inline]
+    pub fn contractions<S: Scalar>(&self, joint_angle: S) -> (S, S) {
+        let p = &self.parameters;
+        let e1 = joint_angle * (p.pulley_radius / p.rest_length);
+        (e1, -e1 + self.max_contraction)
+    }
+
+    /// The pulling force (N) of one muscle at gauge pressure `pressure` (Pa) and contraction
+    /// `contraction` (–): Tondu–Lopez, clamped smoothly at zero beyond ε_max (module doc).
+    #[inline]
+    pub fn muscle_force<S: Scalar>(&self, pressure: S, contraction: S) -> S {
+        let p = &self.parameters;
+        let h = -contraction * p.end_correction + 1.0;
+        // max(h, 0)²: C¹ at h = 0, where the clamped force is already ~e^(−b/w) ≈ 0.
+        let h2 = if h.re() > 0.0 { h * h } else { S::from(0.0) };
+        let factor = smooth_relu(h2 * self.a - self.b, p.force_smoothing);
+        pressure * factor * (std::f64::consts::PI * p.rest_radius * p.rest_radius)
+    }
+
+    /// The joint torque τ = R(F₁ − F₂) (N·m) of state x = [θ, θ̇, P₁, P₂].
+    #[inline]
+    pub fn joint_torque<S: Scalar>(&self, x: &SVector<S, 4>) -> S {
+        let (e1, e2) = self.contractions(x[0]);
+        (self.muscle_force(x[2], e1) - self.muscle_force(x[3], e2)) * self.parameters.pulley_radius
+    }
+
+    /// Gravity torque of the link m·g·(l/2)·sin θ (N·m) at joint angle θ (rad).
+    #[inline]
+    pub fn gravity_torque<S: Scalar>(&self, joint_angle: S) -> S {
+        let p = &self.parameters;
+        joint_angle.sin() * (p.link_mass * p.gravity * 0.5 * p.link_length)
+    }
+}
+
+impl ContinuousDynamics<4, 2> for McKibbenPair {
+    #[inline]
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 2>) -> SVector<S, 4> {
+        let p = &self.parameters;
+        let torque = self.joint_torque(x) - x[1] * p.viscous_friction - self.gravity_torque(x[0]);
+        SVector::from([
+            x[1],
+            torque * (1.0 / self.link_inertia()),
+            (u[0] - x[2]) * (1.0 / p.agonist_time_constant),
+            (u[1] - x[3]) * (1.0 / p.antagonist_time_constant),
+        ])
+    }
+
+    fn is_velocity(&self, index: usize) -> bool {
+        index == 1
+    }
+}
