@@ -6,6 +6,10 @@
 //!
 //! - [`ScrewCableSea`]: the screw-nut-cable series-elastic actuator of the humanoid Romeo
 //!   (paper eq. 1, Table 1), with switchable physical [`Effects`];
+//! - [`StiffSea`]: a stiff series-elastic actuator (motor, gearbox, stiff damped spring, torque
+//!   measured from deflection; REFERENCE §2), with a typical-values preset;
+//! - [`McKibbenPair`]: an antagonistic pair of McKibben pneumatic muscles driving a link
+//!   through a pulley, with first-order pressure lags (REFERENCE §3, Das et al. 2016).
 //!
 //! and the costs of the paper's two tasks ([`tasks::position`], [`tasks::torque`]) with
 //! references given as functions or loaded from CSV ([`load_reference_csv`]).
@@ -15,13 +19,17 @@
 #![deny(missing_docs)]
 
 pub mod effects;
+mod mckibben;
 mod params;
 mod reference_csv;
 mod screw_cable;
 pub mod smooth;
+mod stiff_sea;
 pub mod tasks;
 
 pub use effects::Effects;
+pub use mckibben::{McKibbenPair, McKibbenParameters};
 pub use params::ParameterError;
 pub use reference_csv::{load_reference_csv, ReferenceError};
 pub use screw_cable::{ScrewCableParameters, ScrewCableSea};
+pub use stiff_sea::{StiffSea, StiffSeaParameters};
