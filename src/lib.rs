@@ -36,6 +36,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod benchmarks;
 pub mod report;
 
