@@ -18,6 +18,7 @@
 //! [`ParameterError`] naming the file, the field and the value.
 #![deny(missing_docs)]
 
+mod any;
 pub mod effects;
 mod mckibben;
 mod params;
@@ -27,6 +28,7 @@ pub mod smooth;
 mod stiff_sea;
 pub mod tasks;
 
+pub use any::AnyActuator;
 pub use effects::Effects;
 pub use mckibben::{McKibbenPair, McKibbenParameters};
 pub use params::ParameterError;

@@ -123,15 +123,18 @@ fn every_file_in_presets_loads() {
     for entry in std::fs::read_dir(presets_dir()).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let sea = ScrewCableSea::from_toml_file(&path)
+            let model = sinew_actuators::AnyActuator::from_toml_file(&path)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             // And it reproduces itself.
-            assert_eq!(ScrewCableSea::from_toml_str(&sea.to_toml()).unwrap(), sea);
+            assert_eq!(
+                sinew_actuators::AnyActuator::from_toml_str(&model.to_toml()).unwrap(),
+                model
+            );
             count += 1;
         }
     }
     assert_eq!(
-        count, 2,
+        count, 4,
         "a preset was added or removed: list it in the test above"
     );
 }
