@@ -77,6 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e-2 / (joint.ratio * joint.ratio), 0.0, 1e-2]),
         },
+        knot_offset: 0,
     };
     let problem = Problem::new(Discretized::new(joint, Rk4, dt), task, horizon)
         .with_bounds(ControlBounds::symmetric(SVector::from([current_limit])));

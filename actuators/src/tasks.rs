@@ -46,12 +46,14 @@ pub struct OutputTracking<const NX: usize, const NU: usize, R> {
     pub reference: R,
     /// The weights.
     pub weights: TaskWeights<NX, NU>,
+    /// Knot of the reference at horizon knot 0 (moved by receding-horizon use).
+    pub knot_offset: usize,
 }
 
 impl<const NX: usize, const NU: usize, R: Reference<1>> OutputTracking<NX, NU, R> {
     #[inline]
     fn error<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
-        let mut y = S::from(-self.reference.at(k)[0]);
+        let mut y = S::from(-self.reference.at(k + self.knot_offset)[0]);
         for i in 0..NX {
             y += x[i] * self.output[i];
         }
@@ -126,6 +128,7 @@ pub fn position<R: Reference<1>>(
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (r * r), 0.0, 1e2]),
         },
+        knot_offset: 0,
     }
 }
 
@@ -149,5 +152,6 @@ pub fn torque<R: Reference<1>>(
             terminal_tracking: 1.0,
             terminal_state: SVector::from([0.0, 1e-2 / (p.reduction * p.reduction), 0.0, 1e-2]),
         },
+        knot_offset: 0,
     }
 }

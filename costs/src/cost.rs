@@ -127,6 +127,14 @@ pub trait Cost<const NX: usize, const NU: usize> {
     fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
         autodiff::terminal(self, x, out);
     }
+
+    /// Moves the time origin of time-varying references: knot k of the horizon reads the
+    /// references at knot k + `offset` (the terminal one at T + `offset`). A receding-horizon
+    /// controller calls this as time advances; it must not allocate. Default: nothing (a
+    /// time-invariant cost).
+    fn set_knot_offset(&mut self, offset: usize) {
+        let _ = offset;
+    }
 }
 
 impl<const NX: usize, const NU: usize, C: Cost<NX, NU> + ?Sized> Cost<NX, NU> for &C {

@@ -81,6 +81,10 @@ where
         self.b.terminal_derivatives(x, &mut other);
         out.add_scaled(1.0, &other);
     }
+    fn set_knot_offset(&mut self, offset: usize) {
+        self.a.set_knot_offset(offset);
+        self.b.set_knot_offset(offset);
+    }
 }
 
 impl<const NX: usize, const NU: usize, C: Cost<NX, NU>> Cost<NX, NU> for Scaled<C> {
@@ -107,5 +111,8 @@ impl<const NX: usize, const NU: usize, C: Cost<NX, NU>> Cost<NX, NU> for Scaled<
         self.cost.terminal_derivatives(x, &mut term);
         *out = TerminalDerivatives::default();
         out.add_scaled(self.weight, &term);
+    }
+    fn set_knot_offset(&mut self, offset: usize) {
+        self.cost.set_knot_offset(offset);
     }
 }

@@ -41,6 +41,8 @@ pub struct TrackingCost<const NX: usize, const NU: usize, RX, RU> {
     pub control_reference: RU,
     /// Terminal state weight Q_T (symmetric); defaults to Q.
     pub terminal_weight: SMatrix<f64, NX, NX>,
+    /// Knot of the references at horizon knot 0 (moved by receding-horizon use).
+    pub knot_offset: usize,
 }
 
 impl<const NX: usize, const NU: usize, RX, RU> TrackingCost<NX, NU, RX, RU>
@@ -63,6 +65,7 @@ where
             control_weight,
             control_reference,
             terminal_weight: state_weight,
+            knot_offset: 0,
         }
     }
 
@@ -79,13 +82,13 @@ where
     RU: Reference<NU>,
 {
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
-        let dx = x - lift::<S, NX>(&self.state_reference.at(k));
-        let du = u - lift::<S, NU>(&self.control_reference.at(k));
+        let dx = x - lift::<S, NX>(&self.state_reference.at(k + self.knot_offset));
+        let du = u - lift::<S, NU>(&self.control_reference.at(k + self.knot_offset));
         (bilinear(&dx, &self.state_weight, &dx) + bilinear(&du, &self.control_weight, &du)) * 0.5
     }
 
     fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        let dx = x - lift::<S, NX>(&self.state_reference.at(self.horizon));
+        let dx = x - lift::<S, NX>(&self.state_reference.at(self.horizon + self.knot_offset));
         bilinear(&dx, &self.terminal_weight, &dx) * 0.5
     }
 
@@ -96,8 +99,8 @@ where
         u: &SVector<f64, NU>,
         out: &mut CostDerivatives<NX, NU>,
     ) {
-        let dx = x - self.state_reference.at(k);
-        let du = u - self.control_reference.at(k);
+        let dx = x - self.state_reference.at(k + self.knot_offset);
+        let du = u - self.control_reference.at(k + self.knot_offset);
         out.l_x = self.state_weight * dx;
         out.l_u = self.control_weight * du;
         out.value = 0.5 * (dx.dot(&out.l_x) + du.dot(&out.l_u));
@@ -107,9 +110,13 @@ where
     }
 
     fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        let dx = x - self.state_reference.at(self.horizon);
+        let dx = x - self.state_reference.at(self.horizon + self.knot_offset);
         out.l_x = self.terminal_weight * dx;
         out.value = 0.5 * dx.dot(&out.l_x);
         out.l_xx = self.terminal_weight;
+    }
+
+    fn set_knot_offset(&mut self, offset: usize) {
+        self.knot_offset = offset;
     }
 }

@@ -23,6 +23,7 @@
 mod boxqp;
 mod error;
 mod linear_qp;
+mod mpc;
 mod options;
 mod problem;
 mod solution;
@@ -30,6 +31,7 @@ mod solver;
 
 pub use boxqp::{solve_box_qp, BoxQpOptions, BoxQpSolution, BoxQpStatus};
 pub use error::{ProblemError, Quantity, SolveError};
+pub use mpc::{Mpc, MpcUpdate};
 pub use options::{Mode, Options, Regularization, RegularizationKind};
 pub use problem::{ControlBounds, LinearConstraint, Problem};
 pub use solution::{IterationLog, Solution, Status};

@@ -115,6 +115,23 @@ where
         &self.options
     }
 
+    /// Limits the iterations of the next solves to `iterations` (at least 1, at most the
+    /// `max_iterations` the solver was built with, which sized the log).
+    pub fn set_iteration_limit(&mut self, iterations: usize) {
+        let capacity = self.solution.log.capacity().saturating_sub(1).max(1);
+        self.options.max_iterations = iterations.clamp(1, capacity);
+    }
+
+    /// Sets the wall-time budget of the next solves (`None`: no limit).
+    pub fn set_time_budget(&mut self, budget: Option<std::time::Duration>) {
+        self.options.time_budget = budget;
+    }
+
+    /// The solution, mutable, for receding-horizon shifting inside the crate.
+    pub(crate) fn solution_mut(&mut self) -> &mut Solution<NX, NU> {
+        &mut self.solution
+    }
+
     /// The last solution: after an error, the last valid trajectory.
     pub fn solution(&self) -> &Solution<NX, NU> {
         &self.solution

@@ -1,0 +1,205 @@
+//! Receding-horizon (MPC) use of the solver: the paper's §3.3 upper layer.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::SVector;
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use crate::{Options, Problem, ProblemError, Solution, SolveError, Solver, Status, WarmStart};
+
+/// What one [`Mpc::update`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcUpdate {
+    /// Knots the horizon moved forward since the previous update.
+    pub shifted_knots: usize,
+    /// Solver iterations run.
+    pub iterations: usize,
+    /// How the solve ended (iteration or time limits are normal here).
+    pub status: Status,
+    /// Cost of the held trajectory.
+    pub cost: f64,
+    /// Wall time of the update (s).
+    pub compute_s: f64,
+}
+
+/// A DDP running as model-predictive control.
+///
+/// It holds a valid (possibly suboptimal) trajectory at all times. Each [`update`](Mpc::update)
+/// shifts it by the knots elapsed since the previous one, moves the cost's references along
+/// ([`Cost::set_knot_offset`]), restarts from the latest state estimate with the shifted controls
+/// as warm start and runs a bounded number of iterations (and optionally a time budget). The
+/// result, [`solution`](Mpc::solution) with knot 0 at time [`t0`](Mpc::t0), is the policy
+/// u(t) = u*(t) + K(t)(x̂ − x*(t)) to publish. No heap allocation per update on problems with
+/// box bounds.
+///
+/// ```
+/// use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
+/// use sinew_costs::TrackingCost;
+/// use sinew_dynamics::{models::Pendulum, Discretized, Rk4, SMatrix, SVector};
+///
+/// // Hold a pendulum at 0.5 rad with a 50-knot horizon at 10 ms.
+/// let cost = TrackingCost::new(
+///     50,
+///     SMatrix::from_diagonal(&SVector::from([100.0, 1.0])),
+///     SVector::from([0.5, 0.0]),
+///     SMatrix::from_element(0.01),
+///     SVector::<f64, 1>::zeros(),
+/// );
+/// let problem = Problem::new(Discretized::new(Pendulum::default(), Rk4, 0.01), cost, 50)
+///     .with_bounds(ControlBounds::symmetric(SVector::from([20.0])));
+/// let mut mpc = Mpc::new(problem, 0.01, Options::default(), 2).unwrap();
+/// mpc.initialize(0.0, &SVector::zeros()).unwrap();
+/// let update = mpc.update(0.01, &SVector::from([0.01, 0.5])).unwrap();
+/// assert_eq!(update.shifted_knots, 1);
+/// assert!(mpc.solution().u[0][0] > 0.0); // pushes up towards 0.5 rad
+/// ```
+pub struct Mpc<D, C, const NX: usize, const NU: usize> {
+    solver: Solver<D, C, NX, NU>,
+    dt: f64,
+    t0: f64,
+    knot_offset: usize,
+    iterations_per_update: usize,
+    initialized: bool,
+}
+
+impl<D, C, const NX: usize, const NU: usize> Mpc<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// An MPC whose knots are `dt` seconds apart (the dynamics' step), running at most
+    /// `iterations_per_update` solver iterations per update; `options.max_iterations` bounds
+    /// the first, full solve ([`initialize`](Mpc::initialize)).
+    pub fn new(
+        problem: Problem<D, C, NX, NU>,
+        dt: f64,
+        options: Options,
+        iterations_per_update: usize,
+    ) -> Result<Self, ProblemError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ProblemError::InvalidOption {
+                name: "dt",
+                value: dt,
+                reason: "the knot period must be finite and > 0",
+            });
+        }
+        Ok(Self {
+            solver: Solver::new(problem, options)?,
+            dt,
+            t0: 0.0,
+            knot_offset: 0,
+            iterations_per_update: iterations_per_update.max(1),
+            initialized: false,
+        })
+    }
+
+    /// A full solve from `x0` at time `t0` (s) with zero initial controls: the trajectory every
+    /// later update refines. Resets the reference time origin to knot 0.
+    pub fn initialize(
+        &mut self,
+        t0: f64,
+        x0: &SVector<f64, NX>,
+    ) -> Result<&Solution<NX, NU>, SolveError> {
+        self.t0 = t0;
+        self.knot_offset = 0;
+        self.solver.problem_mut().cost_mut().set_knot_offset(0);
+        let limit = self.solver.solution().log.capacity().saturating_sub(1);
+        self.solver.set_iteration_limit(limit);
+        self.solver.solve(x0, WarmStart::Zeros)?;
+        self.initialized = true;
+        Ok(self.solver.solution())
+    }
+
+    /// One MPC step at time `t` (s) from the state estimate `x` taken at `t`. Before
+    /// [`initialize`](Mpc::initialize) it initialises. On an error the previous (valid)
+    /// trajectory is kept, shifted to `t`.
+    pub fn update(&mut self, t: f64, x: &SVector<f64, NX>) -> Result<MpcUpdate, SolveError> {
+        let started = Instant::now();
+        if !self.initialized {
+            let s = self.initialize(t, x)?;
+            return Ok(MpcUpdate {
+                shifted_knots: 0,
+                iterations: s.iterations,
+                status: s.status,
+                cost: s.cost,
+                compute_s: started.elapsed().as_secs_f64(),
+            });
+        }
+        // Whole knots elapsed; the horizon restarts at t (sub-knot phase is not carried).
+        let elapsed = ((t - self.t0) / self.dt + 1e-9).floor();
+        let shift = if elapsed.is_finite() && elapsed > 0.0 {
+            elapsed as usize
+        } else {
+            0
+        };
+        self.shift(shift);
+        self.t0 = t;
+        self.solver.set_iteration_limit(self.iterations_per_update);
+        let s = self.solver.solve(x, WarmStart::Previous)?;
+        Ok(MpcUpdate {
+            shifted_knots: shift,
+            iterations: s.iterations,
+            status: s.status,
+            cost: s.cost,
+            compute_s: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot) and
+    /// the cost's references with it.
+    fn shift(&mut self, knots: usize) {
+        if knots == 0 {
+            return;
+        }
+        self.knot_offset += knots;
+        let offset = self.knot_offset;
+        self.solver.problem_mut().cost_mut().set_knot_offset(offset);
+        let s = self.solver.solution_mut();
+        shift_left(&mut s.u, knots);
+        shift_left(&mut s.x, knots);
+        shift_left(&mut s.feedforward, knots);
+        shift_left(&mut s.gains, knots);
+    }
+
+    /// Sets the wall-time budget of each update (`None`: iterations only).
+    pub fn set_time_budget(&mut self, budget: Option<Duration>) {
+        self.solver.set_time_budget(budget);
+    }
+
+    /// The held trajectory and its gains; knot 0 is at [`t0`](Mpc::t0).
+    pub fn solution(&self) -> &Solution<NX, NU> {
+        self.solver.solution()
+    }
+
+    /// Absolute time of knot 0 of [`solution`](Mpc::solution) (s).
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+
+    /// The knot period (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Knots the references have moved since [`initialize`](Mpc::initialize).
+    pub fn knot_offset(&self) -> usize {
+        self.knot_offset
+    }
+
+    /// The problem, mutable: change references, weights or a known disturbance in place.
+    pub fn problem_mut(&mut self) -> &mut Problem<D, C, NX, NU> {
+        self.solver.problem_mut()
+    }
+}
+
+/// v[i] ← v[i + n], the last n entries repeating the last element. No allocation.
+fn shift_left<T: Copy>(v: &mut [T], n: usize) {
+    let Some(&last) = v.last() else { return };
+    let n = n.min(v.len());
+    v.rotate_left(n);
+    let len = v.len();
+    for item in &mut v[len - n..] {
+        *item = last;
+    }
+}
