@@ -1,0 +1,411 @@
+//! The drive-side Kalman filter on the linear two-mass model of a series-elastic actuator,
+//! x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], input the motor current (A), measured by
+//! the motor and joint encoders z = [θm, q] (rad).
+
+use core::fmt;
+
+use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector2, Vector4};
+
+/// Which model matrix an [`EstimatorError`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelMatrix {
+    /// The state transition A (4 × 4).
+    Transition,
+    /// The input matrix B (4 × 1).
+    Input,
+    /// The process noise covariance Q (4 × 4).
+    ProcessNoise,
+    /// The measurement noise covariance R (2 × 2).
+    MeasurementNoise,
+    /// The initial state x₀ (4 × 1).
+    InitialState,
+    /// The initial covariance P₀ (4 × 4).
+    InitialCovariance,
+}
+
+/// Why an [`Estimator`] could not be built. Each variant names the offending value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EstimatorError {
+    /// An entry is NaN or infinite.
+    NonFinite {
+        /// The matrix.
+        matrix: ModelMatrix,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+    },
+    /// A covariance is not symmetric: entry (row, col) ≠ (col, row).
+    NotSymmetric {
+        /// The matrix.
+        matrix: ModelMatrix,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+    },
+    /// A covariance has a negative variance on its diagonal.
+    NegativeVariance {
+        /// The matrix.
+        matrix: ModelMatrix,
+        /// The diagonal index.
+        index: usize,
+    },
+    /// R is not positive definite (needs R₀₀ > 0 and det R > 0).
+    MeasurementNoiseNotPositiveDefinite,
+    /// The sample period (s) of [`Estimator::from_continuous`] is ≤ 0 or not finite.
+    InvalidSamplePeriod {
+        /// The offending period (s).
+        dt: f64,
+    },
+    /// The spring of [`Estimator::with_spring`] needs a finite R ≠ 0 and a finite k > 0.
+    InvalidSpring {
+        /// The transmission ratio R (–).
+        reduction: f64,
+        /// The joint-side stiffness k (N·m/rad).
+        stiffness: f64,
+    },
+}
+
+impl fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite { matrix, row, col } => {
+                write!(f, "{matrix:?} entry ({row}, {col}) is not finite")
+            }
+            Self::NotSymmetric { matrix, row, col } => write!(
+                f,
+                "{matrix:?} is not symmetric: entry ({row}, {col}) differs from ({col}, {row})"
+            ),
+            Self::NegativeVariance { matrix, index } => {
+                write!(
+                    f,
+                    "{matrix:?} has a negative variance at ({index}, {index})"
+                )
+            }
+            Self::MeasurementNoiseNotPositiveDefinite => {
+                write!(f, "MeasurementNoise R is not positive definite")
+            }
+            Self::InvalidSamplePeriod { dt } => {
+                write!(f, "sample period dt = {dt} s must be finite and > 0")
+            }
+            Self::InvalidSpring {
+                reduction,
+                stiffness,
+            } => write!(
+                f,
+                "spring needs a finite reduction ≠ 0 and a finite stiffness > 0, \
+                 got R = {reduction}, k = {stiffness} N·m/rad"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for EstimatorError {}
+
+/// A discrete Kalman filter on the linear two-mass actuator model
+///
+///   x_{k+1} = A x_k + B i_k + w_k,   w ~ N(0, Q),
+///   z_k = H x_k + v_k,   H = [[1, 0, 0, 0], [0, 0, 1, 0]],   v ~ N(0, R),
+///
+/// with x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], i the motor current (A) and z the
+/// motor and joint encoders (rad). Fixed-size matrices only: no allocation, `no_std`.
+///
+/// The host computes A, B, Q, R for the drive's sample period (see
+/// [`Estimator::from_continuous`]). The filter starts at x = 0 with P = I (unit variances in
+/// rad², (rad/s)²), a vague prior that the first encoder samples overrule; use
+/// [`Estimator::reset`] for a better one.
+///
+/// ```
+/// use nalgebra::{Matrix2, Matrix4, Vector4};
+/// use sinew_executor::Estimator;
+///
+/// // Two free inertias at 5 kHz (a double integrator each, 100 rad/s² per A on the motor).
+/// let dt = 2e-4;
+/// let a = Matrix4::new(1.0, dt, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, dt, 0.0, 0.0, 0.0, 1.0);
+/// let b = Vector4::new(0.5 * 100.0 * dt * dt, 100.0 * dt, 0.0, 0.0);
+/// let q = Matrix4::from_diagonal(&Vector4::new(0.0, 1e-4, 0.0, 1e-4));
+/// let r = Matrix2::from_diagonal_element(1e-8);
+/// let mut estimator = Estimator::new(a, b, q, r).unwrap().with_spring(96.1, 588.0).unwrap();
+/// // Both shafts turn at 10 rad/s.
+/// for k in 0..2000 {
+///     let angle = 10.0 * dt * k as f64;
+///     estimator.update([angle, angle], 0.0);
+/// }
+/// assert!((estimator.motor_velocity() - 10.0).abs() < 1e-6);
+/// assert!((estimator.joint_velocity() - 10.0).abs() < 1e-6);
+/// // The load lags the motor behind the reduction: δ = θm/R − q < 0.
+/// assert!(estimator.spring_deflection().unwrap() < 0.0);
+/// // A NaN sample is skipped and counted.
+/// estimator.update([f64::NAN, 0.0], 0.0);
+/// assert_eq!(estimator.rejected_measurements(), 1);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimator {
+    a: Matrix4<f64>,
+    b: Vector4<f64>,
+    q: Matrix4<f64>,
+    r: Matrix2<f64>,
+    x: Vector4<f64>,
+    p: Matrix4<f64>,
+    last_current: f64,
+    spring: Option<(f64, f64)>,
+    rejected_measurements: u64,
+    rejected_currents: u64,
+}
+
+impl Estimator {
+    /// A filter from the discrete model: transition `a` (–, per sample), input `b` (state units
+    /// per A), process noise covariance `q` (state units², per sample; symmetric positive
+    /// semi-definite) and encoder noise covariance `r` (rad²; symmetric positive definite).
+    /// Checks: finite entries, symmetric covariances, non-negative variances, R > 0.
+    pub fn new(
+        a: Matrix4<f64>,
+        b: Vector4<f64>,
+        q: Matrix4<f64>,
+        r: Matrix2<f64>,
+    ) -> Result<Self, EstimatorError> {
+        check_finite(ModelMatrix::Transition, &a)?;
+        check_finite(ModelMatrix::Input, &b)?;
+        check_covariance(ModelMatrix::ProcessNoise, &q)?;
+        check_covariance(ModelMatrix::MeasurementNoise, &r)?;
+        if !(r[(0, 0)] > 0.0 && r[(0, 0)] * r[(1, 1)] - r[(0, 1)] * r[(1, 0)] > 0.0) {
+            return Err(EstimatorError::MeasurementNoiseNotPositiveDefinite);
+        }
+        Ok(Self {
+            a,
+            b,
+            q,
+            r,
+            x: Vector4::zeros(),
+            p: Matrix4::identity(),
+            last_current: 0.0,
+            spring: None,
+            rejected_measurements: 0,
+            rejected_currents: 0,
+        })
+    }
+
+    /// A filter from the continuous model x' = A_c x + B_c i + w (host side, `std` only),
+    /// sampled every `dt` (s) with the current held constant over each sample:
+    ///
+    /// - A = e^{A_c dt} and B = ∫₀^dt e^{A_c s} ds B_c, from one exponential of the block
+    ///   matrix [[A_c, B_c], [0, 0]]·dt;
+    /// - Q = ∫₀^dt e^{A_c s} Q_c e^{A_cᵀ s} ds (Van Loan), where `q_c` is the intensity of the
+    ///   continuous white process noise (state units² per s: `Q_c[1][1]` in (rad/s²)²·s for a
+    ///   random acceleration on the motor);
+    /// - `r` is the per-sample encoder noise covariance (rad²), used as given.
+    ///
+    /// The matrix exponential is a degree-18 Taylor series after scaling the matrix to
+    /// ‖M‖₁ ≤ 1/2, then squared back: accurate to a few ulps times ‖A_c dt‖.
+    #[cfg(feature = "std")]
+    pub fn from_continuous(
+        a_c: Matrix4<f64>,
+        b_c: Vector4<f64>,
+        dt: f64,
+        q_c: Matrix4<f64>,
+        r: Matrix2<f64>,
+    ) -> Result<Self, EstimatorError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EstimatorError::InvalidSamplePeriod { dt });
+        }
+        check_finite(ModelMatrix::Transition, &a_c)?;
+        check_finite(ModelMatrix::Input, &b_c)?;
+        check_covariance(ModelMatrix::ProcessNoise, &q_c)?;
+        let (a, b, q) = crate::discretize::discretize(&a_c, &b_c, &q_c, dt);
+        Self::new(a, b, q, r)
+    }
+
+    /// Stores the spring for [`Estimator::spring_deflection`] and [`Estimator::output_torque`]:
+    /// transmission ratio `reduction` R (–, finite, ≠ 0) and joint-side stiffness `stiffness`
+    /// k (N·m/rad, finite, > 0).
+    pub fn with_spring(mut self, reduction: f64, stiffness: f64) -> Result<Self, EstimatorError> {
+        if !(reduction.is_finite() && reduction != 0.0 && stiffness.is_finite() && stiffness > 0.0)
+        {
+            return Err(EstimatorError::InvalidSpring {
+                reduction,
+                stiffness,
+            });
+        }
+        self.spring = Some((reduction, stiffness));
+        Ok(self)
+    }
+
+    /// Restarts the filter from the estimate `x0` (state units) with covariance `p0` (state
+    /// units²; symmetric, non-negative variances). The counters and the last current stay.
+    pub fn reset(&mut self, x0: Vector4<f64>, p0: Matrix4<f64>) -> Result<(), EstimatorError> {
+        check_finite(ModelMatrix::InitialState, &x0)?;
+        check_covariance(ModelMatrix::InitialCovariance, &p0)?;
+        self.x = x0;
+        self.p = p0;
+        Ok(())
+    }
+
+    /// One filter step: predicts with `current` (A), the motor current that flowed since the
+    /// previous sample (the last command, or the measured current), then corrects with
+    /// `encoders` = [θm, q] (rad) read now. Returns the new estimate.
+    ///
+    /// A non-finite encoder sample is rejected: the filter predicts only and counts it
+    /// ([`Estimator::rejected_measurements`]). A non-finite current is replaced by the last
+    /// finite one and counted ([`Estimator::rejected_currents`]).
+    pub fn update(&mut self, encoders: [f64; 2], current: f64) -> &SVector<f64, 4> {
+        let current = if current.is_finite() {
+            self.last_current = current;
+            current
+        } else {
+            self.rejected_currents += 1;
+            self.last_current
+        };
+        self.predict(current);
+        if !(encoders[0].is_finite() && encoders[1].is_finite() && self.correct(encoders)) {
+            self.rejected_measurements += 1;
+        }
+        &self.x
+    }
+
+    /// x⁻ = A x + B i, P⁻ = A P Aᵀ + Q.
+    fn predict(&mut self, current: f64) {
+        self.x = self.a * self.x + self.b * current;
+        self.p = self.a * self.p * self.a.transpose() + self.q;
+    }
+
+    /// The measurement update in Joseph form; false (and no change) if the innovation
+    /// covariance is not invertible, which a valid R rules out unless P has overflowed.
+    fn correct(&mut self, encoders: [f64; 2]) -> bool {
+        // P Hᵀ: the columns of P for θm and q.
+        let p_ht = SMatrix::<f64, 4, 2>::from_columns(&[self.p.column(0), self.p.column(2)]);
+        // S = H P Hᵀ + R.
+        let s = Matrix2::new(p_ht[(0, 0)], p_ht[(0, 1)], p_ht[(2, 0)], p_ht[(2, 1)]) + self.r;
+        let det = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
+        if !(det.is_finite() && det > 0.0) {
+            return false;
+        }
+        let s_inv = Matrix2::new(s[(1, 1)], -s[(0, 1)], -s[(1, 0)], s[(0, 0)]) / det;
+        // K = P Hᵀ S⁻¹.
+        let gain = p_ht * s_inv;
+        let innovation = Vector2::new(encoders[0] - self.x[0], encoders[1] - self.x[2]);
+        self.x += gain * innovation;
+        // P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ.
+        let mut i_kh = Matrix4::<f64>::identity();
+        for row in 0..4 {
+            i_kh[(row, 0)] -= gain[(row, 0)];
+            i_kh[(row, 2)] -= gain[(row, 1)];
+        }
+        let p: Matrix4<f64> = i_kh * self.p * i_kh.transpose() + gain * self.r * gain.transpose();
+        self.p = (p + p.transpose()) * 0.5;
+        true
+    }
+
+    /// The estimate x̂ = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)].
+    pub fn state(&self) -> &SVector<f64, 4> {
+        &self.x
+    }
+
+    /// The error covariance P after the last update (state units², e.g. rad², (rad/s)²).
+    pub fn covariance(&self) -> &Matrix4<f64> {
+        &self.p
+    }
+
+    /// Motor angle estimate θm (rad).
+    pub fn motor_angle(&self) -> f64 {
+        self.x[0]
+    }
+
+    /// Motor velocity estimate θ̇m (rad/s).
+    pub fn motor_velocity(&self) -> f64 {
+        self.x[1]
+    }
+
+    /// Joint angle estimate q (rad).
+    pub fn joint_angle(&self) -> f64 {
+        self.x[2]
+    }
+
+    /// Joint velocity estimate q̇ (rad/s).
+    pub fn joint_velocity(&self) -> f64 {
+        self.x[3]
+    }
+
+    /// Spring deflection δ = θm/R − q (rad, joint side); `None` without
+    /// [`Estimator::with_spring`].
+    pub fn spring_deflection(&self) -> Option<f64> {
+        self.spring
+            .map(|(reduction, _)| self.x[0] / reduction - self.x[2])
+    }
+
+    /// Output (spring) torque k·δ at the joint (N·m); `None` without
+    /// [`Estimator::with_spring`].
+    pub fn output_torque(&self) -> Option<f64> {
+        let (_, stiffness) = self.spring?;
+        self.spring_deflection().map(|delta| stiffness * delta)
+    }
+
+    /// The (reduction R (–), stiffness k (N·m/rad)) given to [`Estimator::with_spring`].
+    pub fn spring(&self) -> Option<(f64, f64)> {
+        self.spring
+    }
+
+    /// The discrete transition A (–, per sample).
+    pub fn transition(&self) -> &Matrix4<f64> {
+        &self.a
+    }
+
+    /// The discrete input matrix B (state units per A).
+    pub fn input(&self) -> &Vector4<f64> {
+        &self.b
+    }
+
+    /// The discrete process noise covariance Q (state units², per sample).
+    pub fn process_noise(&self) -> &Matrix4<f64> {
+        &self.q
+    }
+
+    /// The encoder noise covariance R (rad²).
+    pub fn measurement_noise(&self) -> &Matrix2<f64> {
+        &self.r
+    }
+
+    /// Encoder samples rejected so far because one was not finite (–).
+    pub fn rejected_measurements(&self) -> u64 {
+        self.rejected_measurements
+    }
+
+    /// Currents replaced so far by the last finite one (–).
+    pub fn rejected_currents(&self) -> u64 {
+        self.rejected_currents
+    }
+}
+
+fn check_finite<const R: usize, const C: usize>(
+    matrix: ModelMatrix,
+    m: &SMatrix<f64, R, C>,
+) -> Result<(), EstimatorError> {
+    for row in 0..R {
+        for col in 0..C {
+            if !m[(row, col)].is_finite() {
+                return Err(EstimatorError::NonFinite { matrix, row, col });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Finite, symmetric to 1e-12 relative, non-negative diagonal.
+fn check_covariance<const N: usize>(
+    matrix: ModelMatrix,
+    m: &SMatrix<f64, N, N>,
+) -> Result<(), EstimatorError> {
+    check_finite(matrix, m)?;
+    let scale = m.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+    for row in 0..N {
+        if m[(row, row)] < 0.0 {
+            return Err(EstimatorError::NegativeVariance { matrix, index: row });
+        }
+        for col in row + 1..N {
+            if (m[(row, col)] - m[(col, row)]).abs() > 1e-12 * scale {
+                return Err(EstimatorError::NotSymmetric { matrix, row, col });
+            }
+        }
+    }
+    Ok(())
+}
