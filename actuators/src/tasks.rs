@@ -107,6 +107,10 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         out.l_xx =
             self.output * self.output.transpose() * (2.0 * w) + SMatrix::from_diagonal(&(ws * 2.0));
     }
+
+    fn set_knot_offset(&mut self, offset: usize) {
+        self.knot_offset = offset;
+    }
 }
 
 /// Position control of the screw-cable actuator: q = `x[2]` tracks `reference` (rad) with

@@ -184,3 +184,34 @@ fn csv_references_interpolate_and_report_bad_lines() {
     ));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn knot_offset_moves_the_reference_window() {
+    // With offset o, knot k reads the reference of knot k + o (running and terminal).
+    let sea = ScrewCableSea::paper();
+    let step = StepReference {
+        before: SVector::from([0.0]),
+        after: SVector::from([1.0]),
+        step_knot: 30,
+    };
+    let x = SVector::from([5.0, 1.0, 0.2, 0.1]);
+    let u = SVector::from([1.0]);
+    for make in [
+        tasks::position::<StepReference<1>>,
+        tasks::torque::<StepReference<1>>,
+    ] {
+        let reference = make(&sea, 20, step);
+        let mut shifted = make(&sea, 20, step);
+        shifted.set_knot_offset(15);
+        for k in 0..20 {
+            assert_eq!(
+                shifted.running(k, &x, &u),
+                reference.running(k + 15, &x, &u)
+            );
+        }
+        let mut late = make(&sea, 35, step);
+        late.set_knot_offset(0);
+        assert_eq!(shifted.terminal(&x), late.terminal(&x));
+        assert_ne!(shifted.running(16, &x, &u), reference.running(16, &x, &u));
+    }
+}
