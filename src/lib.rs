@@ -12,6 +12,8 @@
 //! - [`ddp`] (`sinew-ddp`): [`Problem`](ddp::Problem), [`Solver`](ddp::Solver), box-QP;
 //! - [`actuators`] (`sinew-actuators`): the screw-nut-cable SEA and other actuator models,
 //!   parameter files, the position and torque tasks;
+//! - [`executor`] (`sinew-executor`): the two-rate deployment — policy, `no_std` feedback law
+//!   and estimator, simulator backend, executor;
 //!
 //! and adds [`report`] (CSV, SVG and JSON output) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
@@ -49,6 +51,7 @@ pub use sinew_actuators as actuators;
 pub use sinew_costs as costs;
 pub use sinew_ddp as ddp;
 pub use sinew_dynamics as dynamics;
+pub use sinew_executor as executor;
 
 /// The names most programs need.
 pub mod prelude {

@@ -38,11 +38,25 @@
 #![deny(missing_docs)]
 
 #[cfg(feature = "std")]
+mod backend;
+#[cfg(feature = "std")]
 mod discretize;
 mod estimator;
+#[cfg(feature = "std")]
+mod executor;
 mod feedback;
 mod policy;
+#[cfg(feature = "std")]
+mod sim;
 
+#[cfg(feature = "std")]
+pub use backend::{Backend, BackendError, Measurement};
 pub use estimator::{Estimator, EstimatorError, ModelMatrix};
+#[cfg(feature = "std")]
+pub use executor::{
+    ComputeDelay, Executor, ExecutorConfig, ExecutorError, PolicyTerms, RunStats, Sample,
+};
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
 pub use policy::{KnotQuantity, Policy, PolicyError};
+#[cfg(feature = "std")]
+pub use sim::{ExternalTorqueInput, SimBackend, SimConfig};

@@ -1,0 +1,170 @@
+//! The simulator backend: the plant integrated at a high rate (RK4) from its own parameter set,
+//! with encoder quantisation, current noise and an external torque input.
+
+use std::f64::consts::TAU;
+
+use nalgebra::SVector;
+use sinew_actuators::{ScrewCableSea, StiffSea};
+use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
+
+use crate::backend::{Backend, BackendError, Measurement};
+
+/// A plant model whose external joint torque can be set (N·m).
+pub trait ExternalTorqueInput {
+    /// Sets the external joint torque τ_ext (N·m).
+    fn set_external_torque(&mut self, torque: f64);
+}
+
+impl ExternalTorqueInput for ScrewCableSea {
+    fn set_external_torque(&mut self, torque: f64) {
+        self.external_torque = torque;
+    }
+}
+
+impl ExternalTorqueInput for StiffSea {
+    fn set_external_torque(&mut self, torque: f64) {
+        self.external_torque = torque;
+    }
+}
+
+/// Settings of [`SimBackend`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Integration rate of the plant (Hz), 20 kHz by default.
+    pub rate_hz: f64,
+    /// Motor encoder resolution (counts per revolution); 0 = no quantisation.
+    pub motor_encoder_counts: u32,
+    /// Joint encoder resolution (counts per revolution); 0 = no quantisation.
+    pub joint_encoder_counts: u32,
+    /// Standard deviation of the current actually applied around the command (A).
+    pub current_noise_std: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+}
+
+impl Default for SimConfig {
+    /// 20 kHz, 4096-count motor encoder (12 bit), 2^19-count joint encoder, 10 mA current noise.
+    fn default() -> Self {
+        Self {
+            rate_hz: 20_000.0,
+            motor_encoder_counts: 4096,
+            joint_encoder_counts: 1 << 19,
+            current_noise_std: 0.01,
+            seed: 1,
+        }
+    }
+}
+
+/// A simulated actuator: the "real" plant of a simulation, integrated with RK4 at
+/// [`SimConfig::rate_hz`] from its own (possibly biased) parameters.
+pub struct SimBackend<M> {
+    plant: M,
+    config: SimConfig,
+    state: SVector<f64, 4>,
+    time: f64,
+    command: f64,
+    applied: f64,
+    rng: u64,
+    external_torque: Option<Box<dyn Fn(f64) -> f64 + Send>>,
+}
+
+impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> SimBackend<M> {
+    /// A simulator of `plant` starting at rest at x0 = 0, t = 0.
+    pub fn new(plant: M, config: SimConfig) -> Self {
+        Self {
+            plant,
+            config,
+            state: SVector::zeros(),
+            time: 0.0,
+            command: 0.0,
+            applied: 0.0,
+            rng: config.seed.max(1),
+            external_torque: None,
+        }
+    }
+
+    /// Starts from state x0 (the plant's state units).
+    pub fn with_state(mut self, x0: SVector<f64, 4>) -> Self {
+        self.state = x0;
+        self
+    }
+
+    /// An external joint torque profile τ_ext(t) (N·m, t in s).
+    pub fn with_external_torque(mut self, profile: impl Fn(f64) -> f64 + Send + 'static) -> Self {
+        self.external_torque = Some(Box::new(profile));
+        self
+    }
+
+    /// The true plant state (for evaluation; a controller must use [`Backend::read`]).
+    pub fn true_state(&self) -> &SVector<f64, 4> {
+        &self.state
+    }
+
+    /// The plant model.
+    pub fn plant(&self) -> &M {
+        &self.plant
+    }
+
+    /// Gaussian noise by Box–Muller on a xorshift64* stream (deterministic per seed).
+    fn gaussian(&mut self) -> f64 {
+        let mut uniform = || {
+            self.rng ^= self.rng >> 12;
+            self.rng ^= self.rng << 25;
+            self.rng ^= self.rng >> 27;
+            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5)
+                / (1u64 << 53) as f64
+        };
+        let (u1, u2) = (uniform(), uniform());
+        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+    }
+}
+
+fn quantise(angle: f64, counts: u32) -> f64 {
+    if counts == 0 {
+        return angle;
+    }
+    let step = TAU / counts as f64;
+    (angle / step).floor() * step
+}
+
+impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> Backend for SimBackend<M> {
+    fn read(&mut self) -> Result<Measurement, BackendError> {
+        Ok(Measurement {
+            time: self.time,
+            motor_angle: quantise(self.state[0], self.config.motor_encoder_counts),
+            joint_angle: quantise(self.state[2], self.config.joint_encoder_counts),
+            current: self.applied,
+        })
+    }
+
+    fn write_current(&mut self, current: f64) -> Result<(), BackendError> {
+        if !current.is_finite() {
+            return Err(BackendError::BadCommand { value: current });
+        }
+        self.command = current;
+        self.applied = current + self.config.current_noise_std * self.gaussian();
+        Ok(())
+    }
+
+    fn advance_to(&mut self, t: f64) -> Result<(), BackendError> {
+        let h = 1.0 / self.config.rate_hz;
+        let u = SVector::from([self.applied]);
+        while self.time + 0.5 * h < t {
+            if let Some(profile) = &self.external_torque {
+                let tau = profile(self.time);
+                self.plant.set_external_torque(tau);
+            }
+            self.state = Rk4.integrate(&self.plant, &self.state, &u, h);
+            self.time += h;
+            if !self.state.iter().all(|v| v.is_finite()) {
+                return Err(BackendError::PlantDiverged { time: self.time });
+            }
+        }
+        self.time = self.time.max(t);
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+}

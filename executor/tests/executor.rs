@@ -1,0 +1,182 @@
+//! The two-rate executor in deterministic simulated time: reproducible, tracks a step on the
+//! screw-cable actuator no faster than its speed limit allows, falls back to the safe mode
+//! when policies arrive stale, and allocates nothing per control tick.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::{SMatrix, SVector};
+use sinew_actuators::{tasks, ScrewCableSea};
+use sinew_costs::StepReference;
+use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
+use sinew_dynamics::{Discretized, Dynamics, ExplicitEuler, Linearization, Rk4};
+use sinew_executor::{
+    CommandMode, ComputeDelay, Estimator, Executor, ExecutorConfig, FeedbackLaw, PolicyTerms,
+    SafeMode, SimBackend, SimConfig,
+};
+
+struct CountingAllocator;
+thread_local! { static ALLOCATIONS: Cell<usize> = const { Cell::new(0) }; }
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+const HORIZON: usize = 60;
+
+type Task = sinew_actuators::tasks::OutputTracking<4, 1, StepReference<1>>;
+
+fn executor(
+    plant: ScrewCableSea,
+    config: ExecutorConfig,
+) -> Executor<Discretized<ScrewCableSea, Rk4>, Task, SimBackend<ScrewCableSea>, HORIZON> {
+    let nominal = ScrewCableSea::paper();
+    let step = StepReference {
+        before: SVector::from([0.0]),
+        after: SVector::from([0.3]),
+        step_knot: 0,
+    };
+    let problem = Problem::new(
+        Discretized::new(nominal, Rk4, 1e-3).with_substeps(4),
+        tasks::position(&nominal, HORIZON, step),
+        HORIZON,
+    )
+    .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
+    let mpc = Mpc::new(problem, 1e-3, Options::default(), 2).unwrap();
+    let mut linear = nominal;
+    linear.parameters.coulomb_friction = 0.0;
+    let mut lin = Linearization::default();
+    Discretized::new(linear, ExplicitEuler, 1.0).linearize(
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &mut lin,
+    );
+    let estimator = Estimator::from_continuous(
+        lin.f_x - SMatrix::<f64, 4, 4>::identity(),
+        lin.f_u.column(0).into_owned(),
+        2e-4,
+        SMatrix::from_diagonal(&SVector::from([0.0, 1e4, 0.0, 1e2])),
+        SMatrix::from_diagonal(&SVector::from([1e-7, 1e-11])),
+    )
+    .unwrap();
+    let law = FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent).unwrap();
+    Executor::new(
+        mpc,
+        law,
+        estimator,
+        SimBackend::new(plant, SimConfig::default()),
+        config,
+    )
+    .unwrap()
+}
+
+fn deterministic() -> ExecutorConfig {
+    ExecutorConfig {
+        compute_delay: ComputeDelay::Fixed(2e-4),
+        ..ExecutorConfig::default()
+    }
+}
+
+#[test]
+fn simulated_runs_are_reproducible() {
+    let trace = |_: ()| {
+        let mut ex = executor(ScrewCableSea::paper(), deterministic());
+        let mut qs = Vec::new();
+        ex.run_simulated(0.1, |_, backend| qs.push(backend.true_state()[2]))
+            .unwrap();
+        qs
+    };
+    assert_eq!(trace(()), trace(()));
+}
+
+#[test]
+fn step_is_tracked_within_the_physical_speed_limit() {
+    let mut ex = executor(ScrewCableSea::paper(), deterministic());
+    let mut samples = Vec::new();
+    let stats = ex
+        .run_simulated(0.6, |s, backend| {
+            samples.push((s.time, backend.true_state()[2], s.current))
+        })
+        .unwrap();
+    let p = ScrewCableSea::paper().parameters;
+    // Top joint speed at the current limit: (μK_T i_max − C_f) / d_M / R.
+    let top_speed = (p.efficiency * p.torque_constant * 10.0 - p.coulomb_friction)
+        / p.motor_damping
+        / p.reduction;
+    for &(t, q, _) in &samples {
+        assert!(
+            q <= top_speed * t + 1e-3,
+            "q({t}) = {q} beats the speed limit"
+        );
+    }
+    let (_, q_end, _) = samples[samples.len() - 1];
+    assert!((q_end - 0.3).abs() < 2e-3, "q(0.6 s) = {q_end}");
+    assert!(samples.iter().all(|s| s.2.abs() <= 10.0));
+    assert_eq!(stats.mpc_errors, 0);
+    assert_eq!(stats.mpc_compute_s.len(), 600);
+}
+
+#[test]
+fn stale_policies_put_the_board_in_safe_mode() {
+    // Policies arrive 62.2 ms after their tick, beyond the 60 ms horizon: every one is stale.
+    let config = ExecutorConfig {
+        compute_delay: ComputeDelay::Fixed(0.062),
+        ..ExecutorConfig::default()
+    };
+    let mut ex = executor(ScrewCableSea::paper(), config);
+    let mut modes = Vec::new();
+    ex.run_simulated(0.3, |s, _| modes.push((s.mode, s.current)))
+        .unwrap();
+    assert!(modes
+        .iter()
+        .all(|(m, i)| (*m == CommandMode::NoPolicy || *m == CommandMode::Stale) && *i == 0.0));
+    let first_stale = modes.iter().position(|(m, _)| *m == CommandMode::Stale);
+    assert!(first_stale.is_some(), "never stale: {:?}", modes.last());
+}
+
+#[test]
+fn feedforward_only_drifts_on_a_biased_plant_and_feedback_corrects() {
+    let mut biased = ScrewCableSea::paper();
+    biased.parameters.torque_constant *= 0.7;
+    biased.parameters.motor_damping *= 1.4;
+    let error = |terms: PolicyTerms| {
+        let mut ex = executor(
+            biased,
+            ExecutorConfig {
+                terms,
+                ..deterministic()
+            },
+        );
+        let mut last = 0.0;
+        ex.run_simulated(0.8, |_, backend| last = backend.true_state()[2])
+            .unwrap();
+        (last - 0.3f64).abs()
+    };
+    let open_loop = error(PolicyTerms {
+        feedforward: true,
+        feedback: false,
+    });
+    let closed_loop = error(PolicyTerms::BOTH);
+    assert!(
+        open_loop > 0.01,
+        "feedforward only should miss on a biased plant: {open_loop}"
+    );
+    assert!(closed_loop < 2e-3, "{closed_loop}");
+}
+
+#[test]
+fn control_ticks_allocate_nothing() {
+    let mut ex = executor(ScrewCableSea::paper(), deterministic());
+    ex.run_simulated(0.01, |_, _| {}).unwrap(); // first MPC solve and buffers
+    let before = ALLOCATIONS.with(Cell::get);
+    ex.run_simulated(0.05, |_, _| {}).unwrap();
+    // One allocation: the per-run statistics vector, sized once.
+    assert!(ALLOCATIONS.with(Cell::get) - before <= 1);
+}
