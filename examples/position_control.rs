@@ -13,6 +13,7 @@ use std::path::PathBuf;
 use clap::{Parser, ValueEnum};
 use serde::Serialize;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::actuators::StiffSea;
 use sinew::costs::StepReference;
 use sinew::ddp::Mpc;
 use sinew::dynamics::Linearization;
@@ -27,6 +28,8 @@ use sinew::report::{self, Series, XAxis};
 enum Actuator {
     /// The paper's screw-nut-cable SEA (Table 1).
     ScrewCable,
+    /// The stiff SEA preset.
+    StiffSea,
 }
 
 /// Two-rate MPC position step on a simulated actuator.
@@ -91,6 +94,24 @@ fn biased_screw_cable(nominal: &ScrewCableSea, bias: &mut Bias) -> ScrewCableSea
         &mut p.motor_inertia,
         &mut p.load_inertia,
         &mut p.stiffness,
+        &mut p.motor_damping,
+        &mut p.load_damping,
+        &mut p.coulomb_friction,
+        &mut p.torque_constant,
+    ] {
+        *value *= bias.next();
+    }
+    m
+}
+
+fn biased_stiff_sea(nominal: &StiffSea, bias: &mut Bias) -> StiffSea {
+    let mut m = *nominal;
+    let p = &mut m.parameters;
+    for value in [
+        &mut p.motor_inertia,
+        &mut p.load_inertia,
+        &mut p.stiffness,
+        &mut p.spring_damping,
         &mut p.motor_damping,
         &mut p.load_damping,
         &mut p.coulomb_friction,
@@ -287,6 +308,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let biased = biased_screw_cable(&nominal, &mut bias);
             let mut linear = nominal;
             linear.parameters.coulomb_friction = 0.0; // the estimator's linear model: friction as noise
+            let p = nominal.parameters;
+            for (name, use_bias, terms) in runs {
+                let plant = if use_bias { biased } else { nominal };
+                results.push(run(
+                    name,
+                    nominal,
+                    linear,
+                    plant,
+                    p.reduction,
+                    p.stiffness,
+                    p.current_limit,
+                    terms,
+                    &args,
+                )?);
+            }
+        }
+        Actuator::StiffSea => {
+            let nominal = StiffSea::preset();
+            let biased = biased_stiff_sea(&nominal, &mut bias);
+            let mut linear = nominal;
+            linear.parameters.coulomb_friction = 0.0;
             let p = nominal.parameters;
             for (name, use_bias, terms) in runs {
                 let plant = if use_bias { biased } else { nominal };

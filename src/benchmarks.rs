@@ -201,7 +201,7 @@ impl ContinuousDynamics<4, 1> for FlexibleJoint {
         let motor_torque = u[0] * (self.efficiency * self.torque_constant)
             - deflection * (self.stiffness / self.reduction)
             - x[1] * self.motor_damping
-            - (x[1] * self.friction_sharpness).tanh() * self.coulomb_friction;
+            - sinew_dynamics::math::tanh(x[1] * self.friction_sharpness) * self.coulomb_friction;
         let load_torque = deflection * self.stiffness - x[3] * self.load_damping;
         SVector::from([
             x[1],

@@ -1,19 +1,20 @@
 //! Smooth versions of the non-smooth functions of friction and backlash, so that DDP sees
 //! continuous derivatives.
 
+use sinew_dynamics::math::tanh;
 use sinew_dynamics::Scalar;
 
 /// sgn(v) ≈ tanh(sharpness · v). `sharpness` (s/rad, or the inverse unit of v) sets the width
 /// of the transition: |sgn − tanh| < 5 % once |v| > 1.8 / sharpness.
 #[inline]
 pub fn smooth_sign<S: Scalar>(v: S, sharpness: f64) -> S {
-    (v * sharpness).tanh()
+    tanh(v * sharpness)
 }
 
 /// |v| ≈ v · tanh(sharpness · v): even, smooth, exact far from 0.
 #[inline]
 pub fn smooth_abs<S: Scalar>(v: S, sharpness: f64) -> S {
-    v * (v * sharpness).tanh()
+    v * tanh(v * sharpness)
 }
 
 /// max(0, z) smoothed over a width `width` (same unit as z): width · ln(1 + e^{z/width}),

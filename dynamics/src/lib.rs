@@ -33,6 +33,7 @@ mod autodiff;
 pub mod check;
 mod continuous;
 mod dynamics;
+pub mod math;
 pub mod models;
 
 pub use continuous::{

@@ -1,0 +1,28 @@
+//! The overflow-free tanh equals f64::tanh and its derivative 1 − tanh² (first and second
+//! order, through num-dual) over the whole real line, where num-dual's own gives NaN.
+
+use num_dual::{Dual2_64, Dual64};
+use proptest::prelude::*;
+use sinew_dynamics::math::tanh;
+
+proptest! {
+    #[test]
+    fn value_and_derivatives_match_the_analytic_ones(z in -1e4f64..1e4) {
+        let t = z.tanh();
+        let first = tanh(Dual64::new(z, 1.0));
+        prop_assert!((first.re - t).abs() <= 1e-15);
+        prop_assert!((first.eps - (1.0 - t * t)).abs() <= 1e-14, "d/dz at {}: {}", z, first.eps);
+        let second = tanh(Dual2_64::new(z, 1.0, 0.0));
+        prop_assert!((second.v2 - (-2.0 * t * (1.0 - t * t))).abs() <= 1e-13, "d²/dz² at {}: {}", z, second.v2);
+        prop_assert_eq!(tanh(z), t);
+    }
+}
+
+#[test]
+fn saturated_arguments_stay_finite() {
+    for z in [710.0, 800.0, 1e6, -1e6, f64::MAX / 4.0] {
+        let d = tanh(Dual64::new(z, 1.0));
+        assert_eq!(d.re, z.signum());
+        assert_eq!(d.eps, 0.0);
+    }
+}
