@@ -1,0 +1,333 @@
+//! Torque control with the two-rate scheme (paper §3, Fig. 12): the spring torque
+//! τ_s = k(θm/R − q) steps from 0 while the output pushes on a compliant environment, on
+//! plants whose parameters are biased by 0, 10, 25 and 50 % (seeded), feedforward + feedback.
+//!
+//!     cargo run --release --example torque_control -- --out out/torque_control
+//!
+//! Writes `bias_<p>.csv`, `torque.svg`, `current.svg` and `summary.json` to `--out`.
+
+mod common;
+
+use std::path::PathBuf;
+
+use clap::{Parser, ValueEnum};
+use serde::Serialize;
+use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::actuators::StiffSea;
+use sinew::costs::StepReference;
+use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
+use sinew::prelude::*;
+use sinew::report::{self, Series, XAxis};
+
+use common::{Bias, HORIZON, MPC_DT};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Actuator {
+    /// The paper's screw-nut-cable SEA (Table 1).
+    ScrewCable,
+    /// The stiff SEA preset.
+    StiffSea,
+}
+
+/// Two-rate MPC torque step against an environment spring.
+#[derive(Parser)]
+struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "out/torque_control")]
+    out: PathBuf,
+    /// Actuator model.
+    #[arg(long, value_enum, default_value_t = Actuator::ScrewCable)]
+    actuator: Actuator,
+    /// Torque step (N·m).
+    #[arg(long, default_value_t = 5.0)]
+    step: f64,
+    /// Environment stiffness at the output (N·m/rad).
+    #[arg(long, default_value_t = 300.0)]
+    environment_stiffness: f64,
+    /// Simulated time (s).
+    #[arg(long, default_value_t = 0.5)]
+    duration: f64,
+    /// Seed of the parameter bias and of the sensor noise.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+}
+
+const STEP_TIME: f64 = 0.05; // s
+const BIAS_LEVELS: [f64; 4] = [0.0, 0.10, 0.25, 0.50];
+
+/// The actuator's output held by an environment spring: τ_ext = −k_env·q (N·m).
+#[derive(Clone, Copy)]
+struct AgainstEnvironment<M> {
+    actuator: M,
+    stiffness: f64,
+    load_inertia: f64,
+}
+
+impl<M: ContinuousDynamics<4, 1>> ContinuousDynamics<4, 1> for AgainstEnvironment<M> {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        let mut xdot = self.actuator.derivative(x, u);
+        xdot[3] -= x[2] * (self.stiffness / self.load_inertia);
+        xdot
+    }
+    fn is_velocity(&self, index: usize) -> bool {
+        self.actuator.is_velocity(index)
+    }
+}
+
+impl<M: ExternalTorqueInput> ExternalTorqueInput for AgainstEnvironment<M> {
+    fn set_external_torque(&mut self, torque: f64) {
+        self.actuator.set_external_torque(torque);
+    }
+}
+
+#[derive(Serialize)]
+struct RunSummary {
+    name: String,
+    bias: f64,
+    rise_time_s: f64,
+    settling_time_s: f64,
+    overshoot_pct: f64,
+    steady_state_error_nm: f64,
+    integrated_abs_error_nm_s: f64,
+    peak_current_a: f64,
+    mpc_tick_us_mean: f64,
+    mpc_tick_us_p99: f64,
+}
+
+struct Trace {
+    time: Vec<f64>,
+    torque: Vec<f64>,
+    current: Vec<f64>,
+}
+
+/// Per-actuator data: the torque row c (τ_s = c·x) and the model pieces.
+struct Actuated<M> {
+    nominal: M,
+    biased: Vec<M>,
+    linear: M,
+    torque_row: SVector<f64, 4>,
+    reduction: f64,
+    stiffness: f64,
+    load_inertia: f64,
+    current_limit: f64,
+}
+
+fn runs<M>(
+    a: &Actuated<M>,
+    args: &Args,
+) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::error::Error>>
+where
+    M: ContinuousDynamics<4, 1> + ExternalTorqueInput + Copy + Send + 'static,
+{
+    let environment = |actuator: M| AgainstEnvironment {
+        actuator,
+        stiffness: args.environment_stiffness,
+        load_inertia: a.load_inertia,
+    };
+    let mut out = Vec::new();
+    for (level, plant) in BIAS_LEVELS.iter().zip(&a.biased) {
+        let reference = StepReference {
+            before: SVector::from([0.0]),
+            after: SVector::from([args.step]),
+            step_knot: (STEP_TIME / MPC_DT).round() as usize,
+        };
+        let task = OutputTracking {
+            horizon: HORIZON,
+            output: a.torque_row,
+            reference,
+            weights: TaskWeights {
+                tracking: 1e2,
+                effort: SVector::from([1e-3]),
+                terminal_tracking: 1e2,
+                terminal_state: SVector::from([0.0, 1e-2 / (a.reduction * a.reduction), 0.0, 1e-2]),
+            },
+            knot_offset: 0,
+        };
+        let sim = SimConfig {
+            seed: args.seed,
+            ..SimConfig::default()
+        };
+        let estimator = common::estimator(environment(a.linear), a.reduction, a.stiffness, &sim)?;
+        let backend = SimBackend::new(environment(*plant), sim);
+        let mut trace = Trace {
+            time: Vec::new(),
+            torque: Vec::new(),
+            current: Vec::new(),
+        };
+        let stats = common::run_two_rate(
+            environment(a.nominal),
+            estimator,
+            backend,
+            task,
+            a.current_limit,
+            PolicyTerms::BOTH,
+            args.duration,
+            |sample, backend| {
+                trace.time.push(sample.time);
+                // The plant's own spring torque: what a torque sensor on it would read.
+                let _ = truth;
+                trace.torque.push(a.torque_row.dot(backend.true_state()));
+                trace.current.push(sample.current);
+            },
+        )?;
+        let m = common::step_metrics(&trace.time, &trace.torque, args.step, STEP_TIME);
+        let (mean, p99) = common::tick_times_us(&stats);
+        out.push((
+            RunSummary {
+                name: format!("bias_{:.0}", level * 100.0),
+                bias: *level,
+                rise_time_s: m.rise_time_s,
+                settling_time_s: m.settling_time_s,
+                overshoot_pct: m.overshoot_pct,
+                steady_state_error_nm: m.steady_state_error,
+                integrated_abs_error_nm_s: m.integrated_abs_error,
+                peak_current_a: trace.current.iter().fold(0.0, |m, i| m.max(i.abs())),
+                mpc_tick_us_mean: mean,
+                mpc_tick_us_p99: p99,
+            },
+            trace,
+        ));
+    }
+    Ok(out)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let results = match args.actuator {
+        Actuator::ScrewCable => {
+            let nominal = ScrewCableSea::paper();
+            let mut linear = nominal;
+            linear.parameters.coulomb_friction = 0.0;
+            let p = nominal.parameters;
+            let biased = BIAS_LEVELS
+                .iter()
+                .map(|&b| common::biased_screw_cable(&nominal, &mut Bias(args.seed, b)))
+                .collect();
+            runs(
+                &Actuated {
+                    nominal,
+                    biased,
+                    linear,
+                    torque_row: SVector::from([p.stiffness / p.reduction, 0.0, -p.stiffness, 0.0]),
+                    reduction: p.reduction,
+                    stiffness: p.stiffness,
+                    load_inertia: p.load_inertia,
+                    current_limit: p.current_limit,
+                },
+                &args,
+            )?
+        }
+        Actuator::StiffSea => {
+            let nominal = StiffSea::preset();
+            let mut linear = nominal;
+            linear.parameters.coulomb_friction = 0.0;
+            let p = nominal.parameters;
+            let biased = BIAS_LEVELS
+                .iter()
+                .map(|&b| common::biased_stiff_sea(&nominal, &mut Bias(args.seed, b)))
+                .collect();
+            let row = SVector::from([
+                p.stiffness / p.reduction,
+                p.spring_damping / p.reduction,
+                -p.stiffness,
+                -p.spring_damping,
+            ]);
+            runs(
+                &Actuated {
+                    nominal,
+                    biased,
+                    linear,
+                    torque_row: row,
+                    reduction: p.reduction,
+                    stiffness: p.stiffness,
+                    load_inertia: p.load_inertia,
+                    current_limit: p.current_limit,
+                },
+                &args,
+            )?
+        }
+    };
+
+    report::create_dir(&args.out)?;
+    println!("{:?} actuator, torque step 0 → {} N·m at t = {STEP_TIME} s against a {} N·m/rad environment:", args.actuator, args.step, args.environment_stiffness);
+    for (s, trace) in &results {
+        println!(
+            "  {:9} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} A  MPC tick {:5.0} µs (p99 {:5.0})",
+            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a, s.mpc_tick_us_mean, s.mpc_tick_us_p99
+        );
+        let rows: Vec<Vec<f64>> = (0..trace.time.len())
+            .map(|k| {
+                vec![
+                    trace.time[k],
+                    trace.torque[k],
+                    if trace.time[k] >= STEP_TIME {
+                        args.step
+                    } else {
+                        0.0
+                    },
+                    trace.current[k],
+                ]
+            })
+            .collect();
+        report::write_csv(
+            &args.out.join(format!("{}.csv", s.name)),
+            &["t", "spring_torque", "torque_ref", "current"],
+            &rows,
+        )?;
+    }
+    let curves = |pick: fn(&Trace) -> &Vec<f64>| -> Vec<(String, Vec<(f64, f64)>)> {
+        results
+            .iter()
+            .map(|(s, tr)| {
+                (
+                    s.name.clone(),
+                    tr.time
+                        .iter()
+                        .copied()
+                        .zip(pick(tr).iter().copied())
+                        .collect(),
+                )
+            })
+            .collect()
+    };
+    for (file, title, unit, c) in [
+        (
+            "torque.svg",
+            "Spring torque step",
+            "τ_s (N·m)",
+            curves(|t| &t.torque),
+        ),
+        (
+            "current.svg",
+            "Motor current",
+            "i (A)",
+            curves(|t| &t.current),
+        ),
+    ] {
+        let s: Vec<Series<'_>> = c
+            .iter()
+            .map(|(n, c)| Series { name: n, points: c })
+            .collect();
+        report::line_plot(
+            &args.out.join(file),
+            title,
+            "t (s)",
+            unit,
+            XAxis::Linear,
+            &s,
+        )?;
+    }
+    let runs: Vec<&RunSummary> = results.iter().map(|(s, _)| s).collect();
+    report::write_json(
+        &args.out.join("summary.json"),
+        &serde_json::json!({
+            "actuator": format!("{:?}", args.actuator),
+            "step_nm": args.step,
+            "environment_stiffness_nm_per_rad": args.environment_stiffness,
+            "seed": args.seed,
+            "runs": runs,
+        }),
+    )?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
