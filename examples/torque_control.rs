@@ -164,8 +164,7 @@ where
             args.duration,
             |sample, backend| {
                 trace.time.push(sample.time);
-                // The plant's own spring torque: what a torque sensor on it would read.
-                let _ = truth;
+                // The true spring torque: the nominal torque row on the true state.
                 trace.torque.push(a.torque_row.dot(backend.true_state()));
                 trace.current.push(sample.current);
             },

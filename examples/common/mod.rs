@@ -99,8 +99,9 @@ pub fn estimator<M: ContinuousDynamics<4, 1>>(
     .with_spring(reduction, stiffness)?)
 }
 
-/// One two-rate run: MPC (RK4 at 1 ms in 4 sub-steps, 2 iterations per tick) of `nominal` with
+/// One two-rate run (its settings are the run's description, hence the argument count): MPC (RK4 at 1 ms in 4 sub-steps, 2 iterations per tick) of `nominal` with
 /// `task`, board feedback at 5 kHz, `backend` as the plant. `record` sees every 5 kHz tick.
+#[allow(clippy::too_many_arguments)]
 pub fn run_two_rate<M, C>(
     nominal: M,
     estimator: Estimator,
