@@ -1,0 +1,255 @@
+//! A knee trajectory of a humanoid climbing a 15 cm stair, tracked by the two-rate controller
+//! (paper §4: the HRP-2 knee data, tracked with under 1 % error of the motion range).
+//!
+//!     cargo run --release --example walking_knee -- --out out/walking_knee
+//!
+//! The HRP-2 data are not public, so the trajectory is synthesised: the knee-flexion keyframes
+//! of human stair ascent (Riener, Rabuffetti & Frigo 2002: about 60° at foot contact, extending
+//! to about 10° in late stance to lift the body by the step height, flexing to about 90° in
+//! swing to clear the next step, back to 60° for the next contact), joined by minimum-jerk
+//! (quintic) segments and time-scaled so that the peak joint speed stays within what the
+//! actuator can do at its current limit (1.28 rad/s for the paper's bench preset). The MPC gets
+//! the whole trajectory as its reference (a whole-body planner's preview).
+//! Writes `trajectory.csv`, `knee.svg`, `error.svg` and `summary.json` to `--out`.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use clap::{Parser, ValueEnum};
+use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::actuators::StiffSea;
+use sinew::costs::TrajectoryReference;
+use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
+use sinew::prelude::*;
+use sinew::report::{self, Series, XAxis};
+
+use common::{HORIZON, MPC_DT};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Actuator {
+    /// The paper's screw-nut-cable SEA (Table 1).
+    ScrewCable,
+    /// The stiff SEA preset.
+    StiffSea,
+}
+
+/// Stair-climbing knee trajectory on a simulated actuator.
+#[derive(Parser)]
+struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "out/walking_knee")]
+    out: PathBuf,
+    /// Actuator model.
+    #[arg(long, value_enum, default_value_t = Actuator::ScrewCable)]
+    actuator: Actuator,
+    /// Peak joint speed of the synthesised trajectory (rad/s).
+    #[arg(long, default_value_t = 1.0)]
+    peak_speed: f64,
+    /// Number of stair steps.
+    #[arg(long, default_value_t = 2)]
+    steps: usize,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+}
+
+/// Knee-flexion keyframes of one stair-ascent cycle (rad): contact, late stance, swing peak.
+const KEYFRAMES: [f64; 3] = [60.0 * PI / 180.0, 10.0 * PI / 180.0, 90.0 * PI / 180.0];
+
+/// Minimum-jerk segment from a to b over `duration` s, sampled at `dt`.
+fn quintic(a: f64, b: f64, duration: f64, dt: f64, out: &mut Vec<f64>) {
+    let n = (duration / dt).round() as usize;
+    for k in 0..n {
+        let s = k as f64 / n as f64;
+        out.push(a + (b - a) * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s));
+    }
+}
+
+/// The knee reference at 1 kHz: a rest, `steps` cycles, a rest. A quintic's peak speed is
+/// 1.875·Δ/T, so each segment lasts T = 1.875·|Δ|/peak_speed.
+fn knee_trajectory(steps: usize, peak_speed: f64) -> Vec<f64> {
+    let mut q = vec![KEYFRAMES[0]; 300];
+    for _ in 0..steps {
+        for (a, b) in [
+            (KEYFRAMES[0], KEYFRAMES[1]),
+            (KEYFRAMES[1], KEYFRAMES[2]),
+            (KEYFRAMES[2], KEYFRAMES[0]),
+        ] {
+            quintic(a, b, 1.875 * (b - a).abs() / peak_speed, MPC_DT, &mut q);
+        }
+    }
+    q.extend(std::iter::repeat_n(KEYFRAMES[0], 500));
+    q
+}
+
+/// (time (s), true q (rad), current (A), MPC tick mean and p99 (µs)).
+type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64));
+
+fn track<M>(
+    nominal: M,
+    linear: M,
+    reduction: f64,
+    stiffness: f64,
+    current_limit: f64,
+    reference: &[f64],
+    args: &Args,
+) -> Result<Tracked, Box<dyn std::error::Error>>
+where
+    M: ContinuousDynamics<4, 1> + ExternalTorqueInput + Copy + Send + 'static,
+{
+    let samples = reference.iter().map(|&q| SVector::from([q])).collect();
+    let task = OutputTracking {
+        horizon: HORIZON,
+        output: SVector::from([0.0, 0.0, 1.0, 0.0]),
+        reference: TrajectoryReference::new(samples),
+        weights: TaskWeights {
+            tracking: 1e4,
+            effort: SVector::from([1e-3]),
+            terminal_tracking: 1e4,
+            terminal_state: SVector::zeros(),
+        },
+        knot_offset: 0,
+    };
+    let sim = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
+    let mut estimator = common::estimator(linear, reduction, stiffness, &sim)?;
+    // Start at rest at the first keyframe, motor angle consistent with a relaxed spring.
+    let q0 = reference[0];
+    let backend =
+        SimBackend::new(nominal, sim).with_state(SVector::from([q0 * reduction, 0.0, q0, 0.0]));
+    let duration = reference.len() as f64 * MPC_DT;
+    let (mut time, mut q, mut current) = (Vec::new(), Vec::new(), Vec::new());
+    estimator.reset(
+        SVector::from([q0 * reduction, 0.0, q0, 0.0]),
+        SMatrix::identity() * 1e-6,
+    )?;
+    let stats = common::run_two_rate(
+        nominal,
+        estimator,
+        backend,
+        task,
+        current_limit,
+        PolicyTerms::BOTH,
+        duration,
+        |sample, backend| {
+            time.push(sample.time);
+            q.push(backend.true_state()[2]);
+            current.push(sample.current);
+        },
+    )?;
+    Ok((time, q, current, common::tick_times_us(&stats)))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let reference = knee_trajectory(args.steps, args.peak_speed);
+    let (time, q, current, (tick_mean, tick_p99)) = match args.actuator {
+        Actuator::ScrewCable => {
+            let nominal = ScrewCableSea::paper();
+            let mut linear = nominal;
+            linear.parameters.coulomb_friction = 0.0;
+            let p = nominal.parameters;
+            track(
+                nominal,
+                linear,
+                p.reduction,
+                p.stiffness,
+                p.current_limit,
+                &reference,
+                &args,
+            )?
+        }
+        Actuator::StiffSea => {
+            let nominal = StiffSea::preset();
+            let mut linear = nominal;
+            linear.parameters.coulomb_friction = 0.0;
+            let p = nominal.parameters;
+            track(
+                nominal,
+                linear,
+                p.reduction,
+                p.stiffness,
+                p.current_limit,
+                &reference,
+                &args,
+            )?
+        }
+    };
+    let reference_at = |t: f64| reference[((t / MPC_DT) as usize).min(reference.len() - 1)];
+    let errors: Vec<f64> = time
+        .iter()
+        .zip(&q)
+        .map(|(&t, &q)| q - reference_at(t))
+        .collect();
+    let range = KEYFRAMES.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v))
+        - KEYFRAMES.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+    let mean_abs = errors.iter().map(|e| e.abs()).sum::<f64>() / errors.len() as f64;
+    let max_abs = errors.iter().fold(0.0, |m: f64, e| m.max(e.abs()));
+    let pct = 100.0 * mean_abs / range;
+    println!(
+        "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak current {:.2} A, MPC tick {:.0} µs (p99 {:.0})",
+        args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), tick_mean, tick_p99
+    );
+
+    report::create_dir(&args.out)?;
+    let rows: Vec<Vec<f64>> = (0..time.len())
+        .map(|k| vec![time[k], reference_at(time[k]), q[k], errors[k], current[k]])
+        .collect();
+    report::write_csv(
+        &args.out.join("trajectory.csv"),
+        &["t", "q_ref", "q", "error", "current"],
+        &rows,
+    )?;
+    let q_curve: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[2])).collect();
+    let ref_curve: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    let err_curve: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[3])).collect();
+    report::line_plot(
+        &args.out.join("knee.svg"),
+        "Stair-climbing knee trajectory",
+        "t (s)",
+        "q (rad)",
+        XAxis::Linear,
+        &[
+            Series {
+                name: "reference",
+                points: &ref_curve,
+            },
+            Series {
+                name: "q",
+                points: &q_curve,
+            },
+        ],
+    )?;
+    report::line_plot(
+        &args.out.join("error.svg"),
+        "Tracking error",
+        "t (s)",
+        "q − q_ref (rad)",
+        XAxis::Linear,
+        &[Series {
+            name: "error",
+            points: &err_curve,
+        }],
+    )?;
+    report::write_json(
+        &args.out.join("summary.json"),
+        &serde_json::json!({
+            "actuator": format!("{:?}", args.actuator),
+            "steps": args.steps,
+            "peak_speed_rad_s": args.peak_speed,
+            "range_rad": range,
+            "mean_abs_error_rad": mean_abs,
+            "max_abs_error_rad": max_abs,
+            "mean_abs_error_pct_of_range": pct,
+            "mpc_tick_us_mean": tick_mean,
+            "mpc_tick_us_p99": tick_p99,
+            "trajectory": "synthesised: min-jerk segments through 60°, 10°, 90° knee flexion (Riener et al. 2002 stair ascent), time-scaled to the peak speed",
+        }),
+    )?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
