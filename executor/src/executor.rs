@@ -126,16 +126,16 @@ pub struct RunStats {
 /// (x = `[θm, θ̇m, q, q̇]`, u = `[i]`). `CAP` is the policy capacity in knots (≥ the MPC horizon
 /// to publish it whole).
 pub struct Executor<D, C, B, const CAP: usize> {
-    mpc: Mpc<D, C, 4, 1>,
-    law: FeedbackLaw<4, 1, CAP>,
-    estimator: Estimator,
-    backend: B,
-    config: ExecutorConfig,
+    pub(crate) mpc: Mpc<D, C, 4, 1>,
+    pub(crate) law: FeedbackLaw<4, 1, CAP>,
+    pub(crate) estimator: Estimator,
+    pub(crate) backend: B,
+    pub(crate) config: ExecutorConfig,
     /// Policies in flight to the board, in order, with the time each takes effect.
     in_flight: VecDeque<(f64, Policy<4, 1, CAP>)>,
-    sequence: u32,
-    feedforward: Vec<SVector<f64, 1>>,
-    gains: Vec<SMatrix<f64, 1, 4>>,
+    pub(crate) sequence: u32,
+    pub(crate) feedforward: Vec<SVector<f64, 1>>,
+    pub(crate) gains: Vec<SMatrix<f64, 1, 4>>,
     mpc_started: bool,
 }
 
@@ -238,16 +238,6 @@ where
         Ok(stats)
     }
 
-    /// The held MPC trajectory at time t (linear between knots, held at the ends).
-    fn predicted_state(&self, t: f64) -> SVector<f64, 4> {
-        let s = self.mpc.solution();
-        let position = ((t - self.mpc.t0()) / self.mpc.dt()).max(0.0);
-        let k = (position.floor() as usize).min(s.x.len() - 1);
-        let next = (k + 1).min(s.x.len() - 1);
-        let fraction = (position - k as f64).clamp(0.0, 1.0);
-        s.x[k] + (s.x[next] - s.x[k]) * fraction
-    }
-
     fn mpc_tick(
         &mut self,
         t: f64,
@@ -262,7 +252,7 @@ where
         let start = if (terms.feedforward && terms.feedback) || !self.mpc_started {
             *estimate
         } else {
-            self.predicted_state(t)
+            predicted_state(&self.mpc, t)
         };
         self.mpc_started = true;
         if self.mpc.update(t, &start).is_err() {
@@ -274,27 +264,13 @@ where
             ComputeDelay::Measured => compute,
             ComputeDelay::Fixed(s) => s,
         } + self.config.bus_delay_s;
-        let s = self.mpc.solution();
-        for (k, (u, gain)) in s.u.iter().zip(&s.gains).enumerate() {
-            self.feedforward[k] = if terms.feedforward {
-                *u
-            } else {
-                SVector::zeros()
-            };
-            self.gains[k] = if terms.feedback {
-                *gain
-            } else {
-                SMatrix::zeros()
-            };
-        }
         self.sequence = self.sequence.wrapping_add(1);
-        let policy = Policy::from_slices(
-            self.mpc.t0(),
-            self.mpc.dt(),
+        let policy = publishable(
+            &self.mpc,
+            self.config.terms,
             self.sequence,
-            &self.feedforward,
-            &s.x,
-            &self.gains,
+            &mut self.feedforward,
+            &mut self.gains,
         )
         .map_err(|source| ExecutorError::Policy { time: t, source })?;
         if self.in_flight.len() == IN_FLIGHT {
@@ -305,4 +281,46 @@ where
         self.in_flight.push_back((t + delay, policy));
         Ok(())
     }
+}
+
+/// The held MPC trajectory at time t (linear between knots, held at the ends).
+pub(crate) fn predicted_state<D, C>(mpc: &Mpc<D, C, 4, 1>, t: f64) -> SVector<f64, 4>
+where
+    D: Dynamics<4, 1>,
+    C: Cost<4, 1>,
+{
+    let s = mpc.solution();
+    let position = ((t - mpc.t0()) / mpc.dt()).max(0.0);
+    let k = (position.floor() as usize).min(s.x.len() - 1);
+    let next = (k + 1).min(s.x.len() - 1);
+    let fraction = (position - k as f64).clamp(0.0, 1.0);
+    s.x[k] + (s.x[next] - s.x[k]) * fraction
+}
+
+/// The policy the board gets from the MPC's held solution, with the selected terms.
+pub(crate) fn publishable<D, C, const CAP: usize>(
+    mpc: &Mpc<D, C, 4, 1>,
+    terms: PolicyTerms,
+    sequence: u32,
+    feedforward: &mut [SVector<f64, 1>],
+    gains: &mut [SMatrix<f64, 1, 4>],
+) -> Result<Policy<4, 1, CAP>, PolicyError>
+where
+    D: Dynamics<4, 1>,
+    C: Cost<4, 1>,
+{
+    let s = mpc.solution();
+    for (k, (u, gain)) in s.u.iter().zip(&s.gains).enumerate() {
+        feedforward[k] = if terms.feedforward {
+            *u
+        } else {
+            SVector::zeros()
+        };
+        gains[k] = if terms.feedback {
+            *gain
+        } else {
+            SMatrix::zeros()
+        };
+    }
+    Policy::from_slices(mpc.t0(), mpc.dt(), sequence, feedforward, &s.x, gains)
 }

@@ -45,7 +45,11 @@ mod estimator;
 #[cfg(feature = "std")]
 mod executor;
 mod feedback;
+#[cfg(feature = "std")]
+mod handoff;
 mod policy;
+#[cfg(feature = "std")]
+mod realtime;
 #[cfg(feature = "std")]
 mod sim;
 
@@ -58,5 +62,7 @@ pub use executor::{
 };
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
 pub use policy::{KnotQuantity, Policy, PolicyError};
+#[cfg(feature = "std")]
+pub use realtime::RealtimeStats;
 #[cfg(feature = "std")]
 pub use sim::{ExternalTorqueInput, SimBackend, SimConfig};

@@ -180,3 +180,23 @@ fn control_ticks_allocate_nothing() {
     // One allocation: the per-run statistics vector, sized once.
     assert!(ALLOCATIONS.with(Cell::get) - before <= 1);
 }
+
+#[test]
+fn real_time_mode_runs_the_mpc_on_its_own_thread() {
+    // Wall-clock run: the assertions are about what must hold on any machine, not timing.
+    let mut ex = executor(ScrewCableSea::paper(), ExecutorConfig::default());
+    let mut samples = Vec::new();
+    let stats = ex
+        .run_realtime(0.3, |s, backend| {
+            samples.push((s.mode, backend.true_state()[2]))
+        })
+        .unwrap();
+    assert_eq!(samples.len(), 1500);
+    assert!(stats.policies_applied > 10, "{stats:?}");
+    assert!(stats.run.mpc_compute_s.len() > 10);
+    assert!(samples.iter().any(|(m, _)| *m == CommandMode::Tracking));
+    // The step moves the joint towards 0.3 rad, never faster than the speed limit allows.
+    let q_end = samples[samples.len() - 1].1;
+    assert!(q_end > 0.05 && q_end < 0.3 + 0.01, "q(0.3 s) = {q_end}");
+    assert!(stats.deadline_misses <= stats.run.mpc_compute_s.len());
+}

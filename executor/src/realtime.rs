@@ -1,0 +1,169 @@
+//! The real-time mode of the executor: the MPC on its own thread at f_mpc (wall clock), the
+//! feedback loop at f_fb on the calling thread, the latest estimate going up and the newest
+//! policy coming down through lock-free triple buffers. A slow MPC tick never blocks the
+//! feedback loop: the board keeps running the previous policy and the miss is counted.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use nalgebra::SVector;
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use crate::executor::{predicted_state, publishable};
+use crate::handoff::TripleBuffer;
+use crate::{Backend, Executor, ExecutorError, Policy, RunStats, Sample};
+
+/// Statistics of a real-time run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RealtimeStats {
+    /// The common statistics (MPC compute times, errors, safe commands).
+    pub run: RunStats,
+    /// MPC ticks whose compute time exceeded the MPC period (the previous policy kept
+    /// running meanwhile).
+    pub deadline_misses: usize,
+    /// Feedback ticks that started more than one feedback period late.
+    pub feedback_overruns: usize,
+    /// Policies the board took.
+    pub policies_applied: usize,
+}
+
+/// Sleeps until `deadline`, spinning the last 100 µs for precision.
+fn wait_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline > now + Duration::from_micros(100) {
+        std::thread::sleep(deadline - now - Duration::from_micros(100));
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
+    }
+}
+
+impl<D, C, B, const CAP: usize> Executor<D, C, B, CAP>
+where
+    D: Dynamics<4, 1> + Send,
+    C: Cost<4, 1> + Send,
+    B: Backend,
+{
+    /// Runs `duration_s` seconds against the wall clock: the MPC on a second thread, the
+    /// feedback loop here. The backend's time follows the wall clock (a simulator integrates up
+    /// to it). Policies take effect when they arrive; nothing blocks.
+    pub fn run_realtime(
+        &mut self,
+        duration_s: f64,
+        mut observe: impl FnMut(&Sample, &B),
+    ) -> Result<RealtimeStats, ExecutorError> {
+        let feedback_period = 1.0 / self.config.feedback_rate_hz;
+        let mpc_period = 1.0 / self.config.mpc_rate_hz;
+        let ticks = (duration_s * self.config.feedback_rate_hz).round() as usize;
+        let t_start = self.backend.time();
+        let estimates = TripleBuffer::new((t_start, SVector::<f64, 4>::zeros()));
+        let policies = TripleBuffer::new(None::<Policy<4, 1, CAP>>);
+        let stop = AtomicBool::new(false);
+        let (mut estimate_writer, mut estimate_reader) = estimates.split();
+        let (mut policy_writer, mut policy_reader) = policies.split();
+        let Self {
+            mpc,
+            law,
+            estimator,
+            backend,
+            config,
+            feedforward,
+            gains,
+            sequence,
+            ..
+        } = self;
+        let config = *config;
+        let wall_start = Instant::now();
+
+        let (mpc_stats, feedback_stats) = std::thread::scope(|scope| {
+            let stop = &stop;
+            let mpc_thread = scope.spawn(move || {
+                let mut stats = RealtimeStats::default();
+                stats
+                    .run
+                    .mpc_compute_s
+                    .reserve((duration_s / mpc_period) as usize + 2);
+                let mut latest = None;
+                let mut started = false;
+                let mut tick = 0u64;
+                while !stop.load(Ordering::Acquire) {
+                    let deadline = wall_start + Duration::from_secs_f64(tick as f64 * mpc_period);
+                    wait_until(deadline);
+                    tick += 1;
+                    if let Some(value) = estimate_reader.take() {
+                        latest = Some(value);
+                    }
+                    let Some((t, x)) = latest else { continue };
+                    let begun = Instant::now();
+                    let terms = config.terms;
+                    let start = if (terms.feedforward && terms.feedback) || !started {
+                        x
+                    } else {
+                        predicted_state(mpc, t)
+                    };
+                    started = true;
+                    if mpc.update(t, &start).is_err() {
+                        stats.run.mpc_errors += 1;
+                    }
+                    *sequence = sequence.wrapping_add(1);
+                    match publishable::<D, C, CAP>(mpc, terms, *sequence, feedforward, gains) {
+                        Ok(policy) => policy_writer.publish(&Some(policy)),
+                        Err(_) => stats.run.mpc_errors += 1,
+                    }
+                    let compute = begun.elapsed().as_secs_f64();
+                    stats.run.mpc_compute_s.push(compute);
+                    if compute > mpc_period {
+                        stats.deadline_misses += 1;
+                    }
+                }
+                stats
+            });
+
+            let mut stats = RealtimeStats::default();
+            let mut last_current = 0.0;
+            let outcome = (|| -> Result<(), ExecutorError> {
+                for tick in 0..ticks {
+                    let deadline =
+                        wall_start + Duration::from_secs_f64(tick as f64 * feedback_period);
+                    if Instant::now() > deadline + Duration::from_secs_f64(feedback_period) {
+                        stats.feedback_overruns += 1;
+                    }
+                    wait_until(deadline);
+                    let t = t_start + tick as f64 * feedback_period;
+                    let m = backend.read()?;
+                    let estimate = *estimator.update([m.motor_angle, m.joint_angle], last_current);
+                    estimate_writer.publish(&(t, estimate));
+                    if let Some(Some(policy)) = policy_reader.take() {
+                        if law.set_policy(policy).is_ok() {
+                            stats.policies_applied += 1;
+                        }
+                    }
+                    let command = law.command(t, &estimate);
+                    last_current = command.current[0];
+                    backend.write_current(last_current)?;
+                    observe(
+                        &Sample {
+                            time: t,
+                            estimate,
+                            current: last_current,
+                            mode: command.mode,
+                        },
+                        backend,
+                    );
+                    backend.advance_to(t + feedback_period)?;
+                }
+                Ok(())
+            })();
+            stop.store(true, Ordering::Release);
+            let mpc_stats = mpc_thread.join().expect("the MPC thread does not panic");
+            (mpc_stats, outcome.map(|()| stats))
+        });
+        let mut stats = feedback_stats?;
+        stats.run.mpc_compute_s = mpc_stats.run.mpc_compute_s;
+        stats.run.mpc_errors = mpc_stats.run.mpc_errors;
+        stats.deadline_misses = mpc_stats.deadline_misses;
+        stats.run.safe_commands = law.safe_commands();
+        Ok(stats)
+    }
+}
