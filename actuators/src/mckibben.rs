@@ -22,7 +22,9 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use sinew_dynamics::{ContinuousDynamics, Scalar};
 
-use crate::params::{parse_toml, read_toml, string_source, Check, ParameterError};
+use crate::params::{
+    parameters_from_file, parameters_from_str, parameters_to_toml, Check, ParameterError,
+};
 use crate::smooth::smooth_relu;
 
 /// The model name in parameter files.
@@ -90,13 +92,6 @@ impl McKibbenParameters {
     }
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct McKibbenFile {
-    model: String,
-    parameters: McKibbenParameters,
-}
-
 /// The antagonistic McKibben pair: x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)],
 /// u = [P₁_ref (Pa), P₂_ref (Pa)], both references bounded to [0, [`pressure_limit`]] by the
 /// solver. Pressures are gauge pressures; with P(0) and the references in [0, P_max] the lags
@@ -157,38 +152,17 @@ impl McKibbenPair {
     /// Loads a parameter file; errors name the file, the field and the value.
     pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self, ParameterError> {
         let path = path.as_ref();
-        let file: McKibbenFile = read_toml(path)?;
-        Self::from_file(file).map_err(|e| e.in_file(path))
+        Self::new(parameters_from_file(path, MODEL)?).map_err(|e| e.in_file(path))
     }
 
     /// Parses parameter-file text (errors name `<string>` as the file).
     pub fn from_toml_str(text: &str) -> Result<Self, ParameterError> {
-        Self::from_file(parse_toml(text)?)
-    }
-
-    fn from_file(file: McKibbenFile) -> Result<Self, ParameterError> {
-        if file.model != MODEL {
-            return Err(ParameterError::WrongModel {
-                file: string_source(),
-                found: file.model,
-                expected: MODEL,
-            });
-        }
-        Self::new(file.parameters)
+        Self::new(parameters_from_str(text, MODEL)?)
     }
 
     /// The parameter file text of this model, loadable again.
     pub fn to_toml(&self) -> String {
-        #[derive(Serialize)]
-        struct Out<'a> {
-            model: &'static str,
-            parameters: &'a McKibbenParameters,
-        }
-        toml::to_string(&Out {
-            model: MODEL,
-            parameters: &self.parameters,
-        })
-        .expect("plain numbers always serialise")
+        parameters_to_toml(MODEL, &self.parameters)
     }
 
     /// The model parameters.

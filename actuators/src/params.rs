@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// A parameter set that cannot be used. Every variant names where it came from.
@@ -171,4 +172,55 @@ impl Check {
             Err(self.fail(field, value, reason))
         }
     }
+}
+
+/// The file format of a model without effects: `model = "<name>"` and a `[parameters]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterFile<P> {
+    model: String,
+    parameters: P,
+}
+
+/// Refuses a file written for another model.
+pub(crate) fn check_model(found: String, expected: &'static str) -> Result<(), ParameterError> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(ParameterError::WrongModel {
+            file: string_source(),
+            found,
+            expected,
+        })
+    }
+}
+
+/// The `[parameters]` of a `model = expected` file; errors name the file.
+pub(crate) fn parameters_from_file<P: DeserializeOwned>(
+    path: &Path,
+    expected: &'static str,
+) -> Result<P, ParameterError> {
+    let file: ParameterFile<P> = read_toml(path)?;
+    check_model(file.model, expected).map_err(|e| e.in_file(path))?;
+    Ok(file.parameters)
+}
+
+/// The `[parameters]` of `model = expected` text.
+pub(crate) fn parameters_from_str<P: DeserializeOwned>(
+    text: &str,
+    expected: &'static str,
+) -> Result<P, ParameterError> {
+    let file: ParameterFile<P> = parse_toml(text)?;
+    check_model(file.model, expected)?;
+    Ok(file.parameters)
+}
+
+/// The file text of a model without effects.
+pub(crate) fn parameters_to_toml<P: Serialize>(model: &'static str, parameters: &P) -> String {
+    #[derive(Serialize)]
+    struct Out<'a, P> {
+        model: &'static str,
+        parameters: &'a P,
+    }
+    toml::to_string(&Out { model, parameters }).expect("plain numbers always serialise")
 }

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use sinew_dynamics::{ContinuousDynamics, Scalar};
 
 use crate::effects::Effects;
-use crate::params::{parse_toml, read_toml, Check, ParameterError};
+use crate::params::{check_model, parse_toml, read_toml, Check, ParameterError};
 use crate::smooth::{smooth_abs, smooth_dead_zone, smooth_sign};
 
 /// The parameters of eq. (1) (paper Table 1 notation).
@@ -149,13 +149,7 @@ impl ScrewCableSea {
     }
 
     fn from_file(file: ScrewCableFile) -> Result<Self, ParameterError> {
-        if file.model != "screw-cable" {
-            return Err(ParameterError::WrongModel {
-                file: crate::params::string_source(),
-                found: file.model,
-                expected: "screw-cable",
-            });
-        }
+        check_model(file.model, "screw-cable")?;
         Self::new(file.parameters)?.with_effects(file.effects)
     }
 

@@ -16,7 +16,9 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use sinew_dynamics::{ContinuousDynamics, Scalar};
 
-use crate::params::{parse_toml, read_toml, string_source, Check, ParameterError};
+use crate::params::{
+    parameters_from_file, parameters_from_str, parameters_to_toml, Check, ParameterError,
+};
 use crate::smooth::smooth_sign;
 
 /// The model name in parameter files.
@@ -78,13 +80,6 @@ impl StiffSeaParameters {
     }
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StiffSeaFile {
-    model: String,
-    parameters: StiffSeaParameters,
-}
-
 /// The stiff SEA: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], u = [i (A)], with a known
 /// external joint torque τ_ext (N·m) as a disturbance input. The command is applied directly
 /// (no current-loop lag); bound it by `parameters.current_limit` in the solver.
@@ -130,38 +125,17 @@ impl StiffSea {
     /// Loads a parameter file; errors name the file, the field and the value.
     pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self, ParameterError> {
         let path = path.as_ref();
-        let file: StiffSeaFile = read_toml(path)?;
-        Self::from_file(file).map_err(|e| e.in_file(path))
+        Self::new(parameters_from_file(path, MODEL)?).map_err(|e| e.in_file(path))
     }
 
     /// Parses parameter-file text (errors name `<string>` as the file).
     pub fn from_toml_str(text: &str) -> Result<Self, ParameterError> {
-        Self::from_file(parse_toml(text)?)
-    }
-
-    fn from_file(file: StiffSeaFile) -> Result<Self, ParameterError> {
-        if file.model != MODEL {
-            return Err(ParameterError::WrongModel {
-                file: string_source(),
-                found: file.model,
-                expected: MODEL,
-            });
-        }
-        Self::new(file.parameters)
+        Self::new(parameters_from_str(text, MODEL)?)
     }
 
     /// The parameter file text of this model, loadable again (τ_ext is not part of it).
     pub fn to_toml(&self) -> String {
-        #[derive(Serialize)]
-        struct Out<'a> {
-            model: &'static str,
-            parameters: &'a StiffSeaParameters,
-        }
-        toml::to_string(&Out {
-            model: MODEL,
-            parameters: &self.parameters,
-        })
-        .expect("plain numbers always serialise")
+        parameters_to_toml(MODEL, &self.parameters)
     }
 
     /// Motor inertia referred to the output, J_r = N²J_m (kg·m²).
