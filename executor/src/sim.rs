@@ -62,7 +62,6 @@ pub struct SimBackend<M> {
     config: SimConfig,
     state: SVector<f64, 4>,
     time: f64,
-    command: f64,
     applied: f64,
     rng: u64,
     external_torque: Option<Box<dyn Fn(f64) -> f64 + Send>>,
@@ -76,7 +75,6 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> SimBackend<M> {
             config,
             state: SVector::zeros(),
             time: 0.0,
-            command: 0.0,
             applied: 0.0,
             rng: config.seed.max(1),
             external_torque: None,
@@ -141,7 +139,6 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> Backend for SimBackend<M
         if !current.is_finite() {
             return Err(BackendError::BadCommand { value: current });
         }
-        self.command = current;
         self.applied = current + self.config.current_noise_std * self.gaussian();
         Ok(())
     }
