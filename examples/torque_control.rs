@@ -47,6 +47,9 @@ struct Args {
     /// Simulated time (s).
     #[arg(long, default_value_t = 0.5)]
     duration: f64,
+    /// Weight of the torque error in the MPC cost, per (N·m)².
+    #[arg(long, default_value_t = 1e2)]
+    torque_weight: f64,
     /// Seed of the parameter bias and of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
@@ -136,9 +139,9 @@ where
             output: a.torque_row,
             reference,
             weights: TaskWeights {
-                tracking: 1e2,
+                tracking: args.torque_weight,
                 effort: SVector::from([1e-3]),
-                terminal_tracking: 1e2,
+                terminal_tracking: args.torque_weight,
                 terminal_state: SVector::from([0.0, 1e-2 / (a.reduction * a.reduction), 0.0, 1e-2]),
             },
             knot_offset: 0,
