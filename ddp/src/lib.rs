@@ -20,6 +20,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod backward;
 mod boxqp;
 mod error;
 mod linear_qp;

@@ -3,15 +3,12 @@
 
 use std::time::Instant;
 
-use nalgebra::{Cholesky, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, CostDerivatives, TerminalDerivatives};
-use sinew_dynamics::{Dynamics, Linearization, SecondOrder};
+use sinew_dynamics::{Dynamics, Linearization};
 
 use crate::linear_qp::LinearQp;
-use crate::{
-    solve_box_qp, IterationLog, Mode, Options, Problem, ProblemError, Quantity, RegularizationKind,
-    Solution, SolveError, Status,
-};
+use crate::{IterationLog, Options, Problem, ProblemError, Quantity, Solution, SolveError, Status};
 
 /// How the controls of a solve are initialised.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,7 +22,7 @@ pub enum WarmStart<'a, const NU: usize> {
 }
 
 /// The outcome of one backward pass.
-enum BackwardPass {
+pub(crate) enum BackwardPass {
     Done {
         expected: [f64; 2],
         gradient_norm: f64,
@@ -55,19 +52,19 @@ enum BackwardPass {
 /// assert!((solution.cost - 249.5608979).abs() < 1e-4);
 /// ```
 pub struct Solver<D, C, const NX: usize, const NU: usize> {
-    problem: Problem<D, C, NX, NU>,
-    options: Options,
-    solution: Solution<NX, NU>,
-    x_trial: Vec<SVector<f64, NX>>,
-    u_trial: Vec<SVector<f64, NU>>,
-    feedforward_work: Vec<SVector<f64, NU>>,
-    gains_work: Vec<SMatrix<f64, NU, NX>>,
-    linearizations: Vec<Linearization<NX, NU>>,
-    cost_derivatives: Vec<CostDerivatives<NX, NU>>,
-    terminal_derivatives: TerminalDerivatives<NX>,
-    linear_qp: Option<LinearQp<NU>>,
-    lambda: f64,
-    lambda_change: f64,
+    pub(crate) problem: Problem<D, C, NX, NU>,
+    pub(crate) options: Options,
+    pub(crate) solution: Solution<NX, NU>,
+    pub(crate) x_trial: Vec<SVector<f64, NX>>,
+    pub(crate) u_trial: Vec<SVector<f64, NU>>,
+    pub(crate) feedforward_work: Vec<SVector<f64, NU>>,
+    pub(crate) gains_work: Vec<SMatrix<f64, NU, NX>>,
+    pub(crate) linearizations: Vec<Linearization<NX, NU>>,
+    pub(crate) cost_derivatives: Vec<CostDerivatives<NX, NU>>,
+    pub(crate) terminal_derivatives: TerminalDerivatives<NX>,
+    pub(crate) linear_qp: Option<LinearQp<NU>>,
+    pub(crate) lambda: f64,
+    pub(crate) lambda_change: f64,
 }
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
@@ -445,124 +442,6 @@ where
         Ok(matches!(self.backward_pass()?, BackwardPass::Done { .. }))
     }
 
-    fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
-        let t = self.problem.horizon;
-        let lambda = self.lambda;
-        let full_ddp = self.options.mode == Mode::FullDdp;
-        let bounded = self.problem.bounds.is_active();
-        let mut v_x = self.terminal_derivatives.l_x;
-        let mut v_xx = self.terminal_derivatives.l_xx;
-        let mut expected = [0.0; 2];
-        let mut gradient_norm = 0.0;
-        let mut second_order = SecondOrder::<NX, NU>::default();
-
-        for k in (0..t).rev() {
-            let lin = &self.linearizations[k];
-            let c = &self.cost_derivatives[k];
-            let (f_x, f_u) = (&lin.f_x, &lin.f_u);
-            let f_u_t = f_u.transpose();
-            let v_xx_f_x = v_xx * f_x;
-            let v_xx_f_u = v_xx * f_u;
-
-            // (9)–(13), Gauss–Newton part.
-            let q_x = c.l_x + f_x.transpose() * v_x;
-            let q_u = c.l_u + f_u_t * v_x;
-            let mut q_xx = c.l_xx + f_x.transpose() * v_xx_f_x;
-            let mut q_ux = c.l_ux + f_u_t * v_xx_f_x;
-            let mut q_uu = c.l_uu + f_u_t * v_xx_f_u;
-            if full_ddp {
-                // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13).
-                let (x, u) = (&self.solution.x[k], &self.solution.u[k]);
-                self.problem
-                    .dynamics
-                    .contract_second_order(x, u, &v_x, &mut second_order);
-                if !second_order.is_finite() {
-                    return Err(non_finite(
-                        k,
-                        Quantity::DynamicsSecondOrder,
-                        "backward pass",
-                    ));
-                }
-                q_xx += second_order.xx;
-                q_ux += second_order.ux;
-                q_uu += second_order.uu;
-            }
-
-            // Regularised Q_uu, Q_ux used for the step and the gains.
-            let (q_uu_reg, q_ux_reg) = match self.options.regularization.kind {
-                RegularizationKind::Control => {
-                    (q_uu + SMatrix::<f64, NU, NU>::identity() * lambda, q_ux)
-                }
-                RegularizationKind::State => {
-                    (q_uu + f_u_t * f_u * lambda, q_ux + f_u_t * f_x * lambda)
-                }
-            };
-            let q_uu_reg = (q_uu_reg + q_uu_reg.transpose()) * 0.5;
-
-            // (14): the control step, within the box [u_lo − u, u_hi − u].
-            let (step, gain) = if let Some(qp) = &mut self.linear_qp {
-                match qp.solve(&q_uu_reg, &q_u, &q_ux_reg, &self.solution.u[k]) {
-                    Some(result) => result,
-                    None => return Ok(BackwardPass::Failed),
-                }
-            } else if bounded {
-                let u = &self.solution.u[k];
-                let bounds = &self.problem.bounds;
-                let warm = if k + 1 < t {
-                    self.feedforward_work[k + 1]
-                } else {
-                    self.solution.feedforward[k]
-                };
-                let qp = solve_box_qp(
-                    &q_uu_reg,
-                    &q_u,
-                    &(bounds.lower - u),
-                    &(bounds.upper - u),
-                    &warm,
-                    &self.options.box_qp,
-                );
-                if !qp.status.is_success() {
-                    return Ok(BackwardPass::Failed);
-                }
-                (qp.x, qp.free_solve(&q_ux_reg))
-            } else {
-                let Some(factor) = Cholesky::new(q_uu_reg) else {
-                    return Ok(BackwardPass::Failed);
-                };
-                (-factor.solve(&q_u), -factor.solve(&q_ux_reg))
-            };
-            if !step.iter().chain(gain.iter()).all(|v| v.is_finite()) {
-                return Ok(BackwardPass::Failed);
-            }
-
-            // (15)–(17), in the form that stays exact when the step is clamped (Tassa 2014).
-            let gain_t = gain.transpose();
-            let q_uu_step = q_uu * step;
-            expected[0] += step.dot(&q_u);
-            expected[1] += 0.5 * step.dot(&q_uu_step);
-            v_x = q_x + gain_t * q_uu_step + gain_t * q_u + q_ux.transpose() * step;
-            let cross = gain_t * q_ux;
-            v_xx = q_xx + gain_t * q_uu * gain + cross + cross.transpose();
-            v_xx = (v_xx + v_xx.transpose()) * 0.5;
-
-            let u = &self.solution.u[k];
-            gradient_norm += step
-                .iter()
-                .zip(u.iter())
-                .map(|(s, u)| s.abs() / (u.abs() + 1.0))
-                .fold(0.0, f64::max);
-            self.feedforward_work[k] = step;
-            self.gains_work[k] = gain;
-        }
-        if !v_xx.iter().all(|v| v.is_finite()) {
-            return Ok(BackwardPass::Failed);
-        }
-        Ok(BackwardPass::Done {
-            expected,
-            gradient_norm: gradient_norm / t as f64,
-        })
-    }
-
     /// Rolls out u = u + α·k + K(x_trial − x) into the trial buffers; `None` if it turns
     /// non-finite. Controls are clamped to the box (and kept inside general constraints).
     fn trial_rollout(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
@@ -593,7 +472,7 @@ where
     }
 }
 
-fn non_finite(knot: usize, quantity: Quantity, phase: &'static str) -> SolveError {
+pub(crate) fn non_finite(knot: usize, quantity: Quantity, phase: &'static str) -> SolveError {
     SolveError::NonFinite {
         knot,
         quantity,
