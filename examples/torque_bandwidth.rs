@@ -53,26 +53,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cases = [
         (
             "screw_cable",
-            locked_torque_plant(
-                screw,
-                SVector::from([sp.stiffness / sp.reduction, 0.0, -sp.stiffness, 0.0]),
-                DT,
-            ),
+            locked_torque_plant(screw, screw.spring_torque_row(), DT),
             sp.efficiency * sp.torque_constant * sp.reduction * sp.current_limit,
             sp.current_limit,
         ),
         (
             "stiff_sea",
-            locked_torque_plant(
-                stiff,
-                SVector::from([
-                    tp.stiffness / tp.reduction,
-                    tp.spring_damping / tp.reduction,
-                    -tp.stiffness,
-                    -tp.spring_damping,
-                ]),
-                DT,
-            ),
+            locked_torque_plant(stiff, stiff.spring_torque_row(), DT),
             tp.torque_constant * tp.reduction * tp.current_limit,
             tp.current_limit,
         ),

@@ -210,7 +210,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     nominal,
                     biased,
                     linear,
-                    torque_row: SVector::from([p.stiffness / p.reduction, 0.0, -p.stiffness, 0.0]),
+                    torque_row: nominal.spring_torque_row(),
                     reduction: p.reduction,
                     stiffness: p.stiffness,
                     load_inertia: p.load_inertia,
@@ -228,18 +228,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .iter()
                 .map(|&b| common::biased_stiff_sea(&nominal, &mut Bias(args.seed, b)))
                 .collect();
-            let row = SVector::from([
-                p.stiffness / p.reduction,
-                p.spring_damping / p.reduction,
-                -p.stiffness,
-                -p.spring_damping,
-            ]);
             runs(
                 &Actuated {
                     nominal,
                     biased,
                     linear,
-                    torque_row: row,
+                    torque_row: nominal.spring_torque_row(),
                     reduction: p.reduction,
                     stiffness: p.stiffness,
                     load_inertia: p.load_inertia,

@@ -5,7 +5,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Matrix2, RowVector2, SVector, Vector2};
+use nalgebra::{Matrix2, RowVector2, Vector2};
 use sinew::actuators::{ScrewCableSea, StiffSea};
 use sinew::analysis::{
     bandwidth_hz, locked_torque_plant, lqr_torque_controller, TorqueController, TorquePlant,
@@ -18,28 +18,14 @@ fn plants() -> Vec<(&'static str, TorquePlant)> {
     screw.parameters.coulomb_friction = 0.0;
     let mut stiff = StiffSea::preset();
     stiff.parameters.coulomb_friction = 0.0;
-    let (s, t) = (screw.parameters, stiff.parameters);
     vec![
         (
             "screw_cable",
-            locked_torque_plant(
-                screw,
-                SVector::from([s.stiffness / s.reduction, 0.0, -s.stiffness, 0.0]),
-                DT,
-            ),
+            locked_torque_plant(screw, screw.spring_torque_row(), DT),
         ),
         (
             "stiff_sea",
-            locked_torque_plant(
-                stiff,
-                SVector::from([
-                    t.stiffness / t.reduction,
-                    t.spring_damping / t.reduction,
-                    -t.stiffness,
-                    -t.spring_damping,
-                ]),
-                DT,
-            ),
+            locked_torque_plant(stiff, stiff.spring_torque_row(), DT),
         ),
     ]
 }

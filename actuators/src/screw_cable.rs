@@ -178,6 +178,13 @@ impl ScrewCableSea {
         }
     }
 
+    /// The spring torque of eq. (1) as a row on the state: τ_s = k(θm/R − q) = c·x with
+    /// c = [k/R, 0, −k, 0] (N·m per state unit; the nominal, effect-free spring).
+    pub fn spring_torque_row(&self) -> SVector<f64, 4> {
+        let p = &self.parameters;
+        SVector::from([p.stiffness / p.reduction, 0.0, -p.stiffness, 0.0])
+    }
+
     /// Spring deflection δ = θm/R − q (rad, joint side).
     #[inline]
     pub fn spring_deflection<S: Scalar>(&self, motor_angle: S, joint_angle: S) -> S {

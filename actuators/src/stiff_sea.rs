@@ -138,6 +138,18 @@ impl StiffSea {
         parameters_to_toml(MODEL, &self.parameters)
     }
 
+    /// The measured torque as a row on the state: τ_s = k_s(θm/N − q) + d_s(θ̇m/N − q̇) = c·x
+    /// with c = [k_s/N, d_s/N, −k_s, −d_s] (N·m per state unit).
+    pub fn spring_torque_row(&self) -> SVector<f64, 4> {
+        let p = &self.parameters;
+        SVector::from([
+            p.stiffness / p.reduction,
+            p.spring_damping / p.reduction,
+            -p.stiffness,
+            -p.spring_damping,
+        ])
+    }
+
     /// Motor inertia referred to the output, J_r = N²J_m (kg·m²).
     pub fn reflected_inertia(&self) -> f64 {
         let p = &self.parameters;

@@ -148,7 +148,7 @@ pub fn torque<R: Reference<1>>(
     let p = &sea.parameters;
     OutputTracking {
         horizon,
-        output: SVector::from([p.stiffness / p.reduction, 0.0, -p.stiffness, 0.0]),
+        output: sea.spring_torque_row(),
         reference,
         weights: TaskWeights {
             tracking: 1.0,
