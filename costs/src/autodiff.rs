@@ -2,7 +2,7 @@
 //! cannot size a dual by NX + NU), a hyper-dual for the cross term.
 
 use nalgebra::{Const, SVector, U1};
-use num_dual::{Dual2SVec64, HyperDualSVec64};
+use num_dual::{Dual, Dual2SVec64, DualSVec64};
 
 use crate::{Cost, CostDerivatives, TerminalDerivatives};
 
@@ -28,12 +28,25 @@ pub(crate) fn running<C, const NX: usize, const NU: usize>(
     out.l_u = lu.v1.unwrap_generic(U1, Const::<NU>).transpose();
     out.l_uu = lu.v2.unwrap_generic(Const::<NU>, Const::<NU>);
 
-    let xh: SVector<HyperDualSVec64<NU, NX>, NX> =
-        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(x[i]).derivative2(i));
-    let uh: SVector<HyperDualSVec64<NU, NX>, NU> =
-        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(u[i]).derivative1(i));
-    let lux = cost.running(k, &xh, &uh);
-    out.l_ux = lux.eps1eps2.unwrap_generic(Const::<NU>, Const::<NX>);
+    // Cross term forward over forward: inner dual ∂/∂x, outer ∂/∂u_j (one pass per control).
+    let xh: SVector<Dual<DualSVec64<NX>>, NX> =
+        SVector::from_fn(|i, _| Dual::from_re(DualSVec64::<NX>::from_re(x[i]).derivative(i)));
+    for j in 0..NU {
+        let uh: SVector<Dual<DualSVec64<NX>>, NU> = SVector::from_fn(|index, _| {
+            let value = DualSVec64::<NX>::from_re(u[index]);
+            if index == j {
+                Dual::new(value, DualSVec64::<NX>::from_re(1.0))
+            } else {
+                Dual::from_re(value)
+            }
+        });
+        let row = cost
+            .running(k, &xh, &uh)
+            .eps
+            .eps
+            .unwrap_generic(Const::<NX>, U1);
+        out.l_ux.row_mut(j).copy_from(&row.transpose());
+    }
 }
 
 pub(crate) fn terminal<C, const NX: usize, const NU: usize>(

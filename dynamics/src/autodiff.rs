@@ -4,7 +4,7 @@
 //! passes; that is also cheaper than one pass over the stacked vector (DESIGN, measured facts).
 
 use nalgebra::{Const, SVector, U1};
-use num_dual::{Dual2SVec64, DualNum, DualSVec64, HyperDualSVec64};
+use num_dual::{Dual, Dual2SVec64, DualNum, DualSVec64};
 
 use crate::{Dynamics, Linearization, SecondOrder};
 
@@ -59,14 +59,27 @@ pub(crate) fn contract_second_order<M, const NX: usize, const NU: usize>(
     let cu = contract(&fuu, lambda);
     out.uu = cu.v2.unwrap_generic(Const::<NU>, Const::<NU>);
 
-    // Mixed partials: eps1 on u (NU), eps2 on x (NX) → eps1eps2 is NU × NX.
-    let xh: SVector<HyperDualSVec64<NU, NX>, NX> =
-        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(x[i]).derivative2(i));
-    let uh: SVector<HyperDualSVec64<NU, NX>, NU> =
-        SVector::from_fn(|i, _| HyperDualSVec64::<NU, NX>::from_re(u[i]).derivative1(i));
-    let fux = model.step(&xh, &uh);
-    let cux = contract(&fux, lambda);
-    out.ux = cux.eps1eps2.unwrap_generic(Const::<NU>, Const::<NX>);
+    // Mixed partials, forward over forward: the inner dual carries ∂/∂x, the outer one ∂/∂u_j,
+    // so the outer derivative's inner part is row j of ∂²(λᵀf)/∂u∂x. NU cheap passes instead of
+    // one hyper-dual pass (measured 2–3× faster for NU = 1).
+    let xh: SVector<Dual<DualSVec64<NX>>, NX> =
+        SVector::from_fn(|i, _| Dual::from_re(DualSVec64::<NX>::from_re(x[i]).derivative(i)));
+    for j in 0..NU {
+        let uh: SVector<Dual<DualSVec64<NX>>, NU> = SVector::from_fn(|index, _| {
+            let value = DualSVec64::<NX>::from_re(u[index]);
+            if index == j {
+                Dual::new(value, DualSVec64::<NX>::from_re(1.0))
+            } else {
+                Dual::from_re(value)
+            }
+        });
+        let fux = model.step(&xh, &uh);
+        let row = contract(&fux, lambda)
+            .eps
+            .eps
+            .unwrap_generic(Const::<NX>, U1);
+        out.ux.row_mut(j).copy_from(&row.transpose());
+    }
 }
 
 #[inline]
