@@ -7,6 +7,13 @@
 //!
 //!     cargo run --release --example position_control -- --out out/position_control
 //!
+//! With `--actuator mckibben` the plant is the antagonistic McKibben pair (x = [θ, θ̇, P₁, P₂],
+//! u = the two pressure references in [0, P_max]): the step starts at rest at the pair's
+//! equal-pressure angle 1.90 rad (held against gravity at 0.2 MPa mean pressure) and goes to
+//! 1.90 rad + `--step`; the board estimates θ̇ and the pressures from the joint encoder and the
+//! pressure sensors ([`McKibbenEstimator`](sinew::executor::McKibbenEstimator)), the MPC looks
+//! 0.5 s ahead at 200 Hz. The `current` columns then hold P₁_ref (Pa) and `current2` P₂_ref.
+//!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
 
 mod common;
@@ -16,7 +23,7 @@ use std::path::PathBuf;
 use clap::{Parser, ValueEnum};
 use serde::Serialize;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
-use sinew::actuators::StiffSea;
+use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::StepReference;
 use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
@@ -30,6 +37,8 @@ enum Actuator {
     ScrewCable,
     /// The stiff SEA preset.
     StiffSea,
+    /// The antagonistic McKibben pair preset (pressure-driven, 2 inputs).
+    Mckibben,
 }
 
 /// Two-rate MPC position step on a simulated actuator.
@@ -65,7 +74,10 @@ struct RunSummary {
     overshoot_pct: f64,
     steady_state_error_rad: f64,
     integrated_abs_error_rad_s: f64,
-    peak_current_a: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_current_a: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_pressure_mpa: Option<f64>,
     mpc_tick_us_mean: f64,
     mpc_tick_us_p99: f64,
     safe_commands: u64,
@@ -77,6 +89,8 @@ struct Trace {
     q: Vec<f64>,
     q_hat: Vec<f64>,
     current: Vec<f64>,
+    /// The second input (P₂_ref, Pa) of the McKibben pair; empty otherwise.
+    current2: Vec<f64>,
 }
 
 /// The actuator-specific pieces of a run.
@@ -127,6 +141,7 @@ where
         q: Vec::new(),
         q_hat: Vec::new(),
         current: Vec::new(),
+        current2: Vec::new(),
     };
     let stats = common::run_two_rate(
         a.nominal,
@@ -152,7 +167,72 @@ where
         overshoot_pct: m.overshoot_pct,
         steady_state_error_rad: m.steady_state_error,
         integrated_abs_error_rad_s: m.integrated_abs_error,
-        peak_current_a: trace.current.iter().fold(0.0, |m, i| m.max(i.abs())),
+        peak_current_a: Some(trace.current.iter().fold(0.0, |m, i| m.max(i.abs()))),
+        peak_pressure_mpa: None,
+        mpc_tick_us_mean: mean,
+        mpc_tick_us_p99: p99,
+        safe_commands: stats.safe_commands,
+        mpc_errors: stats.mpc_errors,
+    };
+    Ok((summary, trace))
+}
+
+/// One McKibben run: the step from rest at 1.90 rad to 1.90 rad + `--step`.
+fn run_mckibben(
+    name: &str,
+    nominal: McKibbenPair,
+    plant: McKibbenPair,
+    terms: PolicyTerms,
+    args: &Args,
+) -> Result<(RunSummary, Trace), Box<dyn std::error::Error>> {
+    let start = common::MCKIBBEN_REST_ANGLE;
+    let reference = StepReference {
+        before: SVector::from([start]),
+        after: SVector::from([start + args.step]),
+        step_knot: (STEP_TIME / common::MCKIBBEN_MPC_DT).round() as usize,
+    };
+    // Both plants start at rest: the biased one held by its own pressures.
+    let x0 = common::mckibben_rest_state(&plant, start)?;
+    let mut trace = Trace {
+        time: Vec::new(),
+        q: Vec::new(),
+        q_hat: Vec::new(),
+        current: Vec::new(),
+        current2: Vec::new(),
+    };
+    let stats = common::run_mckibben(
+        nominal,
+        plant,
+        common::mckibben_task(reference),
+        terms,
+        args.duration,
+        x0,
+        args.seed,
+        |sample, backend| {
+            trace.time.push(sample.time);
+            trace.q.push(backend.true_state()[0]);
+            trace.q_hat.push(sample.estimate[0]);
+            trace.current.push(sample.command[0]);
+            trace.current2.push(sample.command[1]);
+        },
+    )?;
+    let displacement: Vec<f64> = trace.q.iter().map(|q| q - start).collect();
+    let m = common::step_metrics(&trace.time, &displacement, args.step, STEP_TIME);
+    let (mean, p99) = common::tick_times_us(&stats);
+    let peak = trace
+        .current
+        .iter()
+        .chain(&trace.current2)
+        .fold(0.0, |m: f64, p| m.max(p.abs()));
+    let summary = RunSummary {
+        name: name.to_string(),
+        rise_time_s: m.rise_time_s,
+        settling_time_s: m.settling_time_s,
+        overshoot_pct: m.overshoot_pct,
+        steady_state_error_rad: m.steady_state_error,
+        integrated_abs_error_rad_s: m.integrated_abs_error,
+        peak_current_a: None,
+        peak_pressure_mpa: Some(peak * 1e-6),
         mpc_tick_us_mean: mean,
         mpc_tick_us_p99: p99,
         safe_commands: stats.safe_commands,
@@ -218,41 +298,74 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             all_runs(&a, &args)?
         }
+        Actuator::Mckibben => {
+            let nominal = McKibbenPair::preset();
+            let biased = common::biased_mckibben(&nominal, &mut bias);
+            let feedforward_only = PolicyTerms {
+                feedforward: true,
+                feedback: false,
+            };
+            let feedback_only = PolicyTerms {
+                feedforward: false,
+                feedback: true,
+            };
+            vec![
+                run_mckibben("ideal_ff_fb", nominal, nominal, PolicyTerms::BOTH, &args)?,
+                run_mckibben("biased_ff", nominal, biased, feedforward_only, &args)?,
+                run_mckibben("biased_fb", nominal, biased, feedback_only, &args)?,
+                run_mckibben("biased_ff_fb", nominal, biased, PolicyTerms::BOTH, &args)?,
+            ]
+        }
+    };
+    let (offset, unit, mpc_dt) = match args.actuator {
+        Actuator::Mckibben => (common::MCKIBBEN_REST_ANGLE, "Pa", common::MCKIBBEN_MPC_DT),
+        _ => (0.0, "A", MPC_DT),
     };
 
     report::create_dir(&args.out)?;
     println!(
-        "{:?} actuator, step 0 → {} rad at t = {STEP_TIME} s, plant bias up to ±{:.0} % (seed {}):",
+        "{:?} actuator, step {offset} → {} rad at t = {STEP_TIME} s, plant bias up to ±{:.0} % (seed {}):",
         args.actuator,
-        args.step,
+        offset + args.step,
         100.0 * args.bias,
         args.seed
     );
     for (s, trace) in &results {
+        let peak = match (s.peak_current_a, s.peak_pressure_mpa) {
+            (Some(i), _) => format!("{i:5.2} A"),
+            (None, Some(p)) => format!("{p:5.3} MPa"),
+            (None, None) => String::new(),
+        };
         println!(
-            "  {:13} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {:5.2} A  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.peak_current_a, s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            "  {:13} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
+            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {
-                vec![
+                let mut row = vec![
                     trace.time[k],
                     trace.q[k],
                     trace.q_hat[k],
-                    if trace.time[k] >= STEP_TIME {
-                        args.step
-                    } else {
-                        0.0
-                    },
+                    offset
+                        + if trace.time[k] >= STEP_TIME {
+                            args.step
+                        } else {
+                            0.0
+                        },
                     trace.current[k],
-                ]
+                ];
+                if let Some(p2) = trace.current2.get(k) {
+                    row.push(*p2);
+                }
+                row
             })
             .collect();
-        report::write_csv(
-            &args.out.join(format!("{}.csv", s.name)),
-            &["t", "q", "q_hat", "q_ref", "current"],
-            &rows,
-        )?;
+        let header: &[&str] = if trace.current2.is_empty() {
+            &["t", "q", "q_hat", "q_ref", "current"]
+        } else {
+            &["t", "q", "q_hat", "q_ref", "current", "current2"]
+        };
+        report::write_csv(&args.out.join(format!("{}.csv", s.name)), header, &rows)?;
     }
     let curves = |pick: fn(&Trace) -> &Vec<f64>| -> Vec<Vec<(f64, f64)>> {
         results
@@ -271,7 +384,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .1
         .time
         .iter()
-        .map(|&t| (t, if t >= STEP_TIME { args.step } else { 0.0 }))
+        .map(|&t| (t, offset + if t >= STEP_TIME { args.step } else { 0.0 }))
         .collect();
     let series = |c: &'_ [Vec<(f64, f64)>]| -> Vec<(String, Vec<(f64, f64)>)> {
         results
@@ -289,7 +402,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "q (rad)",
             q_series,
         ),
-        ("current.svg", "Motor current", "i (A)", series(&i_curves)),
+        (
+            "current.svg",
+            if unit == "A" {
+                "Motor current"
+            } else {
+                "Agonist pressure reference P1_ref"
+            },
+            if unit == "A" { "i (A)" } else { "P1_ref (Pa)" },
+            series(&i_curves),
+        ),
     ] {
         let s: Vec<Series<'_>> = curves
             .iter()
@@ -310,9 +432,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &serde_json::json!({
             "actuator": format!("{:?}", args.actuator),
             "step_rad": args.step,
+            "start_rad": offset,
             "bias": args.bias,
             "seed": args.seed,
-            "mpc": {"rate_hz": 1000, "horizon_knots": HORIZON, "dt_s": MPC_DT, "iterations_per_update": 2},
+            "mpc": {"rate_hz": 1.0 / mpc_dt, "horizon_knots": HORIZON, "dt_s": mpc_dt, "iterations_per_update": 2},
             "feedback_rate_hz": 5000,
             "runs": runs,
         }),

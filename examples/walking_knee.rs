@@ -11,6 +11,12 @@
 //! actuator can do at its current limit (1.28 rad/s for the paper's bench preset). The MPC gets
 //! the whole trajectory as its reference (a whole-body planner's preview).
 //! Writes `trajectory.csv`, `knee.svg`, `error.svg` and `summary.json` to `--out`.
+//!
+//! With `--actuator mckibben` the knee is the antagonistic McKibben pair: the knee angle q maps
+//! to the joint angle θ = q + (1.90 rad − 60°), so that the contact posture (60°) is the pair's
+//! equal-pressure rest angle 1.90 rad and the cycle (10° … 90°) spans θ = 1.03 … 2.42 rad, well
+//! inside its 0 … 3.8 rad range. The MPC gets the reference every 5 ms (its knot period, 0.5 s
+//! ahead at 200 Hz); the outputs are in knee angles (θ − offset), and `current` is P₁_ref (Pa).
 
 mod common;
 
@@ -19,7 +25,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
-use sinew::actuators::StiffSea;
+use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::TrajectoryReference;
 use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
@@ -33,6 +39,8 @@ enum Actuator {
     ScrewCable,
     /// The stiff SEA preset.
     StiffSea,
+    /// The antagonistic McKibben pair preset (pressure-driven, 2 inputs).
+    Mckibben,
 }
 
 /// Stair-climbing knee trajectory on a simulated actuator.
@@ -144,6 +152,41 @@ where
     Ok((time, q, current, common::tick_times_us(&stats)))
 }
 
+/// The McKibben knee: the reference shifted by `offset` (rad) and sampled at the MPC knots;
+/// returns the knee angle θ − offset.
+fn track_mckibben(
+    reference: &[f64],
+    offset: f64,
+    args: &Args,
+) -> Result<Tracked, Box<dyn std::error::Error>> {
+    let nominal = McKibbenPair::preset();
+    let stride = (common::MCKIBBEN_MPC_DT / MPC_DT).round() as usize;
+    let samples = reference
+        .iter()
+        .step_by(stride)
+        .map(|&q| SVector::from([q + offset]))
+        .collect();
+    let task = common::mckibben_task(TrajectoryReference::new(samples));
+    let x0 = common::mckibben_rest_state(&nominal, reference[0] + offset)?;
+    let duration = reference.len() as f64 * MPC_DT;
+    let (mut time, mut q, mut current) = (Vec::new(), Vec::new(), Vec::new());
+    let stats = common::run_mckibben(
+        nominal,
+        nominal,
+        task,
+        PolicyTerms::BOTH,
+        duration,
+        x0,
+        args.seed,
+        |sample, backend| {
+            time.push(sample.time);
+            q.push(backend.true_state()[0] - offset);
+            current.push(sample.command[0]);
+        },
+    )?;
+    Ok((time, q, current, common::tick_times_us(&stats)))
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let reference = knee_trajectory(args.steps, args.peak_speed);
@@ -178,6 +221,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &args,
             )?
         }
+        Actuator::Mckibben => track_mckibben(
+            &reference,
+            common::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
+            &args,
+        )?,
+    };
+    let (command_name, command_unit, command_scale) = match args.actuator {
+        Actuator::Mckibben => ("P1_ref", "MPa", 1e-6),
+        _ => ("current", "A", 1.0),
     };
     let reference_at = |t: f64| reference[((t / MPC_DT) as usize).min(reference.len() - 1)];
     let errors: Vec<f64> = time
@@ -191,8 +243,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_abs = errors.iter().fold(0.0, |m: f64, e| m.max(e.abs()));
     let pct = 100.0 * mean_abs / range;
     println!(
-        "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak current {:.2} A, MPC tick {:.0} µs (p99 {:.0})",
-        args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), tick_mean, tick_p99
+        "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak {command_name} {:.2} {command_unit}, MPC tick {:.0} µs (p99 {:.0})",
+        args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, command_scale * current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), tick_mean, tick_p99
     );
 
     report::create_dir(&args.out)?;
@@ -242,6 +294,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "steps": args.steps,
             "peak_speed_rad_s": args.peak_speed,
             "range_rad": range,
+            "joint_offset_rad": match args.actuator {
+                Actuator::Mckibben => common::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
+                _ => 0.0,
+            },
             "mean_abs_error_rad": mean_abs,
             "max_abs_error_rad": max_abs,
             "mean_abs_error_pct_of_range": pct,

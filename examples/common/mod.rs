@@ -2,12 +2,14 @@
 //! step-response metrics. (Not an example itself: cargo only builds examples/*.rs.)
 #![allow(dead_code)]
 
-use sinew::actuators::{ScrewCableSea, StiffSea};
-use sinew::ddp::Mpc;
+use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::actuators::{McKibbenPair, McKibbenParameters, ScrewCableSea, StiffSea};
+use sinew::ddp::{Mpc, RegularizationKind};
 use sinew::dynamics::Linearization;
 use sinew::executor::{
-    ComputeDelay, Estimator, Executor, ExecutorConfig, ExternalTorqueInput, FeedbackLaw,
-    PolicyTerms, RunStats, SafeMode, Sample, SimBackend, SimConfig,
+    holding_pressures, ComputeDelay, Estimator, Executor, ExecutorConfig, ExternalTorqueInput,
+    FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, PolicyTerms,
+    RunStats, SafeMode, Sample, SimBackend, SimConfig,
 };
 use sinew::prelude::*;
 
@@ -129,6 +131,104 @@ where
     // reported separately.
     let config = ExecutorConfig {
         terms,
+        compute_delay: ComputeDelay::Fixed(2e-4),
+        ..ExecutorConfig::default()
+    };
+    let mut executor = Executor::new(mpc, law, estimator, backend, config)?;
+    Ok(executor.run_simulated(duration_s, record)?)
+}
+
+/// McKibben pair: MPC knot period (s); with [`HORIZON`] knots it looks 0.5 s ahead, a few
+/// pressure time constants (0.13 s, 0.18 s). The MPC runs at 200 Hz (one knot per update).
+pub const MCKIBBEN_MPC_DT: f64 = 5e-3;
+/// The pair's equal-pressure rest angle ε_max·l₀/(2R) (rad), the middle of its 0 … 3.8 rad
+/// range: the runs start there, at rest.
+pub const MCKIBBEN_REST_ANGLE: f64 = 1.90;
+/// Mean (co-contraction) pressure of the initial holding state (Pa).
+pub const MCKIBBEN_MEAN_PRESSURE: f64 = 0.2e6;
+
+/// The McKibben plant with its force scale (muscle radius r₀), link mass and length (inertia,
+/// gravity), joint friction and both pressure time constants each biased; the braid and pulley
+/// geometry (l₀, α₀, k, R) are design values and stay.
+pub fn biased_mckibben(nominal: &McKibbenPair, bias: &mut Bias) -> McKibbenPair {
+    let mut p: McKibbenParameters = *nominal.parameters();
+    bias.apply(&mut [
+        &mut p.rest_radius,
+        &mut p.link_mass,
+        &mut p.link_length,
+        &mut p.viscous_friction,
+        &mut p.agonist_time_constant,
+        &mut p.antagonist_time_constant,
+    ]);
+    McKibbenPair::new(p).expect("biased parameters stay in range")
+}
+
+/// The state at rest at `angle` (rad) held by the nominal pressures at the mean pressure.
+pub fn mckibben_rest_state(
+    pair: &McKibbenPair,
+    angle: f64,
+) -> Result<SVector<f64, 4>, Box<dyn std::error::Error>> {
+    let [p1, p2] = holding_pressures(pair, angle, MCKIBBEN_MEAN_PRESSURE)
+        .ok_or_else(|| format!("no holding pressures at {angle} rad"))?;
+    Ok(SVector::from([angle, 0.0, p1, p2]))
+}
+
+/// The McKibben position task: θ tracks `reference`, effort 1e-10 per Pa² on each reference
+/// (10⁵ Pa costs as much as a 10 mrad error), arrive at rest.
+pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
+    OutputTracking {
+        horizon: HORIZON,
+        output: SVector::from([1.0, 0.0, 0.0, 0.0]),
+        reference,
+        weights: TaskWeights {
+            tracking: 1e4,
+            effort: SVector::from([1e-10, 1e-10]),
+            terminal_tracking: 1e4,
+            terminal_state: SVector::from([0.0, 1e2, 0.0, 0.0]),
+        },
+        knot_offset: 0,
+    }
+}
+
+/// One two-rate run on the McKibben pair: MPC at 200 Hz (RK4 at 5 ms in 5 sub-steps,
+/// 2 iterations per tick, state-space regularisation since the inputs are in Pa) of `nominal`
+/// with `task`, pressure references in [0, P_max], board feedback at 5 kHz on the
+/// [`McKibbenEstimator`], `plant` simulated from rest at `x0`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_mckibben<C: Cost<4, 2>>(
+    nominal: McKibbenPair,
+    plant: McKibbenPair,
+    task: C,
+    terms: PolicyTerms,
+    duration_s: f64,
+    x0: SVector<f64, 4>,
+    seed: u64,
+    record: impl FnMut(&Sample<4, 2>, &McKibbenSim),
+) -> Result<RunStats, Box<dyn std::error::Error>> {
+    let limit = nominal.pressure_limit();
+    let upper = SVector::from([limit, limit]);
+    let dynamics = Discretized::new(nominal, Rk4, MCKIBBEN_MPC_DT).with_substeps(5);
+    let problem = Problem::new(dynamics, task, HORIZON)
+        .with_bounds(ControlBounds::new(SVector::zeros(), upper));
+    let mut options = Options::default();
+    options.regularization.kind = RegularizationKind::State;
+    let mpc = Mpc::new(problem, MCKIBBEN_MPC_DT, options, 2)?;
+    // Safe mode: each reference follows its estimated pressure (u = [P̂₁, P̂₂]), which freezes
+    // the pressures and so holds the link, instead of venting both muscles and dropping it.
+    let hold = SafeMode::Damping {
+        gains: SMatrix::from_row_slice(&[0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0]),
+    };
+    let law = FeedbackLaw::<4, 2, HORIZON>::new(SVector::zeros(), upper, hold)?;
+    let sim = McKibbenSimConfig {
+        seed,
+        ..McKibbenSimConfig::default()
+    };
+    let mut estimator = McKibbenEstimator::new(nominal, 1.0 / 5000.0, McKibbenNoise::for_sim(&sim));
+    estimator.reset(x0);
+    let backend = McKibbenSim::new(plant, sim).with_state(x0);
+    let config = ExecutorConfig {
+        terms,
+        mpc_rate_hz: 1.0 / MCKIBBEN_MPC_DT,
         compute_delay: ComputeDelay::Fixed(2e-4),
         ..ExecutorConfig::default()
     };

@@ -1,6 +1,19 @@
-//! The hardware abstraction of the executor: read sensors, write the current, keep time.
+//! The hardware abstraction of the executor: read sensors, write the command, keep time; and
+//! the state estimator the executor feeds with the sensor samples.
+//!
+//! Design: the sensors differ per actuator (two encoders and a current for the two-mass
+//! actuators, a joint encoder and two pressure sensors for the McKibben pair), so a
+//! [`Backend`] names its sample type ([`Backend::Measurement`]) and a [`StateEstimator`] names
+//! the sample type it reads; the executor pairs the two by that type. [`Measurement`] stays the
+//! sample of the two-mass actuators. All of this is host-side (`std`); the board's `no_std`
+//! [`Policy`](crate::Policy), [`FeedbackLaw`](crate::FeedbackLaw) and
+//! [`Estimator`](crate::Estimator) are unchanged.
 
-/// One sample of the actuator's sensors.
+use nalgebra::SVector;
+
+use crate::Estimator;
+
+/// One sample of a two-mass actuator's sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement {
     /// Time of the sample (s).
@@ -17,9 +30,9 @@ pub struct Measurement {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BackendError {
     /// A non-finite command was refused.
-    #[error("refused non-finite current command {value} A")]
+    #[error("refused non-finite command {value}")]
     BadCommand {
-        /// The command.
+        /// The offending command component (input units: A, Pa).
         value: f64,
     },
     /// The simulated plant produced NaN or ∞ (unstable integration or parameters).
@@ -38,14 +51,48 @@ pub enum BackendError {
     },
 }
 
-/// What the executor needs from an actuator: the simulator, or a bus to real hardware.
-pub trait Backend {
+/// What the executor needs from an actuator with `NU` inputs (1 by default: a motor current):
+/// the simulator, or a bus to real hardware.
+pub trait Backend<const NU: usize = 1> {
+    /// The sensor sample ([`Measurement`] for the two-mass actuators).
+    type Measurement;
     /// Reads the latest sensor sample.
-    fn read(&mut self) -> Result<Measurement, BackendError>;
-    /// Sends the motor current command (A).
-    fn write_current(&mut self, current: f64) -> Result<(), BackendError>;
+    fn read(&mut self) -> Result<Self::Measurement, BackendError>;
+    /// Sends the command (input units: A for a current, Pa for pressure references).
+    fn write_command(&mut self, command: &SVector<f64, NU>) -> Result<(), BackendError>;
     /// Lets time pass until `t` (s): a simulator integrates, real hardware waits.
     fn advance_to(&mut self, t: f64) -> Result<(), BackendError>;
     /// The backend's clock (s).
     fn time(&self) -> f64;
+}
+
+/// A state estimator the executor runs once per feedback tick: x̂ (NX states) from the sensor
+/// sample and the command applied since the previous sample (NU inputs).
+pub trait StateEstimator<const NX: usize, const NU: usize> {
+    /// The sensor sample it reads (the [`Backend::Measurement`] of its backend).
+    type Measurement;
+    /// One step: predict with `last_command`, correct with `measurement`; returns x̂.
+    fn update(
+        &mut self,
+        measurement: &Self::Measurement,
+        last_command: &SVector<f64, NU>,
+    ) -> SVector<f64, NX>;
+}
+
+/// The two-mass Kalman filter on the motor and joint encoders [θm, q], predicted with the last
+/// current command.
+impl StateEstimator<4, 1> for Estimator {
+    type Measurement = Measurement;
+
+    fn update(
+        &mut self,
+        measurement: &Measurement,
+        last_command: &SVector<f64, 1>,
+    ) -> SVector<f64, 4> {
+        *Estimator::update(
+            self,
+            [measurement.motor_angle, measurement.joint_angle],
+            last_command[0],
+        )
+    }
 }

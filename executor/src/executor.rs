@@ -10,7 +10,9 @@ use sinew_costs::Cost;
 use sinew_ddp::Mpc;
 use sinew_dynamics::Dynamics;
 
-use crate::{Backend, BackendError, CommandMode, Estimator, FeedbackLaw, Policy, PolicyError};
+use crate::{
+    Backend, BackendError, CommandMode, Estimator, FeedbackLaw, Policy, PolicyError, StateEstimator,
+};
 
 /// Policies that can be in flight at once (sized once: no allocation per tick).
 const IN_FLIGHT: usize = 64;
@@ -95,14 +97,16 @@ pub enum ExecutorError {
     },
 }
 
-/// One feedback tick, for logging.
+/// One feedback tick, for logging (NX states, NU inputs; by default the two-mass actuators).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample {
+pub struct Sample<const NX: usize = 4, const NU: usize = 1> {
     /// Time (s).
     pub time: f64,
-    /// The estimate x̂ = [θm, θ̇m, q, q̇].
-    pub estimate: SVector<f64, 4>,
-    /// The commanded current (A).
+    /// The estimate x̂ (x = [θm, θ̇m, q, q̇] for the two-mass actuators).
+    pub estimate: SVector<f64, NX>,
+    /// The command u (input units: A, Pa).
+    pub command: SVector<f64, NU>,
+    /// The first command component u₀ (A: the motor current of a single-current actuator).
     pub current: f64,
     /// How the feedback law computed it.
     pub mode: CommandMode,
@@ -122,34 +126,48 @@ pub struct RunStats {
     pub safe_commands: u64,
 }
 
-/// MPC + feedback law + estimator over a [`Backend`], for the 4-state single-current actuators
-/// (x = `[θm, θ̇m, q, q̇]`, u = `[i]`). `CAP` is the policy capacity in knots (≥ the MPC horizon
-/// to publish it whole).
-pub struct Executor<D, C, B, const CAP: usize> {
-    pub(crate) mpc: Mpc<D, C, 4, 1>,
-    pub(crate) law: FeedbackLaw<4, 1, CAP>,
-    pub(crate) estimator: Estimator,
+/// MPC + feedback law + estimator over a [`Backend`], for an actuator with `NX` states and
+/// `NU` inputs; by default the 4-state single-current actuators (x = `[θm, θ̇m, q, q̇]`,
+/// u = `[i]`) with the two-mass Kalman [`Estimator`]. `E` is any [`StateEstimator`] that reads
+/// the backend's [`Backend::Measurement`] (e.g. the McKibben pair's
+/// [`McKibbenEstimator`](crate::McKibbenEstimator) on a
+/// [`McKibbenSim`](crate::McKibbenSim)). `CAP` is the policy capacity in knots (≥ the MPC
+/// horizon to publish it whole).
+pub struct Executor<
+    D,
+    C,
+    B,
+    const CAP: usize,
+    E = Estimator,
+    const NX: usize = 4,
+    const NU: usize = 1,
+> {
+    pub(crate) mpc: Mpc<D, C, NX, NU>,
+    pub(crate) law: FeedbackLaw<NX, NU, CAP>,
+    pub(crate) estimator: E,
     pub(crate) backend: B,
     pub(crate) config: ExecutorConfig,
     /// Policies in flight to the board, in order, with the time each takes effect.
-    in_flight: VecDeque<(f64, Policy<4, 1, CAP>)>,
+    in_flight: VecDeque<(f64, Policy<NX, NU, CAP>)>,
     pub(crate) sequence: u32,
-    pub(crate) feedforward: Vec<SVector<f64, 1>>,
-    pub(crate) gains: Vec<SMatrix<f64, 1, 4>>,
+    pub(crate) feedforward: Vec<SVector<f64, NU>>,
+    pub(crate) gains: Vec<SMatrix<f64, NU, NX>>,
     mpc_started: bool,
 }
 
-impl<D, C, B, const CAP: usize> Executor<D, C, B, CAP>
+impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
+    Executor<D, C, B, CAP, E, NX, NU>
 where
-    D: Dynamics<4, 1>,
-    C: Cost<4, 1>,
-    B: Backend,
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+    B: Backend<NU>,
+    E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Assembles an executor; the MPC is initialised on the first tick.
     pub fn new(
-        mpc: Mpc<D, C, 4, 1>,
-        law: FeedbackLaw<4, 1, CAP>,
-        estimator: Estimator,
+        mpc: Mpc<D, C, NX, NU>,
+        law: FeedbackLaw<NX, NU, CAP>,
+        estimator: E,
         backend: B,
         config: ExecutorConfig,
     ) -> Result<Self, ExecutorError> {
@@ -181,8 +199,13 @@ where
     }
 
     /// The MPC (e.g. to move its reference in place).
-    pub fn mpc_mut(&mut self) -> &mut Mpc<D, C, 4, 1> {
+    pub fn mpc_mut(&mut self) -> &mut Mpc<D, C, NX, NU> {
         &mut self.mpc
+    }
+
+    /// The state estimator.
+    pub fn estimator(&self) -> &E {
+        &self.estimator
     }
 
     /// Runs `duration_s` seconds of simulated time; `observe` sees every feedback tick and the
@@ -190,7 +213,7 @@ where
     pub fn run_simulated(
         &mut self,
         duration_s: f64,
-        mut observe: impl FnMut(&Sample, &B),
+        mut observe: impl FnMut(&Sample<NX, NU>, &B),
     ) -> Result<RunStats, ExecutorError> {
         let feedback_period = 1.0 / self.config.feedback_rate_hz;
         let ratio = (self.config.feedback_rate_hz / self.config.mpc_rate_hz).round() as usize;
@@ -201,13 +224,11 @@ where
             mpc_compute_s: Vec::with_capacity(ticks / ratio + 1),
             ..RunStats::default()
         };
-        let mut last_current = 0.0;
+        let mut last_command = SVector::<f64, NU>::zeros();
         for tick in 0..ticks {
             let t = start + tick as f64 * feedback_period;
             let m = self.backend.read()?;
-            let estimate = *self
-                .estimator
-                .update([m.motor_angle, m.joint_angle], last_current);
+            let estimate = self.estimator.update(&m, &last_command);
             if tick % ratio == 0 {
                 self.mpc_tick(t, &estimate, &mut stats)?;
             }
@@ -221,13 +242,14 @@ where
                 let _ = self.law.set_policy(policy);
             }
             let command = self.law.command(t, &estimate);
-            last_current = command.current[0];
-            self.backend.write_current(last_current)?;
+            last_command = command.current;
+            self.backend.write_command(&last_command)?;
             observe(
                 &Sample {
                     time: t,
                     estimate,
-                    current: last_current,
+                    command: last_command,
+                    current: last_command[0],
                     mode: command.mode,
                 },
                 &self.backend,
@@ -241,7 +263,7 @@ where
     fn mpc_tick(
         &mut self,
         t: f64,
-        estimate: &SVector<f64, 4>,
+        estimate: &SVector<f64, NX>,
         stats: &mut RunStats,
     ) -> Result<(), ExecutorError> {
         let started = Instant::now();
@@ -284,10 +306,13 @@ where
 }
 
 /// The held MPC trajectory at time t (linear between knots, held at the ends).
-pub(crate) fn predicted_state<D, C>(mpc: &Mpc<D, C, 4, 1>, t: f64) -> SVector<f64, 4>
+pub(crate) fn predicted_state<D, C, const NX: usize, const NU: usize>(
+    mpc: &Mpc<D, C, NX, NU>,
+    t: f64,
+) -> SVector<f64, NX>
 where
-    D: Dynamics<4, 1>,
-    C: Cost<4, 1>,
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
 {
     let s = mpc.solution();
     let position = ((t - mpc.t0()) / mpc.dt()).max(0.0);
@@ -298,16 +323,16 @@ where
 }
 
 /// The policy the board gets from the MPC's held solution, with the selected terms.
-pub(crate) fn publishable<D, C, const CAP: usize>(
-    mpc: &Mpc<D, C, 4, 1>,
+pub(crate) fn publishable<D, C, const CAP: usize, const NX: usize, const NU: usize>(
+    mpc: &Mpc<D, C, NX, NU>,
     terms: PolicyTerms,
     sequence: u32,
-    feedforward: &mut [SVector<f64, 1>],
-    gains: &mut [SMatrix<f64, 1, 4>],
-) -> Result<Policy<4, 1, CAP>, PolicyError>
+    feedforward: &mut [SVector<f64, NU>],
+    gains: &mut [SMatrix<f64, NU, NX>],
+) -> Result<Policy<NX, NU, CAP>, PolicyError>
 where
-    D: Dynamics<4, 1>,
-    C: Cost<4, 1>,
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
 {
     let s = mpc.solution();
     for (k, (u, gain)) in s.u.iter().zip(&s.gains).enumerate() {

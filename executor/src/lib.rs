@@ -47,6 +47,8 @@ mod executor;
 mod feedback;
 #[cfg(feature = "std")]
 mod handoff;
+#[cfg(feature = "std")]
+mod mckibben;
 mod policy;
 #[cfg(feature = "std")]
 mod realtime;
@@ -54,13 +56,18 @@ mod realtime;
 mod sim;
 
 #[cfg(feature = "std")]
-pub use backend::{Backend, BackendError, Measurement};
+pub use backend::{Backend, BackendError, Measurement, StateEstimator};
 pub use estimator::{Estimator, EstimatorError, ModelMatrix};
 #[cfg(feature = "std")]
 pub use executor::{
     ComputeDelay, Executor, ExecutorConfig, ExecutorError, PolicyTerms, RunStats, Sample,
 };
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
+#[cfg(feature = "std")]
+pub use mckibben::{
+    holding_pressures, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig,
+    PressureMeasurement,
+};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;

@@ -12,7 +12,7 @@ use sinew_dynamics::Dynamics;
 
 use crate::executor::{predicted_state, publishable};
 use crate::handoff::TripleBuffer;
-use crate::{Backend, Executor, ExecutorError, Policy, RunStats, Sample};
+use crate::{Backend, Executor, ExecutorError, Policy, RunStats, Sample, StateEstimator};
 
 /// Statistics of a real-time run.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,11 +39,13 @@ fn wait_until(deadline: Instant) {
     }
 }
 
-impl<D, C, B, const CAP: usize> Executor<D, C, B, CAP>
+impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
+    Executor<D, C, B, CAP, E, NX, NU>
 where
-    D: Dynamics<4, 1> + Send,
-    C: Cost<4, 1> + Send,
-    B: Backend,
+    D: Dynamics<NX, NU> + Send,
+    C: Cost<NX, NU> + Send,
+    B: Backend<NU>,
+    E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Runs `duration_s` seconds against the wall clock: the MPC on a second thread, the
     /// feedback loop here. The backend's time follows the wall clock (a simulator integrates up
@@ -51,14 +53,14 @@ where
     pub fn run_realtime(
         &mut self,
         duration_s: f64,
-        mut observe: impl FnMut(&Sample, &B),
+        mut observe: impl FnMut(&Sample<NX, NU>, &B),
     ) -> Result<RealtimeStats, ExecutorError> {
         let feedback_period = 1.0 / self.config.feedback_rate_hz;
         let mpc_period = 1.0 / self.config.mpc_rate_hz;
         let ticks = (duration_s * self.config.feedback_rate_hz).round() as usize;
         let t_start = self.backend.time();
-        let estimates = TripleBuffer::new((t_start, SVector::<f64, 4>::zeros()));
-        let policies = TripleBuffer::new(None::<Policy<4, 1, CAP>>);
+        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros()));
+        let policies = TripleBuffer::new(None::<Policy<NX, NU, CAP>>);
         let stop = AtomicBool::new(false);
         let (mut estimate_writer, mut estimate_reader) = estimates.split();
         let (mut policy_writer, mut policy_reader) = policies.split();
@@ -107,7 +109,13 @@ where
                         stats.run.mpc_errors += 1;
                     }
                     *sequence = sequence.wrapping_add(1);
-                    match publishable::<D, C, CAP>(mpc, terms, *sequence, feedforward, gains) {
+                    match publishable::<D, C, CAP, NX, NU>(
+                        mpc,
+                        terms,
+                        *sequence,
+                        feedforward,
+                        gains,
+                    ) {
                         Ok(policy) => policy_writer.publish(&Some(policy)),
                         Err(_) => stats.run.mpc_errors += 1,
                     }
@@ -121,7 +129,7 @@ where
             });
 
             let mut stats = RealtimeStats::default();
-            let mut last_current = 0.0;
+            let mut last_command = SVector::<f64, NU>::zeros();
             let outcome = (|| -> Result<(), ExecutorError> {
                 for tick in 0..ticks {
                     let deadline =
@@ -132,7 +140,7 @@ where
                     wait_until(deadline);
                     let t = t_start + tick as f64 * feedback_period;
                     let m = backend.read()?;
-                    let estimate = *estimator.update([m.motor_angle, m.joint_angle], last_current);
+                    let estimate = estimator.update(&m, &last_command);
                     estimate_writer.publish(&(t, estimate));
                     if let Some(Some(policy)) = policy_reader.take() {
                         if law.set_policy(policy).is_ok() {
@@ -140,13 +148,14 @@ where
                         }
                     }
                     let command = law.command(t, &estimate);
-                    last_current = command.current[0];
-                    backend.write_current(last_current)?;
+                    last_command = command.current;
+                    backend.write_command(&last_command)?;
                     observe(
                         &Sample {
                             time: t,
                             estimate,
-                            current: last_current,
+                            command: last_command,
+                            current: last_command[0],
                             mode: command.mode,
                         },
                         backend,

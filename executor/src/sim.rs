@@ -103,21 +103,25 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> SimBackend<M> {
         &self.plant
     }
 
-    /// Gaussian noise by Box–Muller on a xorshift64* stream (deterministic per seed).
+    /// Gaussian noise (see [`gaussian`]).
     fn gaussian(&mut self) -> f64 {
-        let mut uniform = || {
-            self.rng ^= self.rng >> 12;
-            self.rng ^= self.rng << 25;
-            self.rng ^= self.rng >> 27;
-            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5)
-                / (1u64 << 53) as f64
-        };
-        let (u1, u2) = (uniform(), uniform());
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+        gaussian(&mut self.rng)
     }
 }
 
-fn quantise(angle: f64, counts: u32) -> f64 {
+/// Gaussian noise by Box–Muller on a xorshift64* stream (deterministic per seed).
+pub(crate) fn gaussian(rng: &mut u64) -> f64 {
+    let mut uniform = || {
+        *rng ^= *rng >> 12;
+        *rng ^= *rng << 25;
+        *rng ^= *rng >> 27;
+        ((rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let (u1, u2) = (uniform(), uniform());
+    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+}
+
+pub(crate) fn quantise(angle: f64, counts: u32) -> f64 {
     if counts == 0 {
         return angle;
     }
@@ -126,6 +130,8 @@ fn quantise(angle: f64, counts: u32) -> f64 {
 }
 
 impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> Backend for SimBackend<M> {
+    type Measurement = Measurement;
+
     fn read(&mut self) -> Result<Measurement, BackendError> {
         Ok(Measurement {
             time: self.time,
@@ -135,7 +141,8 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> Backend for SimBackend<M
         })
     }
 
-    fn write_current(&mut self, current: f64) -> Result<(), BackendError> {
+    fn write_command(&mut self, command: &SVector<f64, 1>) -> Result<(), BackendError> {
+        let current = command[0];
         if !current.is_finite() {
             return Err(BackendError::BadCommand { value: current });
         }

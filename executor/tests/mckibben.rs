@@ -1,0 +1,149 @@
+//! The executor on the antagonistic McKibben pair (x = [θ, θ̇, P₁, P₂], u = [P₁_ref, P₂_ref]):
+//! the estimator against the true state, and a position step in simulated time.
+
+use nalgebra::SVector;
+use sinew_actuators::{tasks::OutputTracking, tasks::TaskWeights, McKibbenPair};
+use sinew_costs::StepReference;
+use sinew_ddp::{ControlBounds, Mpc, Options, Problem, RegularizationKind};
+use sinew_dynamics::{Discretized, Rk4};
+use sinew_executor::{
+    holding_pressures, Backend, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
+    McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, SafeMode, StateEstimator,
+};
+
+const FEEDBACK_DT: f64 = 2e-4;
+const MPC_DT: f64 = 5e-3;
+const HORIZON: usize = 100;
+const START: f64 = 1.9;
+const MEAN_PRESSURE: f64 = 0.2e6;
+
+fn start_state(pair: &McKibbenPair) -> SVector<f64, 4> {
+    let [p1, p2] = holding_pressures(pair, START, MEAN_PRESSURE).unwrap();
+    SVector::from([START, 0.0, p1, p2])
+}
+
+#[test]
+fn holding_pressures_hold_the_link_at_rest() {
+    let pair = McKibbenPair::preset();
+    let x0 = start_state(&pair);
+    let mut sim = McKibbenSim::new(pair, McKibbenSimConfig::default()).with_state(x0);
+    sim.advance_to(1.0).unwrap();
+    assert!(
+        (sim.true_state()[0] - START).abs() < 1e-6,
+        "{}",
+        sim.true_state()
+    );
+}
+
+#[test]
+fn estimator_velocity_beats_the_finite_difference_of_the_encoder() {
+    let pair = McKibbenPair::preset();
+    let config = McKibbenSimConfig::default();
+    let x0 = start_state(&pair);
+    let mut sim = McKibbenSim::new(pair, config).with_state(x0);
+    let mut estimator = McKibbenEstimator::new(pair, FEEDBACK_DT, McKibbenNoise::for_sim(&config));
+    estimator.reset(x0);
+    let mut last_u = SVector::from([x0[2], x0[3]]);
+    let (mut velocity_error, mut difference_error, mut pressure_error) = (0.0, 0.0, 0.0);
+    let mut previous = None;
+    let ticks = 10_000;
+    for k in 0..ticks {
+        let t = k as f64 * FEEDBACK_DT;
+        // A co-contracted swing: the pressure difference oscillates at 1.5 Hz.
+        let swing = 0.08e6 * (std::f64::consts::TAU * 1.5 * t).sin();
+        let u = SVector::from([x0[2] + swing, x0[3] - swing]);
+        let m = sim.read().unwrap();
+        let x_hat = estimator.update(&m, &last_u);
+        last_u = u;
+        let truth = *sim.true_state();
+        if let Some(angle) = previous {
+            let difference: f64 = (m.joint_angle - angle) / FEEDBACK_DT;
+            difference_error += (difference - truth[1]).powi(2);
+        }
+        previous = Some(m.joint_angle);
+        velocity_error += (x_hat[1] - truth[1]).powi(2);
+        pressure_error += (x_hat[2] - truth[2]).powi(2) + (x_hat[3] - truth[3]).powi(2);
+        sim.write_command(&u).unwrap();
+        sim.advance_to(t + FEEDBACK_DT).unwrap();
+    }
+    let velocity_rms = (velocity_error / ticks as f64).sqrt();
+    let difference_rms = (difference_error / (ticks - 1) as f64).sqrt();
+    let pressure_rms = (pressure_error / (2 * ticks) as f64).sqrt();
+    println!("velocity RMS {velocity_rms} rad/s, finite difference {difference_rms} rad/s, pressure RMS {pressure_rms} Pa");
+    // 0.05 rad/s against 0.78 rad/s for the finite difference (a 3.8e-4 rad step per 0.2 ms).
+    assert!(
+        velocity_rms < 0.2 * difference_rms,
+        "{velocity_rms} vs {difference_rms}"
+    );
+    // Better than the raw 1 kPa sensor.
+    assert!(pressure_rms < config.pressure_noise_std, "{pressure_rms}");
+}
+
+#[test]
+fn position_step_reaches_the_target_with_pressures_in_range() {
+    let nominal = McKibbenPair::preset();
+    let limit = nominal.pressure_limit();
+    let target = 2.4;
+    let task = OutputTracking {
+        horizon: HORIZON,
+        output: SVector::from([1.0, 0.0, 0.0, 0.0]),
+        reference: StepReference {
+            before: SVector::from([START]),
+            after: SVector::from([target]),
+            step_knot: 10,
+        },
+        weights: TaskWeights {
+            tracking: 1e4,
+            effort: SVector::from([1e-10, 1e-10]),
+            terminal_tracking: 1e4,
+            terminal_state: SVector::from([0.0, 1e2, 0.0, 0.0]),
+        },
+        knot_offset: 0,
+    };
+    let problem = Problem::new(
+        Discretized::new(nominal, Rk4, MPC_DT).with_substeps(5),
+        task,
+        HORIZON,
+    )
+    .with_bounds(ControlBounds::new(
+        SVector::zeros(),
+        SVector::from([limit, limit]),
+    ));
+    let mut options = Options::default();
+    options.regularization.kind = RegularizationKind::State;
+    let mpc = Mpc::new(problem, MPC_DT, options, 2).unwrap();
+    let law = FeedbackLaw::<4, 2, HORIZON>::new(
+        SVector::zeros(),
+        SVector::from([limit, limit]),
+        SafeMode::ZeroCurrent,
+    )
+    .unwrap();
+    let sim_config = McKibbenSimConfig::default();
+    let x0 = start_state(&nominal);
+    let mut estimator =
+        McKibbenEstimator::new(nominal, FEEDBACK_DT, McKibbenNoise::for_sim(&sim_config));
+    estimator.reset(x0);
+    let config = ExecutorConfig {
+        mpc_rate_hz: 200.0,
+        compute_delay: ComputeDelay::Fixed(2e-4),
+        ..ExecutorConfig::default()
+    };
+    let backend = McKibbenSim::new(nominal, sim_config).with_state(x0);
+    let mut executor = Executor::new(mpc, law, estimator, backend, config).unwrap();
+    let mut samples = Vec::new();
+    let stats = executor
+        .run_simulated(2.0, |s, b| {
+            samples.push((s.time, b.true_state()[0], s.command, s.mode))
+        })
+        .unwrap();
+    for (t, q, _, _) in samples.iter().step_by(500) {
+        println!("{t:.2} {q:.4}");
+    }
+    assert!(samples
+        .iter()
+        .all(|(_, _, u, _)| u.iter().all(|p| (0.0..=limit).contains(p))));
+    let q_end = samples.last().unwrap().1;
+    // Within 1 % of the joint range (0 … 3.8 rad).
+    assert!((q_end - target).abs() < 0.038, "θ(2 s) = {q_end}");
+    assert_eq!(stats.mpc_errors, 0);
+}
