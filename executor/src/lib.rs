@@ -8,7 +8,11 @@
 //! This is the board's code: `no_std` (build with `default-features = false`), no allocation,
 //! fixed-size nalgebra matrices, errors as values, and a [`FeedbackLaw::command`] that never
 //! panics and always returns a finite current within the limits. The `std` feature (default)
-//! adds the host-side [`Estimator::from_continuous`].
+//! adds the host-side [`Estimator::from_continuous`] and the host-side executor: [`Executor`]
+//! is generic over the state and input sizes (NX, NU) and a [`StateEstimator`] that reads the
+//! [`Backend`]'s sample type — the two-mass [`Estimator`] on a [`SimBackend`] (4 states, 1
+//! current), or the [`McKibbenEstimator`] on a [`McKibbenSim`] (the antagonistic McKibben
+//! pair: 4 states, 2 pressure references).
 //!
 //! ```
 //! use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};

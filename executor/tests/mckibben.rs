@@ -1,13 +1,13 @@
 //! The executor on the antagonistic McKibben pair (x = [θ, θ̇, P₁, P₂], u = [P₁_ref, P₂_ref]):
 //! the estimator against the true state, and a position step in simulated time.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use sinew_actuators::{tasks::OutputTracking, tasks::TaskWeights, McKibbenPair};
 use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem, RegularizationKind};
 use sinew_dynamics::{Discretized, Rk4};
 use sinew_executor::{
-    holding_pressures, Backend, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
+    holding_pressures, Backend, CommandMode, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
     McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, SafeMode, StateEstimator,
 };
 
@@ -79,17 +79,21 @@ fn estimator_velocity_beats_the_finite_difference_of_the_encoder() {
     assert!(pressure_rms < config.pressure_noise_std, "{pressure_rms}");
 }
 
-#[test]
-fn position_step_reaches_the_target_with_pressures_in_range() {
+type Task = OutputTracking<4, 2, StepReference<1>>;
+type PairExecutor =
+    Executor<Discretized<McKibbenPair, Rk4>, Task, McKibbenSim, HORIZON, McKibbenEstimator, 4, 2>;
+
+const TARGET: f64 = 2.4;
+
+fn executor(config: ExecutorConfig) -> PairExecutor {
     let nominal = McKibbenPair::preset();
     let limit = nominal.pressure_limit();
-    let target = 2.4;
     let task = OutputTracking {
         horizon: HORIZON,
         output: SVector::from([1.0, 0.0, 0.0, 0.0]),
         reference: StepReference {
             before: SVector::from([START]),
-            after: SVector::from([target]),
+            after: SVector::from([TARGET]),
             step_knot: 10,
         },
         weights: TaskWeights {
@@ -110,40 +114,86 @@ fn position_step_reaches_the_target_with_pressures_in_range() {
         SVector::from([limit, limit]),
     ));
     let mut options = Options::default();
+    // The inputs are in Pa: λI on Q_uu would swamp the 1e-10 /Pa² effort weight.
     options.regularization.kind = RegularizationKind::State;
     let mpc = Mpc::new(problem, MPC_DT, options, 2).unwrap();
-    let law = FeedbackLaw::<4, 2, HORIZON>::new(
-        SVector::zeros(),
-        SVector::from([limit, limit]),
-        SafeMode::ZeroCurrent,
-    )
-    .unwrap();
+    // Safe mode: the references follow the estimated pressures (hold, do not vent).
+    let hold = SafeMode::Damping {
+        gains: SMatrix::from_row_slice(&[0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0]),
+    };
+    let law =
+        FeedbackLaw::<4, 2, HORIZON>::new(SVector::zeros(), SVector::from([limit, limit]), hold)
+            .unwrap();
     let sim_config = McKibbenSimConfig::default();
     let x0 = start_state(&nominal);
     let mut estimator =
         McKibbenEstimator::new(nominal, FEEDBACK_DT, McKibbenNoise::for_sim(&sim_config));
     estimator.reset(x0);
-    let config = ExecutorConfig {
+    let backend = McKibbenSim::new(nominal, sim_config).with_state(x0);
+    Executor::new(mpc, law, estimator, backend, config).unwrap()
+}
+
+#[test]
+fn position_step_reaches_the_target_with_pressures_in_range() {
+    let limit = McKibbenPair::preset().pressure_limit();
+    let mut executor = executor(ExecutorConfig {
         mpc_rate_hz: 200.0,
         compute_delay: ComputeDelay::Fixed(2e-4),
         ..ExecutorConfig::default()
-    };
-    let backend = McKibbenSim::new(nominal, sim_config).with_state(x0);
-    let mut executor = Executor::new(mpc, law, estimator, backend, config).unwrap();
+    });
     let mut samples = Vec::new();
     let stats = executor
         .run_simulated(2.0, |s, b| {
             samples.push((s.time, b.true_state()[0], s.command, s.mode))
         })
         .unwrap();
-    for (t, q, _, _) in samples.iter().step_by(500) {
-        println!("{t:.2} {q:.4}");
-    }
     assert!(samples
         .iter()
         .all(|(_, _, u, _)| u.iter().all(|p| (0.0..=limit).contains(p))));
-    let q_end = samples.last().unwrap().1;
-    // Within 1 % of the joint range (0 … 3.8 rad).
-    assert!((q_end - target).abs() < 0.038, "θ(2 s) = {q_end}");
+    // The last 0.5 s within 1 % of the joint range (0 … 3.8 rad).
+    for &(t, q, _, _) in samples.iter().filter(|s| s.0 >= 1.5) {
+        assert!((q - TARGET).abs() < 0.038, "θ({t}) = {q}");
+    }
+    assert!(samples.iter().all(|s| s.3 != CommandMode::Stale));
     assert_eq!(stats.mpc_errors, 0);
+    assert_eq!(stats.mpc_compute_s.len(), 400);
+}
+
+#[test]
+fn real_time_mode_runs_the_pair() {
+    // Wall-clock run: only what must hold on any machine.
+    let limit = McKibbenPair::preset().pressure_limit();
+    let mut executor = executor(ExecutorConfig {
+        mpc_rate_hz: 200.0,
+        ..ExecutorConfig::default()
+    });
+    let mut samples = Vec::new();
+    let stats = executor
+        .run_realtime(0.3, |s, b| samples.push((s.command, b.true_state()[0])))
+        .unwrap();
+    assert_eq!(samples.len(), 1500);
+    assert!(stats.policies_applied > 5, "{stats:?}");
+    assert!(samples
+        .iter()
+        .all(|(u, _)| u.iter().all(|p| (0.0..=limit).contains(p))));
+    assert!(samples.iter().all(|(_, q)| q.is_finite()));
+}
+
+#[test]
+fn estimator_skips_non_finite_samples_and_holding_fails_out_of_reach() {
+    let pair = McKibbenPair::preset();
+    let config = McKibbenSimConfig::default();
+    let mut estimator = McKibbenEstimator::new(pair, FEEDBACK_DT, McKibbenNoise::for_sim(&config));
+    let x0 = start_state(&pair);
+    estimator.reset(x0);
+    let m = sinew_executor::PressureMeasurement {
+        time: 0.0,
+        joint_angle: f64::NAN,
+        pressures: [x0[2], f64::INFINITY],
+    };
+    let x = estimator.update(&m, &SVector::from([x0[2], x0[3]]));
+    assert!(x.iter().all(|v| v.is_finite()));
+    assert_eq!(estimator.rejected_measurements(), 1);
+    // 1 kPa mean pressure cannot hold the link at 1.9 rad against gravity.
+    assert!(holding_pressures(&pair, START, 1e3).is_none());
 }
