@@ -8,7 +8,11 @@
 //! This is the board's code: `no_std` (build with `default-features = false`), no allocation,
 //! fixed-size nalgebra matrices, errors as values, and a [`FeedbackLaw::command`] that never
 //! panics and always returns a finite current within the limits. The `std` feature (default)
-//! adds the host-side [`Estimator::from_continuous`].
+//! adds the host-side [`Estimator::from_continuous`] and the host-side executor: [`Executor`]
+//! is generic over the state and input sizes (NX, NU) and a [`StateEstimator`] that reads the
+//! [`Backend`]'s sample type — the two-mass [`Estimator`] on a [`SimBackend`] (4 states, 1
+//! current), or the [`McKibbenEstimator`] on a [`McKibbenSim`] (the antagonistic McKibben
+//! pair: 4 states, 2 pressure references).
 //!
 //! ```
 //! use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};
@@ -47,6 +51,8 @@ mod executor;
 mod feedback;
 #[cfg(feature = "std")]
 mod handoff;
+#[cfg(feature = "std")]
+mod mckibben;
 mod policy;
 #[cfg(feature = "std")]
 mod realtime;
@@ -54,13 +60,18 @@ mod realtime;
 mod sim;
 
 #[cfg(feature = "std")]
-pub use backend::{Backend, BackendError, Measurement};
+pub use backend::{Backend, BackendError, Measurement, StateEstimator};
 pub use estimator::{Estimator, EstimatorError, ModelMatrix};
 #[cfg(feature = "std")]
 pub use executor::{
     ComputeDelay, Executor, ExecutorConfig, ExecutorError, PolicyTerms, RunStats, Sample,
 };
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
+#[cfg(feature = "std")]
+pub use mckibben::{
+    holding_pressures, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig,
+    PressureMeasurement,
+};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;
