@@ -2,27 +2,13 @@
 //! finite-horizon LQ tracking control for the reference window starting at the current knot,
 //! computed independently by a Riccati recursion; updates allocate nothing.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::{TrackingCost, TrajectoryReference};
 use sinew_ddp::{Mpc, Options, Problem};
 use sinew_dynamics::models::LinearDynamics;
 
-struct CountingAllocator;
-thread_local! { static ALLOCATIONS: Cell<usize> = const { Cell::new(0) }; }
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static GLOBAL: sinew_testing::CountingAllocator = sinew_testing::CountingAllocator;
 
 const T: usize = 40;
 const DT: f64 = 0.05;
@@ -127,11 +113,11 @@ fn updates_allocate_nothing() {
     let mut mpc = mpc();
     let x = SVector::from([0.3, 0.0]);
     mpc.initialize(0.0, &x).unwrap();
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = sinew_testing::allocations();
     for step in 1..=20 {
         mpc.update(step as f64 * DT, &x).unwrap();
     }
-    assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0);
+    assert_eq!(sinew_testing::allocations() - before, 0);
 }
 
 #[test]

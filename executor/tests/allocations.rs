@@ -2,41 +2,14 @@
 //! parallel test harness does not interfere) sees no allocation in `FeedbackLaw::command`,
 //! `Estimator::update`, `Policy::from_slices` or `FeedbackLaw::set_policy`.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use sinew_testing::allocations_during;
 use std::hint::black_box;
 
 use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};
 use sinew_executor::{CommandMode, Estimator, FeedbackLaw, Policy, SafeMode};
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations_during<R>(f: impl FnOnce() -> R) -> (usize, R) {
-    let before = ALLOCATIONS.with(Cell::get);
-    let result = f();
-    (ALLOCATIONS.with(Cell::get) - before, result)
-}
+static GLOBAL: sinew_testing::CountingAllocator = sinew_testing::CountingAllocator;
 
 #[test]
 fn the_counter_sees_allocations() {

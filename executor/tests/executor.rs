@@ -2,9 +2,6 @@
 //! screw-cable actuator no faster than its speed limit allows, falls back to the safe mode
 //! when policies arrive stale, and allocates nothing per control tick.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{SMatrix, SVector};
 use sinew_actuators::{tasks, ScrewCableSea};
 use sinew_costs::StepReference;
@@ -15,19 +12,8 @@ use sinew_executor::{
     SafeMode, SimBackend, SimConfig,
 };
 
-struct CountingAllocator;
-thread_local! { static ALLOCATIONS: Cell<usize> = const { Cell::new(0) }; }
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static GLOBAL: sinew_testing::CountingAllocator = sinew_testing::CountingAllocator;
 
 const HORIZON: usize = 60;
 
@@ -175,10 +161,10 @@ fn feedforward_only_drifts_on_a_biased_plant_and_feedback_corrects() {
 fn control_ticks_allocate_nothing() {
     let mut ex = executor(ScrewCableSea::paper(), deterministic());
     ex.run_simulated(0.01, |_, _| {}).unwrap(); // first MPC solve and buffers
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = sinew_testing::allocations();
     ex.run_simulated(0.05, |_, _| {}).unwrap();
     // One allocation: the per-run statistics vector, sized once.
-    assert!(ALLOCATIONS.with(Cell::get) - before <= 1);
+    assert!(sinew_testing::allocations() - before <= 1);
 }
 
 #[test]
