@@ -1,14 +1,11 @@
 //! Forward-mode AD defaults for [`Cost`](crate::Cost): x and u in separate passes (stable Rust
-//! cannot size a dual by NX + NU), a hyper-dual for the cross term.
+//! cannot size a dual by NX + NU), forward over forward for the cross term.
 
 use nalgebra::{Const, SVector, U1};
-use num_dual::{Dual, Dual2SVec64, DualSVec64};
+use num_dual::Dual2SVec64;
+use sinew_dynamics::seed::{cross_u, cross_x, dual2 as seeded_dual2};
 
 use crate::{Cost, CostDerivatives, TerminalDerivatives};
-
-fn seeded_dual2<const N: usize>(v: &SVector<f64, N>) -> SVector<Dual2SVec64<N>, N> {
-    SVector::from_fn(|i, _| Dual2SVec64::<N>::from_re(v[i]).derivative(i))
-}
 
 pub(crate) fn running<C, const NX: usize, const NU: usize>(
     cost: &C,
@@ -29,17 +26,9 @@ pub(crate) fn running<C, const NX: usize, const NU: usize>(
     out.l_uu = lu.v2.unwrap_generic(Const::<NU>, Const::<NU>);
 
     // Cross term forward over forward: inner dual ∂/∂x, outer ∂/∂u_j (one pass per control).
-    let xh: SVector<Dual<DualSVec64<NX>>, NX> =
-        SVector::from_fn(|i, _| Dual::from_re(DualSVec64::<NX>::from_re(x[i]).derivative(i)));
+    let xh = cross_x(x);
     for j in 0..NU {
-        let uh: SVector<Dual<DualSVec64<NX>>, NU> = SVector::from_fn(|index, _| {
-            let value = DualSVec64::<NX>::from_re(u[index]);
-            if index == j {
-                Dual::new(value, DualSVec64::<NX>::from_re(1.0))
-            } else {
-                Dual::from_re(value)
-            }
-        });
+        let uh = cross_u::<NX, NU>(u, j);
         let row = cost
             .running(k, &xh, &uh)
             .eps

@@ -2,6 +2,7 @@
 
 use nalgebra::{Const, SMatrix, SVector, U1};
 use num_dual::DualSVec64;
+use sinew_dynamics::seed::dual as seeded;
 use sinew_dynamics::Scalar;
 
 use crate::quadratic::dot;
@@ -81,10 +82,6 @@ fn jacobian_rows<const NR: usize, const N: usize>(
         jac.row_mut(i).copy_from(&row.transpose());
     }
     (value, jac)
-}
-
-fn seeded<const N: usize>(v: &SVector<f64, N>) -> SVector<DualSVec64<N>, N> {
-    SVector::from_fn(|i, _| DualSVec64::<N>::from_re(v[i]).derivative(i))
 }
 
 impl<R, const NX: usize, const NU: usize, const NR: usize> Cost<NX, NU> for ResidualCost<R, NR>

@@ -4,21 +4,10 @@
 //! passes; that is also cheaper than one pass over the stacked vector (DESIGN, measured facts).
 
 use nalgebra::{Const, SVector, U1};
-use num_dual::{Dual, Dual2SVec64, DualNum, DualSVec64};
+use num_dual::{Dual2SVec64, DualNum, DualSVec64};
 
+use crate::seed::{cross_u, cross_x, dual as seeded_dual, dual2 as seeded_dual2};
 use crate::{Dynamics, Linearization, SecondOrder};
-
-/// A vector of duals seeded with the identity: entry i carries ∂/∂v_i = 1.
-#[inline]
-pub(crate) fn seeded_dual<const N: usize>(v: &SVector<f64, N>) -> SVector<DualSVec64<N>, N> {
-    SVector::from_fn(|i, _| DualSVec64::<N>::from_re(v[i]).derivative(i))
-}
-
-/// A vector of second-order duals seeded with the identity.
-#[inline]
-pub(crate) fn seeded_dual2<const N: usize>(v: &SVector<f64, N>) -> SVector<Dual2SVec64<N>, N> {
-    SVector::from_fn(|i, _| Dual2SVec64::<N>::from_re(v[i]).derivative(i))
-}
 
 pub(crate) fn linearize<M, const NX: usize, const NU: usize>(
     model: &M,
@@ -62,17 +51,9 @@ pub(crate) fn contract_second_order<M, const NX: usize, const NU: usize>(
     // Mixed partials, forward over forward: the inner dual carries ∂/∂x, the outer one ∂/∂u_j,
     // so the outer derivative's inner part is row j of ∂²(λᵀf)/∂u∂x. NU cheap passes instead of
     // one hyper-dual pass (measured 2–3× faster for NU = 1).
-    let xh: SVector<Dual<DualSVec64<NX>>, NX> =
-        SVector::from_fn(|i, _| Dual::from_re(DualSVec64::<NX>::from_re(x[i]).derivative(i)));
+    let xh = cross_x(x);
     for j in 0..NU {
-        let uh: SVector<Dual<DualSVec64<NX>>, NU> = SVector::from_fn(|index, _| {
-            let value = DualSVec64::<NX>::from_re(u[index]);
-            if index == j {
-                Dual::new(value, DualSVec64::<NX>::from_re(1.0))
-            } else {
-                Dual::from_re(value)
-            }
-        });
+        let uh = cross_u::<NX, NU>(u, j);
         let fux = model.step(&xh, &uh);
         let row = contract(&fux, lambda)
             .eps

@@ -35,6 +35,7 @@ mod continuous;
 mod dynamics;
 pub mod math;
 pub mod models;
+pub mod seed;
 
 pub use continuous::{
     ContinuousDynamics, Discretized, ExplicitEuler, Integrator, Rk4, SemiImplicitEuler,
