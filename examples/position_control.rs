@@ -317,9 +317,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ]
         }
     };
-    let (offset, unit, mpc_dt) = match args.actuator {
-        Actuator::Mckibben => (common::MCKIBBEN_REST_ANGLE, "Pa", common::MCKIBBEN_MPC_DT),
-        _ => (0.0, "A", MPC_DT),
+    let (offset, unit, mpc_dt, iterations) = match args.actuator {
+        Actuator::Mckibben => (
+            common::MCKIBBEN_REST_ANGLE,
+            "Pa",
+            common::MCKIBBEN_MPC_DT,
+            common::MCKIBBEN_MPC_ITERATIONS,
+        ),
+        _ => (0.0, "A", MPC_DT, common::MPC_ITERATIONS),
     };
 
     report::create_dir(&args.out)?;
@@ -435,7 +440,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "start_rad": offset,
             "bias": args.bias,
             "seed": args.seed,
-            "mpc": {"rate_hz": 1.0 / mpc_dt, "horizon_knots": HORIZON, "dt_s": mpc_dt, "iterations_per_update": 2},
+            "mpc": {"rate_hz": 1.0 / mpc_dt, "horizon_knots": HORIZON, "dt_s": mpc_dt, "iterations_per_update": iterations},
             "feedback_rate_hz": 5000,
             "runs": runs,
         }),

@@ -7,9 +7,9 @@
 
 use std::path::Path;
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
-use sinew_dynamics::{ContinuousDynamics, Scalar};
+use sinew_dynamics::{math::tanh, ContinuousDynamics, Linearization, Scalar};
 
 use crate::effects::Effects;
 use crate::params::{check_model, parse_toml, read_toml, Check, ParameterError};
@@ -268,6 +268,55 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
 
     fn is_velocity(&self, index: usize) -> bool {
         index == 1 || index == 3
+    }
+
+    /// Analytic for eq. (1) alone (the MPC's model: several times cheaper than AD through an
+    /// integrator). With any effect on (other than `current_lag`, which only the 5-state form
+    /// has), false: AD differentiates the effects.
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 1>,
+        out: &mut Linearization<4, 1>,
+    ) -> bool {
+        let only_eq1 = Effects {
+            current_lag: None,
+            ..self.effects
+        } == Effects::default();
+        if !only_eq1 {
+            return false;
+        }
+        let p = &self.parameters;
+        let (r, k) = (p.reduction, p.stiffness);
+        let [motor_angle, motor_velocity, joint_angle, joint_velocity] = [x[0], x[1], x[2], x[3]];
+        let (inv_jm, inv_jl, inv_r) = (1.0 / p.motor_inertia, 1.0 / p.load_inertia, 1.0 / r);
+        let spring = k * self.spring_deflection(motor_angle, joint_angle);
+        let direction = tanh(motor_velocity * p.sign_sharpness);
+        let motor_torque = u[0] * (p.efficiency * p.torque_constant)
+            - spring * inv_r
+            - motor_velocity * p.motor_damping
+            - p.coulomb_friction * direction;
+        let joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
+        // d tanh(c·v)/dv = c·(1 − tanh²): the smoothed Coulomb friction's local damping.
+        let friction_damping =
+            p.coulomb_friction * p.sign_sharpness * (1.0 - direction * direction);
+        out.f = SVector::from([
+            motor_velocity,
+            motor_torque * inv_jm,
+            joint_velocity,
+            joint_torque * inv_jl,
+        ]);
+        let (k_m, k_l) = (k * inv_r * inv_jm, k * inv_jl);
+        #[rustfmt::skip]
+        let f_x = SMatrix::<f64, 4, 4>::new(
+            0.0, 1.0, 0.0, 0.0,
+            -k_m * inv_r, -(p.motor_damping + friction_damping) * inv_jm, k_m, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            k_l * inv_r, 0.0, -k_l, -p.load_damping * inv_jl,
+        );
+        out.f_x = f_x;
+        out.f_u = SVector::from([0.0, p.efficiency * p.torque_constant * inv_jm, 0.0, 0.0]);
+        true
     }
 }
 

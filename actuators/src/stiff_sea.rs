@@ -12,9 +12,9 @@
 
 use std::path::Path;
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
-use sinew_dynamics::{ContinuousDynamics, Scalar};
+use sinew_dynamics::{math::tanh, ContinuousDynamics, Linearization, Scalar};
 
 use crate::params::{
     parameters_from_file, parameters_from_str, parameters_to_toml, Check, ParameterError,
@@ -210,5 +210,33 @@ impl ContinuousDynamics<4, 1> for StiffSea {
 
     fn is_velocity(&self, index: usize) -> bool {
         index == 1 || index == 3
+    }
+
+    /// Analytic (the MPC's model: several times cheaper than AD through an integrator).
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 1>,
+        out: &mut Linearization<4, 1>,
+    ) -> bool {
+        let p = &self.parameters;
+        let (r, k, d) = (p.reduction, p.stiffness, p.spring_damping);
+        let direction = tanh(x[1] * p.sign_sharpness);
+        out.f = self.derivative(x, u);
+        let (jm, jl) = (p.motor_inertia, p.load_inertia);
+        // d tanh(c·v)/dv = c·(1 − tanh²): the smoothed Coulomb friction's local damping.
+        let friction_damping =
+            p.coulomb_friction * p.sign_sharpness * (1.0 - direction * direction);
+        let gravity_stiffness = p.link_mass * p.gravity * p.link_com_distance * x[2].cos();
+        #[rustfmt::skip]
+        let f_x = SMatrix::<f64, 4, 4>::new(
+            0.0, 1.0, 0.0, 0.0,
+            -k / (r * r * jm), -(p.motor_damping + friction_damping + d / (r * r)) / jm, k / (r * jm), d / (r * jm),
+            0.0, 0.0, 0.0, 1.0,
+            k / (r * jl), d / (r * jl), -(k + gravity_stiffness) / jl, -(d + p.load_damping) / jl,
+        );
+        out.f_x = f_x;
+        out.f_u = SVector::from([0.0, p.torque_constant / jm, 0.0, 0.0]);
+        true
     }
 }

@@ -13,7 +13,7 @@
 
 use nalgebra::SVector;
 
-use crate::{Dynamics, Linearization, SecondOrder};
+use crate::{ContinuousDynamics, Dynamics, Linearization, Scalar, SecondOrder};
 
 /// f, f_x, f_u by central differences with step `h` (relative to max(1, |x_i|)).
 pub fn finite_difference_linearization<D, const NX: usize, const NU: usize>(
@@ -107,4 +107,51 @@ pub fn max_relative_error(a: &[f64], b: &[f64]) -> f64 {
             }
         })
         .fold(0.0, f64::max)
+}
+
+/// The largest [`max_relative_error`] between a model's analytic
+/// [`ContinuousDynamics::jacobian`] (ẋ, ∂ẋ/∂x, ∂ẋ/∂u) and forward-mode AD of its `derivative`
+/// at (x, u); `None` when the model provides no analytic Jacobian there.
+///
+/// ```
+/// use sinew_dynamics::{check, models::Pendulum, SVector};
+///
+/// // The pendulum has no analytic Jacobian: Discretized differentiates it by AD.
+/// let (x, u) = (SVector::from([0.3, -0.2]), SVector::from([0.5]));
+/// assert_eq!(check::continuous_jacobian_error(&Pendulum::default(), &x, &u), None);
+/// ```
+pub fn continuous_jacobian_error<M, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+) -> Option<f64>
+where
+    M: ContinuousDynamics<NX, NU> + ?Sized,
+{
+    /// ẋ = f(x, u) seen as a "step", so that the AD default differentiates f itself.
+    struct Rate<'a, M: ?Sized>(&'a M);
+    impl<M: ContinuousDynamics<NX, NU> + ?Sized, const NX: usize, const NU: usize> Dynamics<NX, NU>
+        for Rate<'_, M>
+    {
+        fn step<S: Scalar>(&self, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NX> {
+            self.0.derivative(x, u)
+        }
+    }
+    let mut analytic = Linearization::default();
+    if !model.jacobian(x, u, &mut analytic) {
+        return None;
+    }
+    let mut ad = Linearization::default();
+    crate::autodiff::linearize(&Rate(model), x, u, &mut ad);
+    Some(
+        max_relative_error(analytic.f.as_slice(), ad.f.as_slice())
+            .max(max_relative_error(
+                analytic.f_x.as_slice(),
+                ad.f_x.as_slice(),
+            ))
+            .max(max_relative_error(
+                analytic.f_u.as_slice(),
+                ad.f_u.as_slice(),
+            )),
+    )
 }

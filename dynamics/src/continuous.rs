@@ -1,8 +1,8 @@
 //! Continuous-time models and their discretisation.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
-use crate::{Dynamics, Scalar};
+use crate::{Dynamics, Linearization, Scalar};
 
 /// A continuous-time model ẋ = f(x, u), written once for every scalar type.
 ///
@@ -18,6 +18,24 @@ pub trait ContinuousDynamics<const NX: usize, const NU: usize> {
         let _ = index;
         false
     }
+
+    /// Optional analytic first-order expansion of the continuous model: writes ẋ (state units
+    /// per second) into `out.f`, ∂ẋ/∂x into `out.f_x` and ∂ẋ/∂u into `out.f_u`, and returns true.
+    /// The default returns false, and [`Discretized`] then differentiates its whole step by AD.
+    ///
+    /// With it, [`Discretized::linearize`](Dynamics::linearize) chains these Jacobians through the
+    /// integrator's stages with no dual numbers (for the screw-cable SEA at 4 sub-steps, several
+    /// times cheaper than AD through the step). Check an implementation against AD or finite
+    /// differences with [`check::continuous_jacobian_error`](crate::check::continuous_jacobian_error).
+    fn jacobian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool {
+        let _ = (x, u, out);
+        false
+    }
 }
 
 impl<const NX: usize, const NU: usize, M: ContinuousDynamics<NX, NU> + ?Sized>
@@ -28,6 +46,14 @@ impl<const NX: usize, const NU: usize, M: ContinuousDynamics<NX, NU> + ?Sized>
     }
     fn is_velocity(&self, index: usize) -> bool {
         (**self).is_velocity(index)
+    }
+    fn jacobian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool {
+        (**self).jacobian(x, u, out)
     }
 }
 
@@ -44,6 +70,25 @@ pub trait Integrator {
     where
         M: ContinuousDynamics<NX, NU> + ?Sized,
         S: Scalar;
+
+    /// f, f_x, f_u of one step `dt` (s) from the model's analytic
+    /// [`jacobian`](ContinuousDynamics::jacobian), by the chain rule through the rule's stages.
+    /// Returns false when the model (or this rule: the default) provides none; the caller then
+    /// uses AD. The three rules of this crate implement it.
+    fn linearize<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        let _ = (model, x, u, dt, out);
+        false
+    }
 }
 
 /// Explicit (forward) Euler: x⁺ = x + dt·f(x, u). First order.
@@ -65,6 +110,27 @@ impl Integrator for ExplicitEuler {
     {
         let xdot = model.derivative(x, u);
         x + xdot * S::from(dt)
+    }
+
+    fn linearize<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        let mut c = Linearization::default();
+        if !model.jacobian(x, u, &mut c) {
+            return false;
+        }
+        out.f = x + c.f * dt;
+        out.f_x = SMatrix::identity() + c.f_x * dt;
+        out.f_u = c.f_u * dt;
+        true
     }
 }
 
@@ -104,6 +170,51 @@ impl Integrator for SemiImplicitEuler {
         }
         next
     }
+
+    fn linearize<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        let mut c = Linearization::default();
+        if !model.jacobian(x, u, &mut c) {
+            return false;
+        }
+        // Stage 1, velocity rows: x' = x + dt·P_v·ẋ(x), so dx'/dx = I + dt·P_v·A₁, dx'/du = dt·P_v·B₁.
+        let mut mid = *x;
+        let mut mid_x = SMatrix::<f64, NX, NX>::identity();
+        let mut mid_u = SMatrix::<f64, NX, NU>::zeros();
+        for i in 0..NX {
+            if model.is_velocity(i) {
+                mid[i] += c.f[i] * dt;
+                mid_x.set_row(i, &(mid_x.row(i) + c.f_x.row(i) * dt));
+                mid_u.set_row(i, &(c.f_u.row(i) * dt));
+            }
+        }
+        // Stage 2, the other rows: p⁺ = p + dt·f_p(x'), d/dx = e_p + dt·A₂·dx'/dx.
+        if !model.jacobian(&mid, u, &mut c) {
+            return false;
+        }
+        let through_x = c.f_x * mid_x;
+        let through_u = c.f_x * mid_u + c.f_u;
+        out.f = mid;
+        out.f_x = mid_x;
+        out.f_u = mid_u;
+        for i in 0..NX {
+            if !model.is_velocity(i) {
+                out.f[i] = x[i] + c.f[i] * dt;
+                out.f_x.set_row(i, &(mid_x.row(i) + through_x.row(i) * dt));
+                out.f_u.set_row(i, &(through_u.row(i) * dt));
+            }
+        }
+        true
+    }
 }
 
 /// Classic fourth-order Runge–Kutta.
@@ -130,6 +241,44 @@ impl Integrator for Rk4 {
         let k3 = model.derivative(&(x + k2 * half), u);
         let k4 = model.derivative(&(x + k3 * h), u);
         x + (k1 + (k2 + k3) * S::from(2.0) + k4) * (h * (1.0 / 6.0))
+    }
+
+    fn linearize<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        // Stage j: k_j = ẋ(x + c_j·dt·k_{j−1}), dk_j/dx = A_j·(I + c_j·dt·dk_{j−1}/dx),
+        // dk_j/du = A_j·c_j·dt·dk_{j−1}/du + B_j; the step is x + dt/6·(k₁ + 2k₂ + 2k₃ + k₄).
+        let identity = SMatrix::<f64, NX, NX>::identity();
+        let mut c = Linearization::default();
+        if !model.jacobian(x, u, &mut c) {
+            return false;
+        }
+        let (mut k, mut k_x, mut k_u) = (c.f, c.f_x, c.f_u);
+        let (mut sum, mut sum_x, mut sum_u) = (k, k_x, k_u);
+        for (offset, weight) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
+            let a = offset * dt;
+            if !model.jacobian(&(x + k * a), u, &mut c) {
+                return false;
+            }
+            k_u = c.f_x * (k_u * a) + c.f_u;
+            k_x = c.f_x * (identity + k_x * a);
+            k = c.f;
+            sum += k * weight;
+            sum_x += k_x * weight;
+            sum_u += k_u * weight;
+        }
+        out.f = x + sum * (dt / 6.0);
+        out.f_x = identity + sum_x * (dt / 6.0);
+        out.f_u = sum_u * (dt / 6.0);
+        true
     }
 }
 
@@ -188,5 +337,33 @@ where
             state = self.integrator.integrate(&self.model, &state, u, h);
         }
         state
+    }
+
+    /// With an analytic [`ContinuousDynamics::jacobian`], the chain rule through the integrator's
+    /// stages and the sub-steps (no dual numbers); otherwise AD through the whole step.
+    fn linearize(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        out: &mut Linearization<NX, NU>,
+    ) {
+        let n = self.substeps.max(1);
+        let h = self.dt / n as f64;
+        if !self.integrator.linearize(&self.model, x, u, h, out) {
+            return crate::autodiff::linearize(self, x, u, out);
+        }
+        let mut sub = Linearization::default();
+        for _ in 1..n {
+            let state = out.f;
+            if !self
+                .integrator
+                .linearize(&self.model, &state, u, h, &mut sub)
+            {
+                return crate::autodiff::linearize(self, x, u, out);
+            }
+            out.f_u = sub.f_x * out.f_u + sub.f_u;
+            out.f_x = sub.f_x * out.f_x;
+            out.f = sub.f;
+        }
     }
 }

@@ -6,6 +6,9 @@
 
 use crate::Scalar;
 
+/// |z| beyond which tanh(z) rounds to ±1 in f64 (2·e^{−2|z|} < 2⁻⁵³).
+const SATURATION: f64 = 19.1;
+
 /// tanh(z), finite for every finite z in every scalar type: (1 − e^{−2|z|})/(1 + e^{−2|z|})
 /// with the sign of z, so the exponential never overflows.
 ///
@@ -18,6 +21,11 @@ use crate::Scalar;
 /// ```
 #[inline]
 pub fn tanh<S: Scalar>(z: S) -> S {
+    // Beyond |z| = 19.1, 1 − tanh(|z|) < 2⁻⁵³: tanh is ±1 in f64 and its derivatives vanish, so
+    // skip the exponential (the saturated branch of a smooth sign is the common case in motion).
+    if z.re().abs() > SATURATION {
+        return S::from(z.re().signum());
+    }
     if z.re() >= 0.0 {
         let e = (z * -2.0).exp();
         (S::from(1.0) - e) / (e + 1.0)

@@ -26,3 +26,26 @@ fn saturated_arguments_stay_finite() {
         assert_eq!(d.eps, 0.0);
     }
 }
+
+#[test]
+fn the_saturation_shortcut_is_exact_in_f64() {
+    // A fine grid through the shortcut's threshold (|z| = 19.1) and the transition region.
+    for i in -25_000..=25_000 {
+        let z = i as f64 * 1e-3;
+        let t = z.tanh();
+        let first = tanh(Dual64::new(z, 1.0));
+        assert!((first.re - t).abs() <= 1e-15, "tanh({z}) = {}", first.re);
+        assert!(
+            (first.eps - (1.0 - t * t)).abs() <= 1e-14,
+            "d/dz at {z}: {}",
+            first.eps
+        );
+        let second = tanh(Dual2_64::new(z, 1.0, 0.0));
+        let exact = -2.0 * t * (1.0 - t * t);
+        assert!(
+            (second.v2 - exact).abs() <= 1e-13,
+            "d²/dz² at {z}: {}",
+            second.v2
+        );
+    }
+}

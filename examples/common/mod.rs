@@ -16,6 +16,8 @@ use sinew::prelude::*;
 /// MPC knot period (s) and horizon (knots): 0.1 s ahead at 1 kHz.
 pub const MPC_DT: f64 = 1e-3;
 pub const HORIZON: usize = 100;
+/// DDP iterations per MPC tick of the SEAs (the paper's real-time scheme).
+pub const MPC_ITERATIONS: usize = 1;
 
 /// Uniform factors in [1 − bias, 1 + bias] from a seeded stream.
 pub struct Bias(pub u64, pub f64);
@@ -101,7 +103,8 @@ pub fn estimator<M: ContinuousDynamics<4, 1>>(
     .with_spring(reduction, stiffness)?)
 }
 
-/// One two-rate run (its settings are the run's description, hence the argument count): MPC (RK4 at 1 ms in 4 sub-steps, 2 iterations per tick) of `nominal` with
+/// One two-rate run (its settings are the run's description, hence the argument count): MPC
+/// ([`MPC_ITERATIONS`] iteration per tick on semi-implicit Euler at 1 ms in 4 sub-steps) of `nominal` with
 /// `task`, board feedback at 5 kHz, `backend` as the plant. `record` sees every 5 kHz tick.
 #[allow(clippy::too_many_arguments)]
 pub fn run_two_rate<M, C>(
@@ -118,11 +121,20 @@ where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
     C: Cost<4, 1>,
 {
-    // RK4 at 1 ms in 4 sub-steps: the smooth friction is stiff (REFERENCE §1).
-    let dynamics = Discretized::new(nominal, Rk4, MPC_DT).with_substeps(4);
+    // 4 sub-steps of 0.25 ms: the smoothed friction at rest is a ~7500 s⁻¹ damper on the
+    // motor (C_f·c/J_M, REFERENCE §1) and explicit rules need h·7500 < 2. Semi-implicit Euler
+    // predicts the plant within 0.8 mrad over the 0.1 s horizon (RK4 at 4 sub-steps: 1e-5 rad)
+    // at half RK4's cost; the closed loop is the same with either.
+    let dynamics = Discretized::new(nominal, SemiImplicitEuler, MPC_DT).with_substeps(4);
     let problem = Problem::new(dynamics, task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([current_limit])));
-    let mpc = Mpc::new(problem, MPC_DT, Options::default(), 2)?;
+    // The paper's scheme: one valid DDP step per tick, published with the gains of that step's
+    // backward pass (no extra policy pass at the new trajectory).
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    let mpc = Mpc::new(problem, MPC_DT, options, MPC_ITERATIONS)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
         SafeMode::ZeroCurrent,
@@ -141,6 +153,8 @@ where
 /// McKibben pair: MPC knot period (s); with [`HORIZON`] knots it looks 0.5 s ahead, a few
 /// pressure time constants (0.13 s, 0.18 s). The MPC runs at 200 Hz (one knot per update).
 pub const MCKIBBEN_MPC_DT: f64 = 5e-3;
+/// DDP iterations per MPC tick of the McKibben pair (at 200 Hz there is time for two).
+pub const MCKIBBEN_MPC_ITERATIONS: usize = 2;
 /// The pair's equal-pressure rest angle ε_max·l₀/(2R) (rad), the middle of its 0 … 3.8 rad
 /// range: the runs start there, at rest.
 pub const MCKIBBEN_REST_ANGLE: f64 = 1.90;
@@ -191,7 +205,7 @@ pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
 }
 
 /// One two-rate run on the McKibben pair: MPC at 200 Hz (RK4 at 5 ms in 5 sub-steps,
-/// 2 iterations per tick, state-space regularisation since the inputs are in Pa) of `nominal`
+/// [`MCKIBBEN_MPC_ITERATIONS`] iterations per tick, state-space regularisation since the inputs are in Pa) of `nominal`
 /// with `task`, pressure references in [0, P_max], board feedback at 5 kHz on the
 /// [`McKibbenEstimator`], `plant` simulated from rest at `x0`.
 #[allow(clippy::too_many_arguments)]
@@ -212,7 +226,7 @@ pub fn run_mckibben<C: Cost<4, 2>>(
         .with_bounds(ControlBounds::new(SVector::zeros(), upper));
     let mut options = Options::default();
     options.regularization.kind = RegularizationKind::State;
-    let mpc = Mpc::new(problem, MCKIBBEN_MPC_DT, options, 2)?;
+    let mpc = Mpc::new(problem, MCKIBBEN_MPC_DT, options, MCKIBBEN_MPC_ITERATIONS)?;
     // Safe mode: each reference follows its estimated pressure (u = [P̂₁, P̂₂]), which freezes
     // the pressures and so holds the link, instead of venting both muscles and dropping it.
     let hold = SafeMode::Damping {
