@@ -124,6 +124,9 @@ pub struct RunStats {
     pub superseded_policies: usize,
     /// Feedback ticks that used the safe mode.
     pub safe_commands: u64,
+    /// MPC ticks skipped because the previous update was still computing (its compute time
+    /// exceeded the MPC period); the board kept running the previous policy meanwhile.
+    pub deadline_misses: usize,
 }
 
 /// MPC + feedback law + estimator over a [`Backend`], for an actuator with `NX` states and
@@ -153,6 +156,8 @@ pub struct Executor<
     pub(crate) feedforward: Vec<SVector<f64, NU>>,
     pub(crate) gains: Vec<SMatrix<f64, NU, NX>>,
     mpc_started: bool,
+    /// Simulated time (s) until which the MPC is busy with its last update.
+    mpc_busy_until: f64,
 }
 
 impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
@@ -190,6 +195,7 @@ where
             feedforward: vec![SVector::zeros(); horizon],
             gains: vec![SMatrix::zeros(); horizon],
             mpc_started: false,
+            mpc_busy_until: f64::NEG_INFINITY,
         })
     }
 
@@ -230,7 +236,12 @@ where
             let m = self.backend.read()?;
             let estimate = self.estimator.update(&m, &last_command);
             if tick % ratio == 0 {
-                self.mpc_tick(t, &estimate, &mut stats)?;
+                // One MPC thread: a tick that finds it still computing is a missed deadline.
+                if t + 1e-12 < self.mpc_busy_until {
+                    stats.deadline_misses += 1;
+                } else {
+                    self.mpc_tick(t, &estimate, &mut stats)?;
+                }
             }
             while self
                 .in_flight
@@ -282,10 +293,12 @@ where
         }
         let compute = started.elapsed().as_secs_f64();
         stats.mpc_compute_s.push(compute);
-        let delay = match self.config.compute_delay {
+        let compute_delay = match self.config.compute_delay {
             ComputeDelay::Measured => compute,
             ComputeDelay::Fixed(s) => s,
-        } + self.config.bus_delay_s;
+        };
+        self.mpc_busy_until = t + compute_delay;
+        let delay = compute_delay + self.config.bus_delay_s;
         self.sequence = self.sequence.wrapping_add(1);
         let policy = publishable(
             &self.mpc,

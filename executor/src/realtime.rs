@@ -17,11 +17,9 @@ use crate::{Backend, Executor, ExecutorError, Policy, RunStats, Sample, StateEst
 /// Statistics of a real-time run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RealtimeStats {
-    /// The common statistics (MPC compute times, errors, safe commands).
+    /// The common statistics (MPC compute times, errors, safe commands, deadline misses: MPC
+    /// ticks whose compute time exceeded the MPC period, the previous policy running meanwhile).
     pub run: RunStats,
-    /// MPC ticks whose compute time exceeded the MPC period (the previous policy kept
-    /// running meanwhile).
-    pub deadline_misses: usize,
     /// Feedback ticks that started more than one feedback period late.
     pub feedback_overruns: usize,
     /// Policies the board took.
@@ -122,7 +120,7 @@ where
                     let compute = begun.elapsed().as_secs_f64();
                     stats.run.mpc_compute_s.push(compute);
                     if compute > mpc_period {
-                        stats.deadline_misses += 1;
+                        stats.run.deadline_misses += 1;
                     }
                 }
                 stats
@@ -171,7 +169,7 @@ where
         let mut stats = feedback_stats?;
         stats.run.mpc_compute_s = mpc_stats.run.mpc_compute_s;
         stats.run.mpc_errors = mpc_stats.run.mpc_errors;
-        stats.deadline_misses = mpc_stats.deadline_misses;
+        stats.run.deadline_misses = mpc_stats.run.deadline_misses;
         stats.run.safe_commands = law.safe_commands();
         Ok(stats)
     }

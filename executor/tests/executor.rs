@@ -6,7 +6,7 @@ use nalgebra::{SMatrix, SVector};
 use sinew_actuators::{tasks, ScrewCableSea};
 use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
-use sinew_dynamics::{Discretized, Dynamics, ExplicitEuler, Linearization, Rk4};
+use sinew_dynamics::{Discretized, Dynamics, ExplicitEuler, Linearization, SemiImplicitEuler};
 use sinew_executor::{
     CommandMode, ComputeDelay, Estimator, Executor, ExecutorConfig, FeedbackLaw, PolicyTerms,
     SafeMode, SimBackend, SimConfig,
@@ -22,7 +22,8 @@ type Task = sinew_actuators::tasks::OutputTracking<4, 1, StepReference<1>>;
 fn executor(
     plant: ScrewCableSea,
     config: ExecutorConfig,
-) -> Executor<Discretized<ScrewCableSea, Rk4>, Task, SimBackend<ScrewCableSea>, HORIZON> {
+) -> Executor<Discretized<ScrewCableSea, SemiImplicitEuler>, Task, SimBackend<ScrewCableSea>, HORIZON>
+{
     let nominal = ScrewCableSea::paper();
     let step = StepReference {
         before: SVector::from([0.0]),
@@ -30,12 +31,17 @@ fn executor(
         step_knot: 0,
     };
     let problem = Problem::new(
-        Discretized::new(nominal, Rk4, 1e-3).with_substeps(4),
+        Discretized::new(nominal, SemiImplicitEuler, 1e-3).with_substeps(4),
         tasks::position(&nominal, HORIZON, step),
         HORIZON,
     )
     .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
-    let mpc = Mpc::new(problem, 1e-3, Options::default(), 2).unwrap();
+    // The examples' scheme: one DDP step per tick, gains of that step's backward pass.
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    let mpc = Mpc::new(problem, 1e-3, options, 1).unwrap();
     let mut linear = nominal;
     linear.parameters.coulomb_friction = 0.0;
     let mut lin = Linearization::default();
@@ -158,6 +164,38 @@ fn feedforward_only_drifts_on_a_biased_plant_and_feedback_corrects() {
 }
 
 #[test]
+fn a_deadline_miss_keeps_the_previous_policy_running() {
+    // Each update takes 2.5 ms of a 1 ms MPC period: the two ticks after it find the MPC busy.
+    let config = ExecutorConfig {
+        compute_delay: ComputeDelay::Fixed(2.5e-3),
+        ..ExecutorConfig::default()
+    };
+    let mut ex = executor(ScrewCableSea::paper(), config);
+    let mut samples = Vec::new();
+    let stats = ex
+        .run_simulated(0.6, |s, backend| {
+            samples.push((s.time, s.mode, backend.true_state()[2]))
+        })
+        .unwrap();
+    // 600 MPC ticks: updates at 0, 3, 6, … ms, the two ticks between each pair missed.
+    assert_eq!(stats.mpc_compute_s.len(), 200);
+    assert_eq!(stats.deadline_misses, 400);
+    // Meanwhile the board runs the previous policy (never stale: its horizon is 60 ms) and
+    // still reaches the step.
+    let first_policy = samples
+        .iter()
+        .position(|(_, mode, _)| *mode == CommandMode::Tracking)
+        .unwrap();
+    // It arrives after compute + bus delay, at the next 5 kHz tick.
+    assert!(samples[first_policy].0 <= 2.5e-3 + 2e-4 + 2e-4 + 1e-9);
+    assert!(samples[first_policy..]
+        .iter()
+        .all(|(_, mode, _)| *mode == CommandMode::Tracking));
+    let q_end = samples[samples.len() - 1].2;
+    assert!((q_end - 0.3).abs() < 2e-3, "q(0.6 s) = {q_end}");
+}
+
+#[test]
 fn control_ticks_allocate_nothing() {
     let mut ex = executor(ScrewCableSea::paper(), deterministic());
     ex.run_simulated(0.01, |_, _| {}).unwrap(); // first MPC solve and buffers
@@ -184,5 +222,5 @@ fn real_time_mode_runs_the_mpc_on_its_own_thread() {
     // The step moves the joint towards 0.3 rad, never faster than the speed limit allows.
     let q_end = samples[samples.len() - 1].1;
     assert!(q_end > 0.05 && q_end < 0.3 + 0.01, "q(0.3 s) = {q_end}");
-    assert!(stats.deadline_misses <= stats.run.mpc_compute_s.len());
+    assert!(stats.run.deadline_misses <= stats.run.mpc_compute_s.len());
 }
