@@ -15,6 +15,7 @@ use serde::Serialize;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::StiffSea;
 use sinew::costs::StepReference;
+use sinew::dynamics::Linearization;
 use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
@@ -50,6 +51,9 @@ struct Args {
     /// Weight of the torque error in the MPC cost, per (N·m)².
     #[arg(long, default_value_t = 1e2)]
     torque_weight: f64,
+    /// Weight of the current in the MPC cost, per A² (default: the actuator's, see `Actuated`).
+    #[arg(long)]
+    effort_weight: Option<f64>,
     /// Seed of the parameter bias and of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
@@ -74,6 +78,20 @@ impl<M: ContinuousDynamics<4, 1>> ContinuousDynamics<4, 1> for AgainstEnvironmen
     }
     fn is_velocity(&self, index: usize) -> bool {
         self.actuator.is_velocity(index)
+    }
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 1>,
+        out: &mut Linearization<4, 1>,
+    ) -> bool {
+        if !self.actuator.jacobian(x, u, out) {
+            return false;
+        }
+        let rate = self.stiffness / self.load_inertia;
+        out.f[3] -= x[2] * rate;
+        out.f_x[(3, 2)] -= rate;
+        true
     }
 }
 
@@ -113,6 +131,11 @@ struct Actuated<M> {
     stiffness: f64,
     load_inertia: f64,
     current_limit: f64,
+    /// The MPC's weight on the current (per A²): 1e-3 on the screw-cable SEA; 1 on the stiff
+    /// SEA, whose spring gives 50 N·m of torque per motor radian: with 1e-3 its Riccati gains
+    /// turn the 12-bit motor encoder's quantisation into current that bangs between the limits
+    /// (73–115 % overshoot; 6–9 % with 1).
+    effort_weight: f64,
 }
 
 fn runs<M>(
@@ -140,7 +163,7 @@ where
             reference,
             weights: TaskWeights {
                 tracking: args.torque_weight,
-                effort: SVector::from([1e-3]),
+                effort: SVector::from([args.effort_weight.unwrap_or(a.effort_weight)]),
                 terminal_tracking: args.torque_weight,
                 terminal_state: SVector::from([0.0, 1e-2 / (a.reduction * a.reduction), 0.0, 1e-2]),
             },
@@ -215,6 +238,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     stiffness: p.stiffness,
                     load_inertia: p.load_inertia,
                     current_limit: p.current_limit,
+                    effort_weight: 1e-3,
                 },
                 &args,
             )?
@@ -238,6 +262,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     stiffness: p.stiffness,
                     load_inertia: p.load_inertia,
                     current_limit: p.current_limit,
+                    effort_weight: 1.0,
                 },
                 &args,
             )?
