@@ -1,6 +1,10 @@
 //! Torque control with the two-rate scheme (paper §3, Fig. 12): the spring torque
 //! τ_s = k(θm/R − q) steps from 0 while the output pushes on a compliant environment, on
 //! plants whose parameters are biased by 0, 10, 25 and 50 % (seeded), feedforward + feedback.
+//! `--actuator mckibben`: the pair's joint torque R(F₁ − F₂), nonlinear in the state
+//! ([`McKibbenTorqueTracking`], AD derivatives), computed on the board from the measured
+//! pressures with the nominal force model — so a biased force model biases the torque itself
+//! (no torque sensor), unlike the SEAs, whose spring torque is measured by the encoders.
 //!
 //!     cargo run --release --example torque_control -- --out out/torque_control
 //!
@@ -12,11 +16,12 @@ use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
 use serde::Serialize;
+use sinew::actuators::tasks::McKibbenTorqueTracking;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
-use sinew::actuators::StiffSea;
+use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::StepReference;
 use sinew::dynamics::Linearization;
-use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
+use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
@@ -28,6 +33,9 @@ enum Actuator {
     ScrewCable,
     /// The stiff SEA preset.
     StiffSea,
+    /// The antagonistic McKibben pair preset: its joint torque R(F₁ − F₂) from rest at
+    /// 1.90 rad (the link against an environment spring there).
+    Mckibben,
 }
 
 /// Two-rate MPC torque step against an environment spring.
@@ -39,15 +47,17 @@ struct Args {
     /// Actuator model.
     #[arg(long, value_enum, default_value_t = Actuator::ScrewCable)]
     actuator: Actuator,
-    /// Torque step (N·m).
-    #[arg(long, default_value_t = 5.0)]
-    step: f64,
+    /// Torque step (N·m); default 5 N·m on the SEAs, 2 N·m on the McKibben pair (5 N·m above
+    /// its holding torque at 1.90 rad saturates the agonist at 0.4 MPa).
+    #[arg(long)]
+    step: Option<f64>,
     /// Environment stiffness at the output (N·m/rad).
     #[arg(long, default_value_t = 300.0)]
     environment_stiffness: f64,
-    /// Simulated time (s).
-    #[arg(long, default_value_t = 0.5)]
-    duration: f64,
+    /// Simulated time (s); default 0.5 s on the SEAs, 1 s on the McKibben pair (pressure lags
+    /// of 0.13–0.18 s).
+    #[arg(long)]
+    duration: Option<f64>,
     /// Weight of the torque error in the MPC cost, per (N·m)².
     #[arg(long, default_value_t = 1e2)]
     torque_weight: f64,
@@ -57,6 +67,17 @@ struct Args {
     /// Seed of the parameter bias and of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+}
+
+impl Args {
+    /// The torque step (N·m), defaulted in `main`.
+    fn step(&self) -> f64 {
+        self.step.unwrap_or(5.0)
+    }
+    /// The simulated time (s), defaulted in `main`.
+    fn duration(&self) -> f64 {
+        self.duration.unwrap_or(0.5)
+    }
 }
 
 const STEP_TIME: f64 = 0.05; // s
@@ -110,7 +131,10 @@ struct RunSummary {
     overshoot_pct: f64,
     steady_state_error_nm: f64,
     integrated_abs_error_nm_s: f64,
-    peak_current_a: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_current_a: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_pressure_mpa: Option<f64>,
     mpc_tick_us_mean: f64,
     mpc_tick_us_p99: f64,
 }
@@ -154,7 +178,7 @@ where
     for (level, plant) in BIAS_LEVELS.iter().zip(&a.biased) {
         let reference = StepReference {
             before: SVector::from([0.0]),
-            after: SVector::from([args.step]),
+            after: SVector::from([args.step()]),
             step_knot: (STEP_TIME / MPC_DT).round() as usize,
         };
         let task = OutputTracking {
@@ -187,7 +211,7 @@ where
             task,
             a.current_limit,
             PolicyTerms::BOTH,
-            args.duration,
+            args.duration(),
             |sample, backend| {
                 trace.time.push(sample.time);
                 // The true spring torque: the nominal torque row on the true state.
@@ -195,7 +219,7 @@ where
                 trace.current.push(sample.current);
             },
         )?;
-        let m = common::step_metrics(&trace.time, &trace.torque, args.step, STEP_TIME);
+        let m = common::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
         let (mean, p99) = common::tick_times_us(&stats);
         out.push((
             RunSummary {
@@ -206,7 +230,101 @@ where
                 overshoot_pct: m.overshoot_pct,
                 steady_state_error_nm: m.steady_state_error,
                 integrated_abs_error_nm_s: m.integrated_abs_error,
-                peak_current_a: trace.current.iter().fold(0.0, |m, i| m.max(i.abs())),
+                peak_current_a: Some(trace.current.iter().fold(0.0, |m, i| m.max(i.abs()))),
+                peak_pressure_mpa: None,
+                mpc_tick_us_mean: mean,
+                mpc_tick_us_p99: p99,
+            },
+            trace,
+        ));
+    }
+    Ok(out)
+}
+
+/// The McKibben link pushing on an environment spring of stiffness `stiffness` (N·m/rad) that
+/// is relaxed at `contact_angle` (rad): θ̈ gains −k_env(θ − θ_c)/I.
+#[derive(Clone, Copy)]
+struct McKibbenAgainstEnvironment {
+    pair: McKibbenPair,
+    stiffness: f64,
+    contact_angle: f64,
+}
+
+impl ContinuousDynamics<4, 2> for McKibbenAgainstEnvironment {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 2>) -> SVector<S, 4> {
+        let mut xdot = self.pair.derivative(x, u);
+        xdot[1] -= (x[0] - self.contact_angle) * (self.stiffness / self.pair.link_inertia());
+        xdot
+    }
+    fn is_velocity(&self, index: usize) -> bool {
+        self.pair.is_velocity(index)
+    }
+}
+
+impl PneumaticModel for McKibbenAgainstEnvironment {
+    fn pair(&self) -> &McKibbenPair {
+        &self.pair
+    }
+}
+
+/// The McKibben torque steps: from rest at 1.90 rad held by the plant's own pressures
+/// (joint torque τ₀ = the gravity torque there), τ_ref steps from τ₀ to τ₀ + `--step`; the
+/// trace holds τ − τ₀ and P₁_ref (MPa).
+fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::error::Error>> {
+    let nominal = McKibbenPair::preset();
+    let start = common::MCKIBBEN_REST_ANGLE;
+    let environment = |pair: McKibbenPair| McKibbenAgainstEnvironment {
+        pair,
+        stiffness: args.environment_stiffness,
+        contact_angle: start,
+    };
+    let mut out = Vec::new();
+    for level in BIAS_LEVELS {
+        let plant = common::biased_mckibben(&nominal, &mut Bias(args.seed, level));
+        let x0 = common::mckibben_rest_state(&plant, start)?;
+        // The model's torque at the start: the reference before the step.
+        let held = nominal.gravity_torque(start);
+        let reference = StepReference {
+            before: SVector::from([held]),
+            after: SVector::from([held + args.step()]),
+            step_knot: (STEP_TIME / common::MCKIBBEN_MPC_DT).round() as usize,
+        };
+        let task = McKibbenTorqueTracking::new(nominal, HORIZON, reference);
+        let mut trace = Trace {
+            time: Vec::new(),
+            torque: Vec::new(),
+            current: Vec::new(),
+        };
+        let true_held = plant.joint_torque(&x0);
+        let stats = common::run_mckibben(
+            environment(nominal),
+            environment(plant),
+            task,
+            PolicyTerms::BOTH,
+            args.duration(),
+            x0,
+            args.seed,
+            |sample, sim| {
+                trace.time.push(sample.time);
+                trace
+                    .torque
+                    .push(sim.plant().pair.joint_torque(sim.true_state()) - true_held);
+                trace.current.push(sample.command[0] * 1e-6);
+            },
+        )?;
+        let m = common::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
+        let (mean, p99) = common::tick_times_us(&stats);
+        out.push((
+            RunSummary {
+                name: format!("bias_{:.0}", level * 100.0),
+                bias: level,
+                rise_time_s: m.rise_time_s,
+                settling_time_s: m.settling_time_s,
+                overshoot_pct: m.overshoot_pct,
+                steady_state_error_nm: m.steady_state_error,
+                integrated_abs_error_nm_s: m.integrated_abs_error,
+                peak_current_a: None,
+                peak_pressure_mpa: Some(trace.current.iter().fold(0.0, |m, p| m.max(p.abs()))),
                 mpc_tick_us_mean: mean,
                 mpc_tick_us_p99: p99,
             },
@@ -217,7 +335,10 @@ where
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+    let mut args = Args::parse();
+    let mckibben = matches!(args.actuator, Actuator::Mckibben);
+    args.step = args.step.or(Some(if mckibben { 2.0 } else { 5.0 }));
+    args.duration = args.duration.or(Some(if mckibben { 1.0 } else { 0.5 }));
     let results = match args.actuator {
         Actuator::ScrewCable => {
             let nominal = ScrewCableSea::paper();
@@ -267,14 +388,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &args,
             )?
         }
+        Actuator::Mckibben => mckibben_runs(&args)?,
+    };
+    let (input_name, input_title, input_axis, input_unit) = match args.actuator {
+        Actuator::Mckibben => (
+            "p1_ref_mpa",
+            "Agonist pressure reference",
+            "P₁_ref (MPa)",
+            "MPa",
+        ),
+        _ => ("current", "Motor current", "i (A)", "A"),
     };
 
     report::create_dir(&args.out)?;
-    println!("{:?} actuator, torque step 0 → {} N·m at t = {STEP_TIME} s against a {} N·m/rad environment:", args.actuator, args.step, args.environment_stiffness);
+    println!("{:?} actuator, torque step 0 → {} N·m at t = {STEP_TIME} s against a {} N·m/rad environment:", args.actuator, args.step(), args.environment_stiffness);
     for (s, trace) in &results {
         println!(
-            "  {:9} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} A  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a, s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            "  {:9} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} {input_unit}  MPC tick {:5.0} µs (p99 {:5.0})",
+            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {
@@ -282,7 +413,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     trace.time[k],
                     trace.torque[k],
                     if trace.time[k] >= STEP_TIME {
-                        args.step
+                        args.step()
                     } else {
                         0.0
                     },
@@ -292,7 +423,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         report::write_csv(
             &args.out.join(format!("{}.csv", s.name)),
-            &["t", "spring_torque", "torque_ref", "current"],
+            &["t", "spring_torque", "torque_ref", input_name],
             &rows,
         )?;
     }
@@ -320,8 +451,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         (
             "current.svg",
-            "Motor current",
-            "i (A)",
+            input_title,
+            input_axis,
             curves(|t| &t.current),
         ),
     ] {
@@ -343,7 +474,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &args.out.join("summary.json"),
         &serde_json::json!({
             "actuator": format!("{:?}", args.actuator),
-            "step_nm": args.step,
+            "step_nm": args.step(),
             "environment_stiffness_nm_per_rad": args.environment_stiffness,
             "seed": args.seed,
             "runs": runs,

@@ -4,6 +4,8 @@
 //!
 //! They work for any model whose output is a state component (position) or a linear function
 //! of the state (torque: τ_s = cᵀx, e.g. c = [k/R, 0, −k, 0] for the screw-cable actuator).
+//! The McKibben pair's joint torque is nonlinear in its state: [`McKibbenTorqueTracking`]
+//! (derivatives by AD).
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, CostDerivatives, Reference, TerminalDerivatives};
@@ -157,5 +159,82 @@ pub fn torque<R: Reference<1>>(
             terminal_state: SVector::from([0.0, 1e-2 / (p.reduction * p.reduction), 0.0, 1e-2]),
         },
         knot_offset: 0,
+    }
+}
+
+/// Torque control of the McKibben pair: its joint torque τ(x) = R(F₁(P₁, θ) − F₂(P₂, θ))
+/// (N·m; Tondu–Lopez forces, nonlinear in θ and the pressures) tracks `reference` (N·m):
+/// l = w(τ(x) − τ_ref(k))² + Σ w_u,i u_i², l_T = w_T(τ(x_T) − τ_ref(T))² + Σ w_x,i x_T,i².
+/// Derivatives by forward-mode AD (the [`Cost`] defaults).
+///
+/// ```
+/// use sinew_actuators::{tasks::McKibbenTorqueTracking, McKibbenPair};
+/// use sinew_costs::Cost;
+/// use sinew_dynamics::SVector;
+///
+/// let pair = McKibbenPair::preset();
+/// let task = McKibbenTorqueTracking::new(pair, 100, SVector::from([2.0]));
+/// let x = SVector::from([1.9, 0.0, 0.25e6, 0.15e6]);
+/// let error = pair.joint_torque(&x) - 2.0;
+/// let l = task.running(0, &x, &SVector::zeros());
+/// assert!((l - task.weights.tracking * error * error).abs() < 1e-9);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct McKibbenTorqueTracking<R> {
+    /// The pair whose joint torque is tracked.
+    pub pair: crate::McKibbenPair,
+    /// Horizon T (knots): the terminal reference is read at T.
+    pub horizon: usize,
+    /// The torque reference τ_ref(k) (N·m).
+    pub reference: R,
+    /// The weights (tracking per (N·m)², effort per Pa², terminal state per squared state unit).
+    pub weights: TaskWeights<4, 2>,
+    /// Knot of the reference at horizon knot 0 (moved by receding-horizon use).
+    pub knot_offset: usize,
+}
+
+impl<R: Reference<1>> McKibbenTorqueTracking<R> {
+    /// The task with w = w_T = 1e2 per (N·m)², 1e-12 per Pa² on each pressure reference
+    /// (10⁵ Pa costs as much as a 0.01 N·m error) and 1 per (rad/s)² on the final θ̇.
+    pub fn new(pair: crate::McKibbenPair, horizon: usize, reference: R) -> Self {
+        Self {
+            pair,
+            horizon,
+            reference,
+            weights: TaskWeights {
+                tracking: 1e2,
+                effort: SVector::from([1e-12, 1e-12]),
+                terminal_tracking: 1e2,
+                terminal_state: SVector::from([0.0, 1.0, 0.0, 0.0]),
+            },
+            knot_offset: 0,
+        }
+    }
+
+    #[inline]
+    fn error<S: Scalar>(&self, k: usize, x: &SVector<S, 4>) -> S {
+        self.pair.joint_torque(x) - self.reference.at(k + self.knot_offset)[0]
+    }
+}
+
+impl<R: Reference<1>> Cost<4, 2> for McKibbenTorqueTracking<R> {
+    fn running<S: Scalar>(&self, k: usize, x: &SVector<S, 4>, u: &SVector<S, 2>) -> S {
+        let e = self.error(k, x);
+        e * e * self.weights.tracking
+            + u[0] * u[0] * self.weights.effort[0]
+            + u[1] * u[1] * self.weights.effort[1]
+    }
+
+    fn terminal<S: Scalar>(&self, x: &SVector<S, 4>) -> S {
+        let e = self.error(self.horizon, x);
+        let mut l = e * e * self.weights.terminal_tracking;
+        for i in 0..4 {
+            l += x[i] * x[i] * self.weights.terminal_state[i];
+        }
+        l
+    }
+
+    fn set_knot_offset(&mut self, offset: usize) {
+        self.knot_offset = offset;
     }
 }

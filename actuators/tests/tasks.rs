@@ -215,3 +215,43 @@ fn knot_offset_moves_the_reference_window() {
         assert_ne!(shifted.running(16, &x, &u), reference.running(16, &x, &u));
     }
 }
+
+#[test]
+fn mckibben_torque_task_gradient_is_the_chain_rule_through_the_muscle_forces() {
+    use sinew_actuators::{tasks::McKibbenTorqueTracking, McKibbenPair};
+    let pair = McKibbenPair::preset();
+    let task = McKibbenTorqueTracking::new(pair, 50, SVector::from([3.0]));
+    let (x, u) = (
+        SVector::from([1.7, 0.3, 0.26e6, 0.12e6]),
+        SVector::from([0.3e6, 0.1e6]),
+    );
+    let mut d = CostDerivatives::default();
+    task.running_derivatives(0, &x, &u, &mut d);
+    // Independent truth: l = w(τ − 3)² + Σ w_u u², ∂τ/∂P₁ = F₁/P₁·R, ∂τ/∂P₂ = −F₂/P₂·R (the
+    // force is linear in the pressure), ∂τ/∂θ by a central difference of joint_torque.
+    let (e1, e2) = pair.contractions(x[0]);
+    let r = pair.parameters().pulley_radius;
+    let error = pair.joint_torque(&x) - 3.0;
+    let w = task.weights.tracking;
+    let h = 1e-6;
+    let dtau_dtheta = (pair.joint_torque(&SVector::from([x[0] + h, x[1], x[2], x[3]]))
+        - pair.joint_torque(&SVector::from([x[0] - h, x[1], x[2], x[3]])))
+        / (2.0 * h);
+    let expected = SVector::from([
+        2.0 * w * error * dtau_dtheta,
+        0.0,
+        2.0 * w * error * pair.muscle_force(x[2], e1) / x[2] * r,
+        -2.0 * w * error * pair.muscle_force(x[3], e2) / x[3] * r,
+    ]);
+    for i in 0..4 {
+        let scale = expected[i].abs().max(1e-12);
+        assert!(
+            (d.l_x[i] - expected[i]).abs() / scale < 1e-6,
+            "l_x[{i}] = {} vs {}",
+            d.l_x[i],
+            expected[i]
+        );
+    }
+    assert!((d.l_u[0] - 2.0 * task.weights.effort[0] * u[0]).abs() < 1e-15);
+    assert!((d.value - (w * error * error + 1e-12 * (u[0] * u[0] + u[1] * u[1]))).abs() < 1e-9);
+}

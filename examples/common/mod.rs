@@ -8,8 +8,8 @@ use sinew::ddp::{Mpc, RegularizationKind};
 use sinew::dynamics::Linearization;
 use sinew::executor::{
     holding_pressures, ComputeDelay, Estimator, Executor, ExecutorConfig, ExternalTorqueInput,
-    FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, PolicyTerms,
-    RunStats, SafeMode, Sample, SimBackend, SimConfig,
+    FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, PneumaticModel,
+    PolicyTerms, RunStats, SafeMode, Sample, SimBackend, SimConfig,
 };
 use sinew::prelude::*;
 
@@ -204,22 +204,26 @@ pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
     }
 }
 
-/// One two-rate run on the McKibben pair: MPC at 200 Hz (RK4 at 5 ms in 5 sub-steps,
+/// One two-rate run on the McKibben pair (or a [`PneumaticModel`] built on it): MPC at 200 Hz (RK4 at 5 ms in 5 sub-steps,
 /// [`MCKIBBEN_MPC_ITERATIONS`] iterations per tick, state-space regularisation since the inputs are in Pa) of `nominal`
 /// with `task`, pressure references in [0, P_max], board feedback at 5 kHz on the
 /// [`McKibbenEstimator`], `plant` simulated from rest at `x0`.
 #[allow(clippy::too_many_arguments)]
-pub fn run_mckibben<C: Cost<4, 2>>(
-    nominal: McKibbenPair,
-    plant: McKibbenPair,
+pub fn run_mckibben<M, C>(
+    nominal: M,
+    plant: M,
     task: C,
     terms: PolicyTerms,
     duration_s: f64,
     x0: SVector<f64, 4>,
     seed: u64,
-    record: impl FnMut(&Sample<4, 2>, &McKibbenSim),
-) -> Result<RunStats, Box<dyn std::error::Error>> {
-    let limit = nominal.pressure_limit();
+    record: impl FnMut(&Sample<4, 2>, &McKibbenSim<M>),
+) -> Result<RunStats, Box<dyn std::error::Error>>
+where
+    M: PneumaticModel + Copy + Send,
+    C: Cost<4, 2>,
+{
+    let limit = nominal.pair().pressure_limit();
     let upper = SVector::from([limit, limit]);
     let dynamics = Discretized::new(nominal, Rk4, MCKIBBEN_MPC_DT).with_substeps(5);
     let problem = Problem::new(dynamics, task, HORIZON)

@@ -70,7 +70,7 @@ pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, Seq
 #[cfg(feature = "std")]
 pub use mckibben::{
     holding_pressures, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig,
-    PressureMeasurement,
+    PneumaticModel, PressureMeasurement,
 };
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]

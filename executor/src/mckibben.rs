@@ -11,6 +11,21 @@ use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
 use crate::backend::{Backend, BackendError, StateEstimator};
 use crate::sim::{gaussian, quantise};
 
+/// A model the McKibben simulator and estimator run: pressure-driven dynamics of
+/// x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)], u = [P₁_ref, P₂_ref] (Pa) built on a
+/// [`McKibbenPair`] — the pair itself, or the pair with a load or an environment added to
+/// its joint (e.g. an environment spring for torque control).
+pub trait PneumaticModel: ContinuousDynamics<4, 2> {
+    /// The muscle pair: pressure bound, lags, link inertia and friction.
+    fn pair(&self) -> &McKibbenPair;
+}
+
+impl PneumaticModel for McKibbenPair {
+    fn pair(&self) -> &McKibbenPair {
+        self
+    }
+}
+
 /// One sample of the McKibben pair's sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PressureMeasurement {
@@ -52,8 +67,8 @@ impl Default for McKibbenSimConfig {
 /// [`McKibbenSimConfig::rate_hz`] from its own (possibly biased) parameters. The pressure
 /// references are applied as commanded after clamping to [0, P_max] of the plant (a regulator
 /// cannot do more); a non-finite reference is refused.
-pub struct McKibbenSim {
-    plant: McKibbenPair,
+pub struct McKibbenSim<M = McKibbenPair> {
+    plant: M,
     config: McKibbenSimConfig,
     state: SVector<f64, 4>,
     time: f64,
@@ -61,9 +76,9 @@ pub struct McKibbenSim {
     rng: u64,
 }
 
-impl McKibbenSim {
+impl<M: PneumaticModel> McKibbenSim<M> {
     /// A simulator of `plant` starting at x0 = 0 (hanging, vented), t = 0.
-    pub fn new(plant: McKibbenPair, config: McKibbenSimConfig) -> Self {
+    pub fn new(plant: M, config: McKibbenSimConfig) -> Self {
         Self {
             plant,
             config,
@@ -92,12 +107,12 @@ impl McKibbenSim {
     }
 
     /// The plant model.
-    pub fn plant(&self) -> &McKibbenPair {
+    pub fn plant(&self) -> &M {
         &self.plant
     }
 }
 
-impl Backend<2> for McKibbenSim {
+impl<M: PneumaticModel> Backend<2> for McKibbenSim<M> {
     type Measurement = PressureMeasurement;
 
     fn read(&mut self) -> Result<PressureMeasurement, BackendError> {
@@ -115,7 +130,7 @@ impl Backend<2> for McKibbenSim {
         if let Some(value) = command.iter().find(|v| !v.is_finite()) {
             return Err(BackendError::BadCommand { value: *value });
         }
-        let limit = self.plant.pressure_limit();
+        let limit = self.plant.pair().pressure_limit();
         self.applied = command.map(|p| p.clamp(0.0, limit));
         Ok(())
     }
@@ -225,8 +240,8 @@ impl McKibbenNoise {
 /// estimator needs no 4 × 4 covariance. A non-finite sample is skipped (predict only) and
 /// counted.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct McKibbenEstimator {
-    model: McKibbenPair,
+pub struct McKibbenEstimator<M = McKibbenPair> {
+    model: M,
     dt: f64,
     noise: McKibbenNoise,
     x: SVector<f64, 4>,
@@ -235,11 +250,11 @@ pub struct McKibbenEstimator {
     rejected_measurements: u64,
 }
 
-impl McKibbenEstimator {
+impl<M: PneumaticModel> McKibbenEstimator<M> {
     /// An estimator of `model` sampled every `dt` (s, > 0) with the noise model `noise`,
     /// starting at x = 0 with vague variances (1 rad², 1 (rad/s)², (P_max)²).
-    pub fn new(model: McKibbenPair, dt: f64, noise: McKibbenNoise) -> Self {
-        let vague = model.pressure_limit().powi(2);
+    pub fn new(model: M, dt: f64, noise: McKibbenNoise) -> Self {
+        let vague = model.pair().pressure_limit().powi(2);
         Self {
             model,
             dt,
@@ -284,8 +299,8 @@ impl McKibbenEstimator {
     /// previous sample, correct with `m`. Returns x̂.
     pub fn step(&mut self, m: &PressureMeasurement, u: &SVector<f64, 2>) -> SVector<f64, 4> {
         let dt = self.dt;
-        let p = self.model.parameters();
-        let inertia = self.model.link_inertia();
+        let p = self.model.pair().parameters();
+        let inertia = self.model.pair().link_inertia();
         // Joint prediction on the model acceleration at the previous estimate.
         let h = 1e-4;
         let accel = self.acceleration(self.x[0]);
@@ -347,7 +362,7 @@ impl McKibbenEstimator {
     }
 }
 
-impl StateEstimator<4, 2> for McKibbenEstimator {
+impl<M: PneumaticModel> StateEstimator<4, 2> for McKibbenEstimator<M> {
     type Measurement = PressureMeasurement;
 
     fn update(
