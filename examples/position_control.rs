@@ -62,6 +62,10 @@ struct Args {
     /// Seed of the parameter bias and of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// McKibben pair: offset-free MPC, the estimator's disturbance torque fed to the MPC's
+    /// model (less offset on a biased plant, more overshoot).
+    #[arg(long)]
+    offset_free: bool,
 }
 
 const STEP_TIME: f64 = 0.05; // s
@@ -208,6 +212,7 @@ fn run_mckibben(
         args.duration,
         x0,
         args.seed,
+        args.offset_free,
         |sample, backend| {
             trace.time.push(sample.time);
             trace.q.push(backend.true_state()[0]);
@@ -440,7 +445,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "start_rad": offset,
             "bias": args.bias,
             "seed": args.seed,
-            "mpc": {"rate_hz": 1.0 / mpc_dt, "horizon_knots": HORIZON, "dt_s": mpc_dt, "iterations_per_update": iterations},
+            "mpc": {"rate_hz": 1.0 / mpc_dt, "horizon_knots": HORIZON, "dt_s": mpc_dt, "iterations_per_update": iterations, "offset_free": args.offset_free},
             "feedback_rate_hz": 5000,
             "runs": runs,
         }),

@@ -261,6 +261,12 @@ impl ContinuousDynamics<4, 2> for McKibbenAgainstEnvironment {
     }
 }
 
+impl ExternalTorqueInput for McKibbenAgainstEnvironment {
+    fn set_external_torque(&mut self, torque: f64) {
+        self.pair.external_torque = torque;
+    }
+}
+
 impl PneumaticModel for McKibbenAgainstEnvironment {
     fn pair(&self) -> &McKibbenPair {
         &self.pair
@@ -304,6 +310,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             args.duration(),
             x0,
             args.seed,
+            false,
             |sample, sim| {
                 trace.time.push(sample.time);
                 trace

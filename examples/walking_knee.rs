@@ -178,6 +178,7 @@ fn track_mckibben(
         duration,
         x0,
         args.seed,
+        false,
         |sample, backend| {
             time.push(sample.time);
             q.push(backend.true_state()[0] - offset);

@@ -124,6 +124,9 @@ pub struct McKibbenPair {
     b: f64,
     /// ε_max = (1 − √(b/a))/k (–).
     max_contraction: f64,
+    /// Known external joint torque τ_ext (N·m), e.g. a load, or a disturbance estimate fed to
+    /// the MPC's model (0 from [`new`](McKibbenPair::new)).
+    pub external_torque: f64,
 }
 
 impl McKibbenPair {
@@ -146,6 +149,7 @@ impl McKibbenPair {
             a,
             b,
             max_contraction: (1.0 - (b / a).sqrt()) / parameters.end_correction,
+            external_torque: 0.0,
         })
     }
 
@@ -231,7 +235,8 @@ impl ContinuousDynamics<4, 2> for McKibbenPair {
     #[inline]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 2>) -> SVector<S, 4> {
         let p = &self.parameters;
-        let torque = self.joint_torque(x) - x[1] * p.viscous_friction - self.gravity_torque(x[0]);
+        let torque = self.joint_torque(x) - x[1] * p.viscous_friction - self.gravity_torque(x[0])
+            + self.external_torque;
         SVector::from([
             x[1],
             torque * (1.0 / self.link_inertia()),

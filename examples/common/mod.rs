@@ -207,7 +207,8 @@ pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
 /// One two-rate run on the McKibben pair (or a [`PneumaticModel`] built on it): MPC at 200 Hz (RK4 at 5 ms in 5 sub-steps,
 /// [`MCKIBBEN_MPC_ITERATIONS`] iterations per tick, state-space regularisation since the inputs are in Pa) of `nominal`
 /// with `task`, pressure references in [0, P_max], board feedback at 5 kHz on the
-/// [`McKibbenEstimator`], `plant` simulated from rest at `x0`.
+/// [`McKibbenEstimator`], `plant` simulated from rest at `x0`; `offset_free` feeds the
+/// estimator's disturbance torque to the MPC.
 #[allow(clippy::too_many_arguments)]
 pub fn run_mckibben<M, C>(
     nominal: M,
@@ -217,10 +218,11 @@ pub fn run_mckibben<M, C>(
     duration_s: f64,
     x0: SVector<f64, 4>,
     seed: u64,
+    offset_free: bool,
     record: impl FnMut(&Sample<4, 2>, &McKibbenSim<M>),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
-    M: PneumaticModel + Copy + Send,
+    M: PneumaticModel + ExternalTorqueInput + Copy + Send,
     C: Cost<4, 2>,
 {
     let limit = nominal.pair().pressure_limit();
@@ -241,7 +243,16 @@ where
         seed,
         ..McKibbenSimConfig::default()
     };
-    let mut estimator = McKibbenEstimator::new(nominal, 1.0 / 5000.0, McKibbenNoise::for_sim(&sim));
+    // Offset-free: the estimator tracks the joint torque the nominal model misses and the MPC
+    // plans with it (a biased force scale or link mass otherwise leaves the link short).
+    // Off in the examples by default: it trades overshoot for the offset (±20 % bias: 13 %
+    // overshoot and 16 mrad short, against 1 % and 57 mrad) and doubles the knee's error.
+    let noise = if offset_free {
+        McKibbenNoise::for_sim(&sim).with_disturbance()
+    } else {
+        McKibbenNoise::for_sim(&sim)
+    };
+    let mut estimator = McKibbenEstimator::new(nominal, 1.0 / 5000.0, noise);
     estimator.reset(x0);
     let backend = McKibbenSim::new(plant, sim).with_state(x0);
     let config = ExecutorConfig {
@@ -251,6 +262,10 @@ where
         ..ExecutorConfig::default()
     };
     let mut executor = Executor::new(mpc, law, estimator, backend, config)?;
+    if offset_free {
+        executor = executor
+            .with_disturbance_input(|dynamics, torque| dynamics.model.set_external_torque(torque));
+    }
     Ok(executor.run_simulated(duration_s, record)?)
 }
 

@@ -77,6 +77,13 @@ pub trait StateEstimator<const NX: usize, const NU: usize> {
         measurement: &Self::Measurement,
         last_command: &SVector<f64, NU>,
     ) -> SVector<f64, NX>;
+
+    /// The estimated joint disturbance torque (N·m) the model misses, if this estimator has a
+    /// disturbance state (default: none). The [`Executor`](crate::Executor) feeds it to the
+    /// MPC's model when given a [`with_disturbance_input`](crate::Executor::with_disturbance_input).
+    fn disturbance_torque(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// The two-mass Kalman filter on the motor and joint encoders [θm, q], predicted with the last

@@ -158,6 +158,8 @@ pub struct Executor<
     mpc_started: bool,
     /// Simulated time (s) until which the MPC is busy with its last update.
     mpc_busy_until: f64,
+    /// Sets the estimated disturbance torque (N·m) on the MPC's model before each update.
+    pub(crate) disturbance_input: Option<fn(&mut D, f64)>,
 }
 
 impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
@@ -196,7 +198,20 @@ where
             gains: vec![SMatrix::zeros(); horizon],
             mpc_started: false,
             mpc_busy_until: f64::NEG_INFINITY,
+            disturbance_input: None,
         })
+    }
+
+    /// Offset-free MPC: before each update of the full scheme (feedforward + feedback), the
+    /// estimator's [`disturbance_torque`](StateEstimator::disturbance_torque) (N·m), when it
+    /// has one, is written into the MPC's model by `set`, so the plan cancels a constant torque
+    /// error (biased force scale, gravity, load) instead of leaving a steady-state offset.
+    /// With one term alone the MPC plans from its own prediction and gets no disturbance.
+    /// For a discretised McKibben pair: `|dynamics, torque| dynamics.model.external_torque =
+    /// torque`.
+    pub fn with_disturbance_input(mut self, set: fn(&mut D, f64)) -> Self {
+        self.disturbance_input = Some(set);
+        self
     }
 
     /// The backend (e.g. the simulator's true state).
@@ -288,6 +303,13 @@ where
             predicted_state(&self.mpc, t)
         };
         self.mpc_started = true;
+        if let (Some(set), Some(torque), true) = (
+            self.disturbance_input,
+            self.estimator.disturbance_torque(),
+            terms.feedforward && terms.feedback,
+        ) {
+            set(self.mpc.problem_mut().dynamics_mut(), torque);
+        }
         if self.mpc.update(t, &start).is_err() {
             stats.mpc_errors += 1;
         }

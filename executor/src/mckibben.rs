@@ -4,7 +4,7 @@
 
 use std::f64::consts::TAU;
 
-use nalgebra::{Matrix2, SVector, Vector2};
+use nalgebra::{Matrix2, Matrix3, SVector, Vector3};
 use sinew_actuators::McKibbenPair;
 use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
 
@@ -201,6 +201,11 @@ pub struct McKibbenNoise {
     /// Intensity of the white pressure rate the lag model misses (Pa²/s): biased time
     /// constants.
     pub pressure_rate_intensity: f64,
+    /// Intensity of the random walk of the joint disturbance torque d ((N·m)²/s): the
+    /// estimator tracks a slowly varying torque the model misses (a biased force scale or
+    /// gravity), which an MPC fed with it cancels (offset-free tracking). 0 turns the
+    /// disturbance state off (d ≡ 0).
+    pub disturbance_rate_intensity: f64,
 }
 
 impl McKibbenNoise {
@@ -221,7 +226,15 @@ impl McKibbenNoise {
             pressure_variance: sim.pressure_noise_std.powi(2).max(1.0),
             acceleration_intensity: 10.0,
             pressure_rate_intensity: 1e9,
+            disturbance_rate_intensity: 0.0,
         }
+    }
+
+    /// The same with a disturbance torque state of intensity 10 (N·m)²/s: it follows a
+    /// torque error in about 0.1 s on the default sensors.
+    pub fn with_disturbance(mut self) -> Self {
+        self.disturbance_rate_intensity = 10.0;
+        self
     }
 }
 
@@ -231,10 +244,11 @@ impl McKibbenNoise {
 /// - each pressure: a scalar Kalman filter on the first-order lag Ṗᵢ = (uᵢ − Pᵢ)/τᵢ of the
 ///   model, predicted with the last reference uᵢ (exact exponential step) and corrected with
 ///   its sensor; model errors enter as a white pressure rate;
-/// - the joint: a Kalman filter on [θ, θ̇], predicted with the model's acceleration at the
-///   estimate (Tondu–Lopez torques of the estimated pressures, friction, gravity: an extended
-///   Kalman filter whose Jacobian ∂θ̈/∂θ is taken by a central difference), corrected with the
-///   encoder; model errors enter as a white acceleration.
+/// - the joint: a Kalman filter on [θ, θ̇, d], predicted with the model's acceleration at the
+///   estimate plus d/I (Tondu–Lopez torques of the estimated pressures, friction, gravity: an
+///   extended Kalman filter whose Jacobian ∂θ̈/∂θ is taken by a central difference), corrected
+///   with the encoder; model errors enter as a white acceleration, and the disturbance torque d
+///   (N·m) as a random walk ([`McKibbenNoise::disturbance_rate_intensity`]; off by default).
 ///
 /// The joint and pressure filters are decoupled (the pressures are measured directly), so the
 /// estimator needs no 4 × 4 covariance. A non-finite sample is skipped (predict only) and
@@ -245,7 +259,10 @@ pub struct McKibbenEstimator<M = McKibbenPair> {
     dt: f64,
     noise: McKibbenNoise,
     x: SVector<f64, 4>,
-    joint_covariance: Matrix2<f64>,
+    /// Joint disturbance torque estimate d (N·m).
+    disturbance: f64,
+    /// Covariance of [θ, θ̇, d].
+    joint_covariance: Matrix3<f64>,
     pressure_covariance: [f64; 2],
     rejected_measurements: u64,
 }
@@ -260,7 +277,8 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
             dt,
             noise,
             x: SVector::zeros(),
-            joint_covariance: Matrix2::identity(),
+            disturbance: 0.0,
+            joint_covariance: Self::joint_prior(&noise, 1.0, 1.0),
             pressure_covariance: [vague, vague],
             rejected_measurements: 0,
         }
@@ -270,8 +288,8 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
     /// the sensor variance on the pressures).
     pub fn reset(&mut self, x0: SVector<f64, 4>) {
         self.x = x0;
-        self.joint_covariance =
-            Matrix2::from_diagonal(&Vector2::new(self.noise.angle_variance, 1e-4));
+        self.disturbance = 0.0;
+        self.joint_covariance = Self::joint_prior(&self.noise, self.noise.angle_variance, 1e-4);
         self.pressure_covariance = [self.noise.pressure_variance; 2];
     }
 
@@ -281,8 +299,25 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
     }
 
     /// The covariance of [θ, θ̇] (rad², rad²/s, (rad/s)²).
-    pub fn joint_covariance(&self) -> &Matrix2<f64> {
-        &self.joint_covariance
+    pub fn joint_covariance(&self) -> Matrix2<f64> {
+        self.joint_covariance.fixed_view::<2, 2>(0, 0).into_owned()
+    }
+
+    /// The joint disturbance torque estimate d (N·m): 0 unless the noise model has a
+    /// disturbance state.
+    pub fn disturbance_torque(&self) -> f64 {
+        self.disturbance
+    }
+
+    /// Prior covariance of [θ, θ̇, d]: d starts known to be 0 without a disturbance state, and
+    /// within a few N·m with one.
+    fn joint_prior(noise: &McKibbenNoise, angle: f64, velocity: f64) -> Matrix3<f64> {
+        let disturbance = if noise.disturbance_rate_intensity > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        Matrix3::from_diagonal(&Vector3::new(angle, velocity, disturbance))
     }
 
     /// Samples skipped because a value was not finite (–).
@@ -301,17 +336,26 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
         let dt = self.dt;
         let p = self.model.pair().parameters();
         let inertia = self.model.pair().link_inertia();
-        // Joint prediction on the model acceleration at the previous estimate.
+        // Joint prediction on the model acceleration at the previous estimate, plus d/I.
         let h = 1e-4;
-        let accel = self.acceleration(self.x[0]);
+        let accel = self.acceleration(self.x[0]) + self.disturbance / inertia;
         let stiffness =
             (self.acceleration(self.x[0] + h) - self.acceleration(self.x[0] - h)) / (2.0 * h);
         let damping = -p.viscous_friction / inertia;
-        let f = Matrix2::new(1.0, dt, stiffness * dt, 1.0 + damping * dt);
+        #[rustfmt::skip]
+        let f = Matrix3::new(
+            1.0, dt, 0.0,
+            stiffness * dt, 1.0 + damping * dt, dt / inertia,
+            0.0, 0.0, 1.0,
+        );
         self.x[0] += dt * self.x[1] + 0.5 * dt * dt * accel;
         self.x[1] += dt * accel;
         let q = self.noise.acceleration_intensity;
-        let q_joint = Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q;
+        let mut q_joint = Matrix3::zeros();
+        q_joint
+            .fixed_view_mut::<2, 2>(0, 0)
+            .copy_from(&(Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q));
+        q_joint[(2, 2)] = self.noise.disturbance_rate_intensity * dt;
         self.joint_covariance = f * self.joint_covariance * f.transpose() + q_joint;
         // Pressure prediction: exact step of the lag with the reference held.
         for (i, tau) in [p.agonist_time_constant, p.antagonist_time_constant]
@@ -333,12 +377,14 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
         if m.joint_angle.is_finite() {
             let pc = self.joint_covariance;
             let s = pc[(0, 0)] + self.noise.angle_variance;
-            let gain = Vector2::new(pc[(0, 0)], pc[(1, 0)]) / s;
+            let gain = pc.column(0) / s;
             let innovation = m.joint_angle - self.x[0];
             self.x[0] += gain[0] * innovation;
             self.x[1] += gain[1] * innovation;
-            // Joseph form.
-            let i_kh = Matrix2::new(1.0 - gain[0], 0.0, -gain[1], 1.0);
+            self.disturbance += gain[2] * innovation;
+            // Joseph form, H = [1, 0, 0].
+            let mut i_kh = Matrix3::identity();
+            i_kh.set_column(0, &(Vector3::new(1.0, 0.0, 0.0) - gain));
             let pc =
                 i_kh * pc * i_kh.transpose() + gain * gain.transpose() * self.noise.angle_variance;
             self.joint_covariance = (pc + pc.transpose()) * 0.5;
@@ -371,5 +417,9 @@ impl<M: PneumaticModel> StateEstimator<4, 2> for McKibbenEstimator<M> {
         last_command: &SVector<f64, 2>,
     ) -> SVector<f64, 4> {
         self.step(measurement, last_command)
+    }
+
+    fn disturbance_torque(&self) -> Option<f64> {
+        (self.noise.disturbance_rate_intensity > 0.0).then_some(self.disturbance)
     }
 }

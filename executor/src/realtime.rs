@@ -57,7 +57,7 @@ where
         let mpc_period = 1.0 / self.config.mpc_rate_hz;
         let ticks = (duration_s * self.config.feedback_rate_hz).round() as usize;
         let t_start = self.backend.time();
-        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros()));
+        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros(), None::<f64>));
         let policies = TripleBuffer::new(None::<Policy<NX, NU, CAP>>);
         let stop = AtomicBool::new(false);
         let (mut estimate_writer, mut estimate_reader) = estimates.split();
@@ -71,8 +71,10 @@ where
             feedforward,
             gains,
             sequence,
+            disturbance_input,
             ..
         } = self;
+        let disturbance_input = *disturbance_input;
         let config = *config;
         let wall_start = Instant::now();
 
@@ -94,7 +96,9 @@ where
                     if let Some(value) = estimate_reader.take() {
                         latest = Some(value);
                     }
-                    let Some((t, x)) = latest else { continue };
+                    let Some((t, x, disturbance)) = latest else {
+                        continue;
+                    };
                     let begun = Instant::now();
                     let terms = config.terms;
                     let start = if (terms.feedforward && terms.feedback) || !started {
@@ -103,6 +107,13 @@ where
                         predicted_state(mpc, t)
                     };
                     started = true;
+                    if let (Some(set), Some(torque), true) = (
+                        disturbance_input,
+                        disturbance,
+                        terms.feedforward && terms.feedback,
+                    ) {
+                        set(mpc.problem_mut().dynamics_mut(), torque);
+                    }
                     if mpc.update(t, &start).is_err() {
                         stats.run.mpc_errors += 1;
                     }
@@ -139,7 +150,7 @@ where
                     let t = t_start + tick as f64 * feedback_period;
                     let m = backend.read()?;
                     let estimate = estimator.update(&m, &last_command);
-                    estimate_writer.publish(&(t, estimate));
+                    estimate_writer.publish(&(t, estimate, estimator.disturbance_torque()));
                     if let Some(Some(policy)) = policy_reader.take() {
                         if law.set_policy(policy).is_ok() {
                             stats.policies_applied += 1;

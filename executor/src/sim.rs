@@ -4,7 +4,7 @@
 use std::f64::consts::TAU;
 
 use nalgebra::SVector;
-use sinew_actuators::{ScrewCableSea, StiffSea};
+use sinew_actuators::{McKibbenPair, ScrewCableSea, StiffSea};
 use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
 
 use crate::backend::{Backend, BackendError, Measurement};
@@ -16,6 +16,12 @@ pub trait ExternalTorqueInput {
 }
 
 impl ExternalTorqueInput for ScrewCableSea {
+    fn set_external_torque(&mut self, torque: f64) {
+        self.external_torque = torque;
+    }
+}
+
+impl ExternalTorqueInput for McKibbenPair {
     fn set_external_torque(&mut self, torque: f64) {
         self.external_torque = torque;
     }

@@ -86,6 +86,12 @@ type PairExecutor =
 const TARGET: f64 = 2.4;
 
 fn executor(config: ExecutorConfig) -> PairExecutor {
+    executor_on(config, McKibbenPair::preset(), false)
+}
+
+/// The executor on `plant` (the MPC and estimator use the preset); `offset_free` gives the
+/// estimator a disturbance state and feeds it to the MPC's model.
+fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -> PairExecutor {
     let nominal = McKibbenPair::preset();
     let limit = nominal.pressure_limit();
     let task = OutputTracking {
@@ -125,12 +131,20 @@ fn executor(config: ExecutorConfig) -> PairExecutor {
         FeedbackLaw::<4, 2, HORIZON>::new(SVector::zeros(), SVector::from([limit, limit]), hold)
             .unwrap();
     let sim_config = McKibbenSimConfig::default();
-    let x0 = start_state(&nominal);
-    let mut estimator =
-        McKibbenEstimator::new(nominal, FEEDBACK_DT, McKibbenNoise::for_sim(&sim_config));
-    estimator.reset(x0);
-    let backend = McKibbenSim::new(nominal, sim_config).with_state(x0);
-    Executor::new(mpc, law, estimator, backend, config).unwrap()
+    let noise = if offset_free {
+        McKibbenNoise::for_sim(&sim_config).with_disturbance()
+    } else {
+        McKibbenNoise::for_sim(&sim_config)
+    };
+    let mut estimator = McKibbenEstimator::new(nominal, FEEDBACK_DT, noise);
+    estimator.reset(start_state(&nominal));
+    let backend = McKibbenSim::new(plant, sim_config).with_state(start_state(&plant));
+    let executor = Executor::new(mpc, law, estimator, backend, config).unwrap();
+    if offset_free {
+        executor.with_disturbance_input(|dynamics, torque| dynamics.model.external_torque = torque)
+    } else {
+        executor
+    }
 }
 
 #[test]
@@ -196,4 +210,66 @@ fn estimator_skips_non_finite_samples_and_holding_fails_out_of_reach() {
     assert_eq!(estimator.rejected_measurements(), 1);
     // 1 kPa mean pressure cannot hold the link at 1.9 rad against gravity.
     assert!(holding_pressures(&pair, START, 1e3).is_none());
+}
+
+#[test]
+fn the_disturbance_state_converges_to_an_unmodelled_constant_torque() {
+    // The plant carries 1.5 N·m the estimator's model does not know. It starts at rest with the
+    // model's holding pressures, so that torque accelerates it; the filter must attribute the
+    // motion to d rather than to noise.
+    let nominal = McKibbenPair::preset();
+    let mut plant = nominal;
+    plant.external_torque = 1.5;
+    let [p1, p2] = holding_pressures(&nominal, START, MEAN_PRESSURE).unwrap();
+    let sim_config = McKibbenSimConfig::default();
+    let x0 = SVector::from([START, 0.0, p1, p2]);
+    let mut sim = McKibbenSim::new(plant, sim_config).with_state(x0);
+    let noise = McKibbenNoise::for_sim(&sim_config).with_disturbance();
+    let mut estimator = McKibbenEstimator::new(nominal, FEEDBACK_DT, noise);
+    estimator.reset(x0);
+    let u = SVector::from([p1, p2]);
+    let mut t = 0.0;
+    // 0.3 s: the link starts to move under the extra torque; the filter sees it.
+    for _ in 0..1500 {
+        let m = sim.read().unwrap();
+        estimator.update(&m, &u);
+        t += FEEDBACK_DT;
+        sim.advance_to(t).unwrap();
+    }
+    let d = estimator.disturbance_torque();
+    assert!((d - 1.5).abs() < 0.1, "d̂ = {d} N·m after 0.3 s");
+    // Without a disturbance state the estimate stays 0 and is not reported.
+    let plain = McKibbenEstimator::new(nominal, FEEDBACK_DT, McKibbenNoise::for_sim(&sim_config));
+    assert_eq!(StateEstimator::disturbance_torque(&plain), None);
+}
+
+#[test]
+fn offset_free_mpc_removes_most_of_the_steady_state_error_on_a_heavier_link() {
+    // A link 15 % heavier than the model: without the disturbance the MPC plans for too
+    // little torque and the link settles short of the target.
+    let mut parameters = *McKibbenPair::preset().parameters();
+    parameters.link_mass *= 1.15;
+    let plant = McKibbenPair::new(parameters).unwrap();
+    let config = ExecutorConfig {
+        mpc_rate_hz: 200.0,
+        compute_delay: ComputeDelay::Fixed(2e-4),
+        ..ExecutorConfig::default()
+    };
+    let final_error = |offset_free: bool| {
+        let mut executor = executor_on(config, plant, offset_free);
+        let mut tail = Vec::new();
+        executor
+            .run_simulated(2.5, |s, b| {
+                if s.time >= 2.0 {
+                    tail.push((b.true_state()[0] - TARGET).abs());
+                }
+            })
+            .unwrap();
+        tail.iter().sum::<f64>() / tail.len() as f64
+    };
+    let (plain, offset_free) = (final_error(false), final_error(true));
+    assert!(
+        offset_free < plain / 3.0,
+        "mean |θ − θ_ref| over the last 0.5 s: {offset_free} rad offset-free vs {plain} rad"
+    );
 }
