@@ -18,9 +18,10 @@
 
 use std::path::Path;
 
+use nalgebra::SMatrix;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
-use sinew_dynamics::{ContinuousDynamics, Scalar};
+use sinew_dynamics::{ContinuousDynamics, Linearization, Scalar};
 
 use crate::params::{
     parameters_from_file, parameters_from_str, parameters_to_toml, Check, ParameterError,
@@ -216,6 +217,36 @@ impl McKibbenPair {
         pressure * factor * (std::f64::consts::PI * p.rest_radius * p.rest_radius)
     }
 
+    /// F (N), ∂F/∂P (N/Pa) and ∂F/∂ε (N) of [`muscle_force`](McKibbenPair::muscle_force), in
+    /// f64 (the analytic Jacobian's building block).
+    fn muscle_force_slopes(&self, pressure: f64, contraction: f64) -> (f64, f64, f64) {
+        let p = &self.parameters;
+        let area = std::f64::consts::PI * p.rest_radius * p.rest_radius;
+        let h = 1.0 - contraction * p.end_correction;
+        let (h2, dh2_dh) = if h > 0.0 {
+            (h * h, 2.0 * h)
+        } else {
+            (0.0, 0.0)
+        };
+        let z = h2 * self.a - self.b;
+        let width = p.force_smoothing;
+        let factor = smooth_relu(z, width);
+        // d relu_w/dz = the logistic σ(z/w), evaluated without overflow.
+        let scaled = z / width;
+        let slope = if scaled > 0.0 {
+            1.0 / (1.0 + (-scaled).exp())
+        } else {
+            let e = scaled.exp();
+            e / (1.0 + e)
+        };
+        let d_factor_d_contraction = slope * self.a * dh2_dh * (-p.end_correction);
+        (
+            pressure * factor * area,
+            factor * area,
+            pressure * d_factor_d_contraction * area,
+        )
+    }
+
     /// The joint torque τ = R(F₁ − F₂) (N·m) of state x = [θ, θ̇, P₁, P₂].
     #[inline]
     pub fn joint_torque<S: Scalar>(&self, x: &SVector<S, 4>) -> S {
@@ -247,5 +278,47 @@ impl ContinuousDynamics<4, 2> for McKibbenPair {
 
     fn is_velocity(&self, index: usize) -> bool {
         index == 1
+    }
+
+    /// Analytic: the Tondu–Lopez forces' slopes in pressure and contraction, chained through
+    /// the pulley (ε₁ = Rθ/l₀, ε₂ = ε_max − Rθ/l₀).
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 2>,
+        out: &mut Linearization<4, 2>,
+    ) -> bool {
+        let p = &self.parameters;
+        let r = p.pulley_radius;
+        let (e1, e2) = self.contractions(x[0]);
+        let (f1, f1_p, f1_e) = self.muscle_force_slopes(x[2], e1);
+        let (f2, f2_p, f2_e) = self.muscle_force_slopes(x[3], e2);
+        let inertia = self.link_inertia();
+        let gravity = p.link_mass * p.gravity * 0.5 * p.link_length;
+        let torque =
+            r * (f1 - f2) - x[1] * p.viscous_friction - gravity * x[0].sin() + self.external_torque;
+        // dτ/dθ = R·(∂F₁/∂ε₁·R/l₀ − ∂F₂/∂ε₂·(−R/l₀)).
+        let dtau_dtheta = r * r / p.rest_length * (f1_e + f2_e);
+        let (lag1, lag2) = (
+            1.0 / p.agonist_time_constant,
+            1.0 / p.antagonist_time_constant,
+        );
+        out.f = SVector::from([
+            x[1],
+            torque / inertia,
+            (u[0] - x[2]) * lag1,
+            (u[1] - x[3]) * lag2,
+        ]);
+        #[rustfmt::skip]
+        let f_x = SMatrix::<f64, 4, 4>::new(
+            0.0, 1.0, 0.0, 0.0,
+            (dtau_dtheta - gravity * x[0].cos()) / inertia, -p.viscous_friction / inertia,
+            r * f1_p / inertia, -r * f2_p / inertia,
+            0.0, 0.0, -lag1, 0.0,
+            0.0, 0.0, 0.0, -lag2,
+        );
+        out.f_x = f_x;
+        out.f_u = SMatrix::<f64, 4, 2>::new(0.0, 0.0, 0.0, 0.0, lag1, 0.0, 0.0, lag2);
+        true
     }
 }

@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use sinew_actuators::effects::{CoggingTorque, CurrentLag, Effects};
-use sinew_actuators::{ScrewCableSea, StiffSea};
+use sinew_actuators::{McKibbenPair, ScrewCableSea, StiffSea};
 use sinew_dynamics::{check, SVector};
 
 proptest! {
@@ -67,4 +67,26 @@ fn an_effect_hands_the_jacobian_to_ad_but_the_current_lag_does_not() {
         })
         .unwrap();
     assert!(check::continuous_jacobian_error(&lag, &x, &u).unwrap() < 1e-12);
+}
+
+proptest! {
+    #[test]
+    fn mckibben_jacobian_matches_ad_including_beyond_the_maximal_contraction(
+        // 0 … 3.8 rad is the pair's range; a little beyond on both sides, where one muscle is
+        // slack (force clamped) or stretched past its rest length.
+        angle in -0.3f64..4.2,
+        velocity in -5.0f64..5.0,
+        p1 in 0.0f64..0.4e6,
+        p2 in 0.0f64..0.4e6,
+        u1 in 0.0f64..0.4e6,
+        u2 in 0.0f64..0.4e6,
+        external_torque in -5.0f64..5.0,
+    ) {
+        let mut pair = McKibbenPair::preset();
+        pair.external_torque = external_torque;
+        let x = SVector::from([angle, velocity, p1, p2]);
+        let u = SVector::from([u1, u2]);
+        let error = check::continuous_jacobian_error(&pair, &x, &u);
+        prop_assert!(error.is_some_and(|e| e < 1e-10), "{:?} at {:?}", error, x);
+    }
 }
