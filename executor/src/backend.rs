@@ -11,7 +11,7 @@
 
 use nalgebra::SVector;
 
-use crate::Estimator;
+use crate::{Command, Estimator, Policy};
 
 /// One sample of a two-mass actuator's sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,6 +41,17 @@ pub enum BackendError {
         /// Time (s).
         time: f64,
     },
+    /// The backend's board does not run the feedback law (it takes commands, not policies).
+    #[error("this backend takes commands, not policies")]
+    NoBoardFeedback,
+    /// The bus or link to the actuator failed.
+    #[error("actuator `{name}`: {reason}")]
+    Link {
+        /// Actuator name.
+        name: String,
+        /// What failed.
+        reason: String,
+    },
     /// The actuator stopped answering.
     #[error("actuator `{name}` stopped answering at t = {time} s")]
     Lost {
@@ -51,9 +62,15 @@ pub enum BackendError {
     },
 }
 
-/// What the executor needs from an actuator with `NU` inputs (1 by default: a motor current):
-/// the simulator, or a bus to real hardware.
-pub trait Backend<const NU: usize = 1> {
+/// What the executor needs from an actuator with `NU` inputs (1 by default: a motor current)
+/// and `NX` states (4 by default): the simulator, or a bus to real hardware.
+///
+/// Two kinds: a backend that takes commands (the default: the executor runs the feedback law
+/// and calls [`Backend::write_command`] at the feedback rate), and one whose board runs the
+/// feedback law itself ([`Backend::runs_feedback`] true, e.g. a CAN actuator): the executor
+/// then hands it every policy the MPC publishes ([`Backend::send_policy`]) and reads back what
+/// the board commanded ([`Backend::board_command`]).
+pub trait Backend<const NU: usize = 1, const NX: usize = 4> {
     /// The sensor sample ([`Measurement`] for the two-mass actuators).
     type Measurement;
     /// Reads the latest sensor sample.
@@ -64,6 +81,24 @@ pub trait Backend<const NU: usize = 1> {
     fn advance_to(&mut self, t: f64) -> Result<(), BackendError>;
     /// The backend's clock (s).
     fn time(&self) -> f64;
+    /// True if the actuator's board runs the feedback law on its own estimate: the executor
+    /// then sends policies instead of commands. Default: false.
+    fn runs_feedback(&self) -> bool {
+        false
+    }
+    /// Sends a policy to the board as soon as the MPC publishes it (only called when
+    /// [`Backend::runs_feedback`]); the bus supplies the latency. Default: refused.
+    fn send_policy<const CAP: usize>(
+        &mut self,
+        _policy: &Policy<NX, NU, CAP>,
+    ) -> Result<(), BackendError> {
+        Err(BackendError::NoBoardFeedback)
+    }
+    /// What the board commanded at the last [`Backend::read`], and how (only when
+    /// [`Backend::runs_feedback`]). Default: `None`.
+    fn board_command(&self) -> Option<Command<NU>> {
+        None
+    }
 }
 
 /// A state estimator the executor runs once per feedback tick: x̂ (NX states) from the sensor

@@ -11,7 +11,8 @@ use sinew_ddp::Mpc;
 use sinew_dynamics::Dynamics;
 
 use crate::{
-    Backend, BackendError, CommandMode, Estimator, FeedbackLaw, Policy, PolicyError, StateEstimator,
+    Backend, BackendError, Command, CommandMode, Estimator, FeedbackLaw, Policy, PolicyError,
+    StateEstimator,
 };
 
 /// Policies that can be in flight at once (sized once: no allocation per tick).
@@ -160,7 +161,7 @@ impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
 where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
-    B: Backend<NU>,
+    B: Backend<NU, NX>,
     E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Assembles an executor; the MPC is initialised on the first tick.
@@ -210,6 +211,11 @@ where
 
     /// Runs `duration_s` seconds of simulated time; `observe` sees every feedback tick and the
     /// backend after the command was written.
+    ///
+    /// With a backend whose board runs the feedback law ([`Backend::runs_feedback`]) the
+    /// executor's own law stays idle: each policy goes to [`Backend::send_policy`] when the MPC
+    /// publishes it (the bus, not [`ExecutorConfig::bus_delay_s`], supplies the latency), and
+    /// the samples report the board's command ([`Backend::board_command`]).
     pub fn run_simulated(
         &mut self,
         duration_s: f64,
@@ -225,12 +231,31 @@ where
             ..RunStats::default()
         };
         let mut last_command = SVector::<f64, NU>::zeros();
+        let remote = self.backend.runs_feedback();
+        let mut board_safe_commands = 0;
         for tick in 0..ticks {
             let t = start + tick as f64 * feedback_period;
             let m = self.backend.read()?;
             let estimate = self.estimator.update(&m, &last_command);
             if tick % ratio == 0 {
                 self.mpc_tick(t, &estimate, &mut stats)?;
+            }
+            if remote {
+                let command = board_command(&self.backend);
+                board_safe_commands += u64::from(command.mode != CommandMode::Tracking);
+                last_command = command.current;
+                observe(
+                    &Sample {
+                        time: t,
+                        estimate,
+                        command: last_command,
+                        current: last_command[0],
+                        mode: command.mode,
+                    },
+                    &self.backend,
+                );
+                self.backend.advance_to(t + feedback_period)?;
+                continue;
             }
             while self
                 .in_flight
@@ -256,7 +281,11 @@ where
             );
             self.backend.advance_to(t + feedback_period)?;
         }
-        stats.safe_commands = self.law.safe_commands();
+        stats.safe_commands = if remote {
+            board_safe_commands
+        } else {
+            self.law.safe_commands()
+        };
         Ok(stats)
     }
 
@@ -295,6 +324,10 @@ where
             &mut self.gains,
         )
         .map_err(|source| ExecutorError::Policy { time: t, source })?;
+        if self.backend.runs_feedback() {
+            self.backend.send_policy(&policy)?;
+            return Ok(());
+        }
         if self.in_flight.len() == IN_FLIGHT {
             // The bus is saturated: the oldest policy in flight is dropped.
             self.in_flight.pop_front();
@@ -303,6 +336,18 @@ where
         self.in_flight.push_back((t + delay, policy));
         Ok(())
     }
+}
+
+/// The board's command at the last read; before the board reported one, zero in
+/// [`CommandMode::NoPolicy`].
+pub(crate) fn board_command<B: Backend<NU, NX>, const NU: usize, const NX: usize>(
+    backend: &B,
+) -> Command<NU> {
+    backend.board_command().unwrap_or(Command {
+        current: SVector::zeros(),
+        mode: CommandMode::NoPolicy,
+        clamped: false,
+    })
 }
 
 /// The held MPC trajectory at time t (linear between knots, held at the ends).

@@ -76,4 +76,4 @@ pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;
 #[cfg(feature = "std")]
-pub use sim::{ExternalTorqueInput, SimBackend, SimConfig};
+pub use sim::{sim_estimator, ExternalTorqueInput, SimBackend, SimConfig};

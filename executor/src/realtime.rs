@@ -10,9 +10,11 @@ use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use crate::executor::{predicted_state, publishable};
+use crate::executor::{board_command, predicted_state, publishable};
 use crate::handoff::TripleBuffer;
-use crate::{Backend, Executor, ExecutorError, Policy, RunStats, Sample, StateEstimator};
+use crate::{
+    Backend, CommandMode, Executor, ExecutorError, Policy, RunStats, Sample, StateEstimator,
+};
 
 /// Statistics of a real-time run.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -44,12 +46,15 @@ impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
 where
     D: Dynamics<NX, NU> + Send,
     C: Cost<NX, NU> + Send,
-    B: Backend<NU>,
+    B: Backend<NU, NX>,
     E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Runs `duration_s` seconds against the wall clock: the MPC on a second thread, the
     /// feedback loop here. The backend's time follows the wall clock (a simulator integrates up
-    /// to it). Policies take effect when they arrive; nothing blocks.
+    /// to it). Policies take effect when they arrive; nothing blocks. With a backend whose
+    /// board runs the feedback law ([`Backend::runs_feedback`]) the feedback loop forwards each
+    /// new policy to [`Backend::send_policy`] (at most one feedback period after the MPC
+    /// published it) and reports the board's commands.
     pub fn run_realtime(
         &mut self,
         duration_s: f64,
@@ -130,6 +135,8 @@ where
 
             let mut stats = RealtimeStats::default();
             let mut last_command = SVector::<f64, NU>::zeros();
+            let remote = backend.runs_feedback();
+            let mut board_safe_commands = 0;
             let outcome = (|| -> Result<(), ExecutorError> {
                 for tick in 0..ticks {
                     let deadline =
@@ -142,14 +149,26 @@ where
                     let m = backend.read()?;
                     let estimate = estimator.update(&m, &last_command);
                     estimate_writer.publish(&(t, estimate));
-                    if let Some(Some(policy)) = policy_reader.take() {
-                        if law.set_policy(policy).is_ok() {
+                    let fresh = policy_reader.take().flatten();
+                    let command = if remote {
+                        if let Some(policy) = fresh {
+                            backend.send_policy(&policy)?;
                             stats.policies_applied += 1;
                         }
-                    }
-                    let command = law.command(t, &estimate);
+                        let command = board_command(&*backend);
+                        board_safe_commands += u64::from(command.mode != CommandMode::Tracking);
+                        command
+                    } else {
+                        if let Some(policy) = fresh {
+                            if law.set_policy(policy).is_ok() {
+                                stats.policies_applied += 1;
+                            }
+                        }
+                        let command = law.command(t, &estimate);
+                        backend.write_command(&command.current)?;
+                        command
+                    };
                     last_command = command.current;
-                    backend.write_command(&last_command)?;
                     observe(
                         &Sample {
                             time: t,
@@ -166,13 +185,18 @@ where
             })();
             stop.store(true, Ordering::Release);
             let mpc_stats = mpc_thread.join().expect("the MPC thread does not panic");
+            if remote {
+                stats.run.safe_commands = board_safe_commands;
+            }
             (mpc_stats, outcome.map(|()| stats))
         });
         let mut stats = feedback_stats?;
         stats.run.mpc_compute_s = mpc_stats.run.mpc_compute_s;
         stats.run.mpc_errors = mpc_stats.run.mpc_errors;
         stats.deadline_misses = mpc_stats.deadline_misses;
-        stats.run.safe_commands = law.safe_commands();
+        if !backend.runs_feedback() {
+            stats.run.safe_commands = law.safe_commands();
+        }
         Ok(stats)
     }
 }

@@ -5,9 +5,12 @@ use std::f64::consts::TAU;
 
 use nalgebra::SVector;
 use sinew_actuators::{ScrewCableSea, StiffSea};
-use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
+use sinew_dynamics::{
+    ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Integrator, Linearization, Rk4,
+};
 
 use crate::backend::{Backend, BackendError, Measurement};
+use crate::{Estimator, EstimatorError};
 
 /// A plant model whose external joint torque can be set (N·m).
 pub trait ExternalTorqueInput {
@@ -107,6 +110,57 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> SimBackend<M> {
     fn gaussian(&mut self) -> f64 {
         gaussian(&mut self.rng)
     }
+}
+
+/// The board's Kalman filter for a [`SimBackend`] plant, sampled at `rate_hz` (Hz): the
+/// linearisation at rest of `linear_model` (the caller removes its Coulomb friction, which
+/// then enters as process noise), a random acceleration of intensity 10⁴ (rad/s²)²·s on the
+/// motor and 10² on the joint, encoder variances step²/12 from the quantisation of `sim`, and
+/// the spring (`reduction` R (–), `stiffness` k (N·m/rad)) for the torque estimate.
+///
+/// ```
+/// use sinew_actuators::ScrewCableSea;
+/// use sinew_executor::{sim_estimator, SimConfig};
+///
+/// let mut linear = ScrewCableSea::paper();
+/// linear.parameters.coulomb_friction = 0.0;
+/// let p = linear.parameters;
+/// let estimator = sim_estimator(linear, p.reduction, p.stiffness, &SimConfig::default(), 5000.0).unwrap();
+/// assert_eq!(estimator.spring(), Some((p.reduction, p.stiffness)));
+/// ```
+pub fn sim_estimator<M: ContinuousDynamics<4, 1>>(
+    linear_model: M,
+    reduction: f64,
+    stiffness: f64,
+    sim: &SimConfig,
+    rate_hz: f64,
+) -> Result<Estimator, EstimatorError> {
+    // Continuous A_c, B_c by AD: an explicit-Euler step of 1 s is x + ẋ.
+    let mut lin = Linearization::default();
+    Discretized::new(linear_model, ExplicitEuler, 1.0).linearize(
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &mut lin,
+    );
+    let variance = |counts: u32| {
+        if counts == 0 {
+            // An unquantised encoder still gets a tiny variance: R must be positive definite.
+            1e-12
+        } else {
+            (TAU / counts as f64).powi(2) / 12.0
+        }
+    };
+    Estimator::from_continuous(
+        lin.f_x - nalgebra::SMatrix::<f64, 4, 4>::identity(),
+        lin.f_u.column(0).into_owned(),
+        1.0 / rate_hz,
+        nalgebra::SMatrix::from_diagonal(&SVector::from([0.0, 1e4, 0.0, 1e2])),
+        nalgebra::SMatrix::from_diagonal(&SVector::from([
+            variance(sim.motor_encoder_counts),
+            variance(sim.joint_encoder_counts),
+        ])),
+    )?
+    .with_spring(reduction, stiffness)
 }
 
 /// Gaussian noise by Box–Muller on a xorshift64* stream (deterministic per seed).
