@@ -11,7 +11,7 @@ use crate::protocol::{
     self, decode, encode, ControlCommand, ControlFrame, FaultFrame, Frame, HeartbeatFrame,
     KnotFrame, Message, ModeCode, NodeId, StateFrame, Status, SyncFrame, MAX_KNOTS,
 };
-use crate::transport::Transport;
+use crate::transport::{Transport, TransportError};
 
 /// Who drives the board's clock.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -307,6 +307,13 @@ impl<T: Transport> CanBackend<T> {
             match self.transport.receive(left) {
                 Ok(Some(frame)) => self.take(&frame),
                 Ok(None) => {}
+                // The board's end of the link is gone: as silent as a board that stopped.
+                Err(TransportError::Closed) => {
+                    return Err(BackendError::Lost {
+                        name: self.config.name.clone(),
+                        time,
+                    })
+                }
                 Err(e) => return Err(self.link(e.to_string())),
             }
         }

@@ -8,7 +8,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::time::Duration;
 
 use crate::candump::CandumpWriter;
-use crate::protocol::Frame;
+use crate::protocol::{Frame, Function};
 
 /// Why a transport failed.
 #[derive(Debug, thiserror::Error)]
@@ -112,6 +112,10 @@ pub struct FaultConfig {
     pub delay_frames: usize,
     /// Seed of the fault stream.
     pub seed: u64,
+    /// Only frames of this function suffer (the others pass straight through, overtaking held
+    /// ones); `None`: all frames. Lock-step runs fault only the knots: a held sync frame
+    /// would stop the simulated clock.
+    pub only: Option<Function>,
 }
 
 impl Default for FaultConfig {
@@ -121,6 +125,7 @@ impl Default for FaultConfig {
             reorder_fraction: 0.0,
             delay_frames: 0,
             seed: 1,
+            only: None,
         }
     }
 }
@@ -184,6 +189,13 @@ impl<T: Transport> Faulty<T> {
 
 impl<T: Transport> Transport for Faulty<T> {
     fn send(&mut self, frame: &Frame) -> Result<(), TransportError> {
+        if self
+            .config
+            .only
+            .is_some_and(|f| (frame.id() >> 7) as u8 != f as u8)
+        {
+            return self.inner.send(frame);
+        }
         self.counts.offered += 1;
         if self.uniform() < self.config.drop_fraction {
             self.counts.dropped += 1;

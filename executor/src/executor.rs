@@ -199,6 +199,11 @@ where
         &self.backend
     }
 
+    /// Takes the backend back (e.g. to read a bus backend's counters, or to close its link).
+    pub fn into_backend(self) -> B {
+        self.backend
+    }
+
     /// The MPC (e.g. to move its reference in place).
     pub fn mpc_mut(&mut self) -> &mut Mpc<D, C, NX, NU> {
         &mut self.mpc
