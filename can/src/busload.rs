@@ -94,3 +94,43 @@ pub fn actuators_per_bus(
     // Truncation is the floor of this non-negative ratio.
     (max_load / worst) as usize
 }
+
+/// The rates of the bus-load table: (state Hz, policy Hz), 3 knots per publication.
+pub const TABLE_RATES: [(f64, f64); 5] = [
+    (5000.0, 1000.0),
+    (5000.0, 500.0),
+    (2000.0, 1000.0),
+    (1000.0, 1000.0),
+    (1000.0, 200.0),
+];
+
+/// The bus-load table of the docs (markdown): per actuator load (best–worst %) and actuators
+/// per bus at ≤ 75 % worst-case load, at 1 Mbit/s nominal and 2 or 5 Mbit/s data phase.
+#[cfg(feature = "std")]
+pub fn markdown_table() -> std::string::String {
+    use std::fmt::Write;
+    let mut out = std::string::String::from(
+        "| state frames | policies (3 knot frames) | data phase | load per actuator | actuators per bus (≤ 75 %) |\n|---|---|---|---|---|\n",
+    );
+    for (state_hz, policy_hz) in TABLE_RATES {
+        for data_bps in [2e6, 5e6] {
+            let traffic = Traffic {
+                state_hz,
+                policy_hz,
+                knots: 3,
+            };
+            let (best, worst) = actuator_load(&traffic, 1e6, data_bps);
+            let _ = writeln!(
+                out,
+                "| {:.0} kHz | {} Hz | {:.0} Mbit/s | {:.0}–{:.0} % | {} |",
+                state_hz / 1e3,
+                policy_hz,
+                data_bps / 1e6,
+                100.0 * best,
+                100.0 * worst,
+                actuators_per_bus(&traffic, 1e6, data_bps, 0.75)
+            );
+        }
+    }
+    out
+}

@@ -16,7 +16,7 @@
 
 use std::fmt::Write;
 
-use crate::protocol::{Frame, Function, NodeId};
+use crate::protocol::{Frame, Function, Message, NodeId};
 
 /// How a signal's bits are read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -217,6 +217,61 @@ pub fn signal_value(frame: &Frame, signal: &Signal) -> f64 {
     value * signal.scale
 }
 
+/// The physical values of a message's fields, named as the DBC signals, read from the message
+/// struct itself (not from [`MESSAGES`]): what a DBC tool must find in the frame.
+pub fn field_values(message: &Message) -> Vec<(&'static str, f64)> {
+    let us = |t: u32| t as f64 * 1e-6;
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    match message {
+        Message::Knot(k) => vec![
+            ("sequence", k.sequence as f64),
+            ("start_time", us(k.start_time_us)),
+            ("knot_period", k.knot_period_us as f64 * 1e-6),
+            ("index", k.index as f64),
+            ("count", k.count as f64),
+            ("u_ff", k.feedforward as f64),
+            ("x_motor_angle", k.state[0] as f64),
+            ("x_motor_velocity", k.state[1] as f64),
+            ("x_joint_angle", k.state[2] as f64),
+            ("x_joint_velocity", k.state[3] as f64),
+            ("k_motor_angle", k.gain[0] as f64),
+            ("k_motor_velocity", k.gain[1] as f64),
+            ("k_joint_angle", k.gain[2] as f64),
+            ("k_joint_velocity", k.gain[3] as f64),
+        ],
+        Message::State(s) => vec![
+            ("time", us(s.time_us)),
+            ("motor_angle", s.motor_angle as f64),
+            ("joint_angle", s.joint_angle as f64),
+            ("motor_velocity", s.motor_velocity as f64),
+            ("joint_velocity", s.joint_velocity as f64),
+            ("current", s.current_ma as f64 * 1e-3),
+            ("mode", s.status.mode as u8 as f64),
+            ("enabled", flag(s.status.enabled)),
+            ("watchdog", flag(s.status.watchdog)),
+            ("fault", flag(s.status.fault)),
+            ("clamped", flag(s.status.clamped)),
+            ("sequence", s.sequence as f64),
+        ],
+        Message::Control(c) => vec![
+            ("command", c.command as u8 as f64),
+            ("watchdog", us(c.watchdog_us)),
+        ],
+        Message::Sync(s) => vec![("until", us(s.until_us))],
+        Message::Fault(f) => vec![("code", f.code as u8 as f64), ("time", us(f.time_us))],
+        Message::Heartbeat(h) => vec![
+            ("time", us(h.time_us)),
+            ("received", h.received as f64),
+            ("malformed", h.malformed as f64),
+            ("bad_values", h.bad_values as f64),
+            ("stale", h.stale as f64),
+            ("applied", h.applied as f64),
+            ("incomplete", h.incomplete as f64),
+            ("watchdog_trips", h.watchdog_trips as f64),
+        ],
+    }
+}
+
 /// The DBC text for boards `nodes`: one message per function and node (name `Function_n`),
 /// CAN FD frames with bit-rate switch.
 pub fn dbc(nodes: &[NodeId]) -> String {
@@ -246,6 +301,8 @@ pub fn dbc(nodes: &[NodeId]) -> String {
             );
             for s in m.signals {
                 let sign = if s.kind == Kind::Unsigned { '+' } else { '-' };
+                // Shortest decimal of the range, not the binary expansion of ×1e-6.
+                let tidy = |v: f64| (v * 1e9).round() / 1e9;
                 let (lo, hi) = match s.kind {
                     Kind::Float => (0.0, 0.0),
                     Kind::Unsigned => (0.0, ((1u64 << s.bits) - 1) as f64 * s.scale),
@@ -254,6 +311,7 @@ pub fn dbc(nodes: &[NodeId]) -> String {
                         (-half * s.scale, (half - 1.0) * s.scale)
                     }
                 };
+                let (lo, hi) = (tidy(lo), tidy(hi));
                 let _ = writeln!(
                     w,
                     " SG_ {} : {}|{}@1{sign} ({},0) [{lo}|{hi}] \"{}\" {receiver}",
