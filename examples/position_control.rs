@@ -14,6 +14,11 @@
 //! pressure sensors ([`McKibbenEstimator`](sinew::executor::McKibbenEstimator)), the MPC looks
 //! 0.5 s ahead at 200 Hz. The `current` columns then hold P₁_ref (Pa) and `current2` P₂_ref.
 //!
+//! With `--backend can-udp:HOST:PORT` (or `can:IFACE`) the plant is a board behind the CAN FD
+//! protocol, e.g. `sinew node --transport udp:HOST:PORT`: the board runs the feedback law, the
+//! estimator and its own (unbiased preset) plant; one run `can_ff_fb`, q from the board's joint
+//! encoder. Start a fresh node for each run.
+//!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
 
 mod common;
@@ -29,7 +34,8 @@ use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
-use common::{Bias, HORIZON, MPC_DT};
+use common::{BackendChoice, Bias, HORIZON, MPC_DT};
+use sinew::can::Clock;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -62,6 +68,18 @@ struct Args {
     /// Seed of the parameter bias and of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// The plant: sim, can-udp:HOST:PORT or can:IFACE (a board behind the CAN FD protocol).
+    #[arg(long, default_value = "sim")]
+    backend: BackendChoice,
+    /// With a CAN backend: lockstep (the host drives the board's clock) or realtime.
+    #[arg(long, value_enum, default_value_t = BackendClock::Lockstep)]
+    backend_clock: BackendClock,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BackendClock {
+    Lockstep,
+    Realtime,
 }
 
 const STEP_TIME: f64 = 0.05; // s
@@ -143,7 +161,13 @@ where
         current: Vec::new(),
         current2: Vec::new(),
     };
-    let stats = common::run_two_rate(
+    let clock = match args.backend_clock {
+        BackendClock::Lockstep => Clock::Lockstep,
+        BackendClock::Realtime => Clock::FreeRunning,
+    };
+    let stats = common::run_two_rate_on(
+        &args.backend,
+        clock,
         a.nominal,
         estimator,
         backend,
@@ -151,9 +175,9 @@ where
         a.current_limit,
         terms,
         args.duration,
-        |sample, backend| {
+        |sample, q| {
             trace.time.push(sample.time);
-            trace.q.push(backend.true_state()[2]);
+            trace.q.push(q);
             trace.q_hat.push(sample.estimate[2]);
             trace.current.push(sample.current);
         },
@@ -256,6 +280,10 @@ where
         feedforward: false,
         feedback: true,
     };
+    if let BackendChoice::Can(_) = args.backend {
+        // The board has one plant: one run on it.
+        return Ok(vec![run("can_ff_fb", a, false, PolicyTerms::BOTH, args)?]);
+    }
     Ok(vec![
         run("ideal_ff_fb", a, false, PolicyTerms::BOTH, args)?,
         run("biased_ff", a, true, feedforward_only, args)?,
@@ -297,6 +325,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 current_limit: p.current_limit,
             };
             all_runs(&a, &args)?
+        }
+        Actuator::Mckibben if matches!(args.backend, BackendChoice::Can(_)) => {
+            return Err(
+                "the CAN protocol carries the two-mass actuators only (one current)".into(),
+            );
         }
         Actuator::Mckibben => {
             let nominal = McKibbenPair::preset();

@@ -14,6 +14,8 @@
 //!   parameter files, the position and torque tasks;
 //! - [`executor`] (`sinew-executor`): the two-rate deployment — policy, `no_std` feedback law
 //!   and estimator, simulator backend, executor;
+//! - [`can`] (`sinew-can`): the CAN FD actuator protocol, its transports, the board-side node
+//!   and the host-side `CanBackend`;
 //!
 //! and adds [`report`] (CSV, SVG and JSON output) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
@@ -48,6 +50,7 @@ pub mod report;
 pub struct ReadmeDoctests;
 
 pub use sinew_actuators as actuators;
+pub use sinew_can as can;
 pub use sinew_costs as costs;
 pub use sinew_ddp as ddp;
 pub use sinew_dynamics as dynamics;

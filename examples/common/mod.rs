@@ -4,12 +4,16 @@
 
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, McKibbenParameters, ScrewCableSea, StiffSea};
+use sinew::can::protocol::NodeId;
+use sinew::can::{
+    open_transport, BoardEstimate, CanBackend, CanBackendConfig, Clock, TransportSpec,
+};
 use sinew::ddp::{Mpc, RegularizationKind};
-use sinew::dynamics::Linearization;
 use sinew::executor::{
-    holding_pressures, ComputeDelay, Estimator, Executor, ExecutorConfig, ExternalTorqueInput,
-    FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, PolicyTerms,
-    RunStats, SafeMode, Sample, SimBackend, SimConfig,
+    holding_pressures, sim_estimator, Backend, ComputeDelay, Estimator, Executor, ExecutorConfig,
+    ExternalTorqueInput, FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim,
+    McKibbenSimConfig, PolicyTerms, RunStats, SafeMode, Sample, SimBackend, SimConfig,
+    StateEstimator,
 };
 use sinew::prelude::*;
 
@@ -80,43 +84,35 @@ pub fn estimator<M: ContinuousDynamics<4, 1>>(
     stiffness: f64,
     sim: &SimConfig,
 ) -> Result<Estimator, Box<dyn std::error::Error>> {
-    // Continuous A_c, B_c by AD: an explicit-Euler step of 1 s is x + ẋ.
-    let mut lin = Linearization::default();
-    Discretized::new(linear_model, ExplicitEuler, 1.0).linearize(
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &mut lin,
-    );
-    let variance = |counts: u32| (std::f64::consts::TAU / counts as f64).powi(2) / 12.0;
-    Ok(Estimator::from_continuous(
-        lin.f_x - SMatrix::<f64, 4, 4>::identity(),
-        lin.f_u.column(0).into_owned(),
-        1.0 / 5000.0,
-        SMatrix::from_diagonal(&SVector::from([0.0, 1e4, 0.0, 1e2])),
-        SMatrix::from_diagonal(&SVector::from([
-            variance(sim.motor_encoder_counts),
-            variance(sim.joint_encoder_counts),
-        ])),
-    )?
-    .with_spring(reduction, stiffness)?)
+    Ok(sim_estimator(
+        linear_model,
+        reduction,
+        stiffness,
+        sim,
+        5000.0,
+    )?)
 }
 
 /// One two-rate run (its settings are the run's description, hence the argument count): MPC (RK4 at 1 ms in 4 sub-steps, 2 iterations per tick) of `nominal` with
-/// `task`, board feedback at 5 kHz, `backend` as the plant. `record` sees every 5 kHz tick.
+/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`SimBackend`] with the
+/// [`Estimator`], or a [`CanBackend`] with the [`BoardEstimate`]). `record` sees every 5 kHz
+/// tick.
 #[allow(clippy::too_many_arguments)]
-pub fn run_two_rate<M, C>(
+pub fn run_two_rate<M, C, B, E>(
     nominal: M,
-    estimator: Estimator,
-    backend: SimBackend<M>,
+    estimator: E,
+    backend: B,
     task: C,
     current_limit: f64,
     terms: PolicyTerms,
     duration_s: f64,
-    record: impl FnMut(&Sample, &SimBackend<M>),
+    record: impl FnMut(&Sample, &B),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
-    M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
+    M: ContinuousDynamics<4, 1>,
     C: Cost<4, 1>,
+    B: Backend<1, 4>,
+    E: StateEstimator<4, 1, Measurement = B::Measurement>,
 {
     // RK4 at 1 ms in 4 sub-steps: the smooth friction is stiff (REFERENCE §1).
     let dynamics = Discretized::new(nominal, Rk4, MPC_DT).with_substeps(4);
@@ -136,6 +132,101 @@ where
     };
     let mut executor = Executor::new(mpc, law, estimator, backend, config)?;
     Ok(executor.run_simulated(duration_s, record)?)
+}
+
+/// Where a two-rate run's plant lives: `sim` (simulated in process), `can-udp:HOST:PORT` or
+/// `can:IFACE` (a board behind the CAN FD protocol, e.g. `sinew node`; the board's own plant).
+#[derive(Clone, Debug)]
+pub enum BackendChoice {
+    Sim,
+    Can(TransportSpec),
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sim" => Ok(Self::Sim),
+            _ => {
+                let spec = match s.split_once(':') {
+                    Some(("can-udp", addr)) => format!("udp:{addr}"),
+                    Some(("can", _)) => s.to_string(),
+                    _ => {
+                        return Err(format!(
+                            "`{s}`: expected sim, can-udp:HOST:PORT or can:IFACE"
+                        ))
+                    }
+                };
+                spec.parse().map(Self::Can).map_err(|e| e.to_string())
+            }
+        }
+    }
+}
+
+/// [`run_two_rate`] on the chosen backend: the simulator (`sim_backend` with `estimator`), or
+/// the board at the CAN address (node 1, clock `clock`), which runs the feedback law and its
+/// own plant. `record` gets every tick and the joint angle q (rad): the simulator's true one,
+/// or the board's joint encoder. Prints the link's counters after a CAN run.
+#[allow(clippy::too_many_arguments)]
+pub fn run_two_rate_on<M, C>(
+    choice: &BackendChoice,
+    clock: Clock,
+    nominal: M,
+    estimator: Estimator,
+    sim_backend: SimBackend<M>,
+    task: C,
+    current_limit: f64,
+    terms: PolicyTerms,
+    duration_s: f64,
+    mut record: impl FnMut(&Sample, f64),
+) -> Result<RunStats, Box<dyn std::error::Error>>
+where
+    M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
+    C: Cost<4, 1>,
+{
+    match choice {
+        BackendChoice::Sim => run_two_rate(
+            nominal,
+            estimator,
+            sim_backend,
+            task,
+            current_limit,
+            terms,
+            duration_s,
+            |sample, backend| record(sample, backend.true_state()[2]),
+        ),
+        BackendChoice::Can(spec) => {
+            let config = CanBackendConfig {
+                clock,
+                ..CanBackendConfig::new(
+                    "actuator (node 1)",
+                    NodeId::new(1).expect("1 is a node id"),
+                )
+            };
+            let mut can = CanBackend::connect(config, open_transport(spec, false)?)?;
+            // The executor borrows the backend, so that it can report the link afterwards.
+            let result = run_two_rate(
+                nominal,
+                BoardEstimate,
+                &mut can,
+                task,
+                current_limit,
+                terms,
+                duration_s,
+                |sample, b| record(sample, b.latest().map_or(f64::NAN, |l| l.joint_angle)),
+            );
+            let _ = can.disable();
+            if let (Ok(s), Some(c)) = (&result, can.board_counters()) {
+                let safe = s.safe_commands;
+                println!(
+                    "  CAN link: {} publications sent; board at its last heartbeat (t = {:.1} s): {} applied, refused {} malformed, {} bad values, {} stale, {} incomplete, {} watchdog trips; {safe} safe-mode ticks",
+                    can.counters().publications, c.time_us as f64 * 1e-6, c.applied, c.malformed, c.bad_values, c.stale, c.incomplete, c.watchdog_trips
+                );
+            }
+            result
+        }
+    }
 }
 
 /// McKibben pair: MPC knot period (s); with [`HORIZON`] knots it looks 0.5 s ahead, a few

@@ -101,6 +101,37 @@ pub trait Backend<const NU: usize = 1, const NX: usize = 4> {
     }
 }
 
+/// A borrowed backend is a backend: the executor can run on `&mut backend` and leave it to
+/// the caller afterwards (e.g. to read a bus backend's counters).
+impl<B: Backend<NU, NX>, const NU: usize, const NX: usize> Backend<NU, NX> for &mut B {
+    type Measurement = B::Measurement;
+
+    fn read(&mut self) -> Result<Self::Measurement, BackendError> {
+        (**self).read()
+    }
+    fn write_command(&mut self, command: &SVector<f64, NU>) -> Result<(), BackendError> {
+        (**self).write_command(command)
+    }
+    fn advance_to(&mut self, t: f64) -> Result<(), BackendError> {
+        (**self).advance_to(t)
+    }
+    fn time(&self) -> f64 {
+        (**self).time()
+    }
+    fn runs_feedback(&self) -> bool {
+        (**self).runs_feedback()
+    }
+    fn send_policy<const CAP: usize>(
+        &mut self,
+        policy: &Policy<NX, NU, CAP>,
+    ) -> Result<(), BackendError> {
+        (**self).send_policy(policy)
+    }
+    fn board_command(&self) -> Option<Command<NU>> {
+        (**self).board_command()
+    }
+}
+
 /// A state estimator the executor runs once per feedback tick: x̂ (NX states) from the sensor
 /// sample and the command applied since the previous sample (NU inputs).
 pub trait StateEstimator<const NX: usize, const NU: usize> {
