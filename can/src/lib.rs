@@ -11,7 +11,7 @@
 //! - [`busload`] (`no_std`): frame durations from the CAN and CAN FD formats, bus load and
 //!   actuators per bus.
 //! - Transports (`std`) behind [`Transport`]: [`InProcess`], [`UdpTransport`],
-//!   [`SocketCan`] (feature `socketcan`, Linux), with [`Faulty`] (loss, delay, reordering) and
+//!   `SocketCan` (feature `socketcan`, Linux), with [`Faulty`] (loss, delay, reordering) and
 //!   [`Logged`] (a [`candump`] traffic log) around any of them.
 //! - [`node`]: the board, a virtual actuator speaking the protocol ([`node::Node`]).
 //! - [`CanBackend`]: the host side, a [`sinew_executor::Backend`] whose board runs the

@@ -202,7 +202,7 @@ impl Function {
 
 /// One knot of a policy publication (host → board): knot `index` of `count`, at time
 /// `start_time_us + index · knot_period_us`, with u*, x*, K of the two-mass actuator
-/// (x = [θm, θ̇m, q, q̇], u = [i]).
+/// (x = \[θm, θ̇m, q, q̇\], u = \[i\]).
 ///
 /// Layout (48 B): sequence u32 @0, start time u32 @4, knot period u16 @8, index u8 @10,
 /// count u8 @11, u* f32 @12, x* 4 × f32 @16, K 4 × f32 @32.

@@ -171,9 +171,15 @@ fn the_dbc_signals_cover_every_payload_bit_once_at_most() {
     for m in &MESSAGES {
         let mut used = vec![false; 8 * m.function.payload_len()];
         for s in m.signals {
-            for bit in s.start..s.start + s.bits {
-                assert!(!used[bit], "{}.{} overlaps bit {bit}", m.name, s.name);
-                used[bit] = true;
+            assert!(
+                s.start + s.bits <= used.len(),
+                "{}.{} runs past the payload",
+                m.name,
+                s.name
+            );
+            for (bit, slot) in used.iter_mut().enumerate().skip(s.start).take(s.bits) {
+                assert!(!*slot, "{}.{} overlaps bit {bit}", m.name, s.name);
+                *slot = true;
             }
         }
     }
