@@ -131,6 +131,23 @@ proptest! {
     }
 
     #[test]
+    fn corrupted_valid_frames_never_panic_the_decoder(
+        node in node(),
+        message in message_strategy(),
+        flips in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..4),
+    ) {
+        // Near-valid input reaches deep into the decoder, where random bytes rarely get.
+        let frame = encode(node, &message);
+        let mut bytes = frame.id().to_le_bytes().to_vec();
+        bytes.extend_from_slice(frame.data());
+        for (at, value) in flips {
+            let i = at.index(bytes.len());
+            bytes[i] ^= value;
+        }
+        let _ = decode_arbitrary(&bytes);
+    }
+
+    #[test]
     fn times_and_currents_round_to_the_documented_step(seconds_in in 0.0..4294.0f64, amps in -32.7..32.7f64) {
         let us = micros(seconds_in).unwrap();
         prop_assert!((seconds(us) - seconds_in).abs() <= 0.5e-6 + 1e-12);

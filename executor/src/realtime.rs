@@ -26,7 +26,8 @@ pub struct RealtimeStats {
     pub deadline_misses: usize,
     /// Feedback ticks that started more than one feedback period late.
     pub feedback_overruns: usize,
-    /// Policies the board took.
+    /// Policies the feedback law took; with a backend whose board runs the law, policies sent
+    /// to the board.
     pub policies_applied: usize,
 }
 
