@@ -74,6 +74,9 @@ struct Args {
     /// With a CAN backend: lockstep (the host drives the board's clock) or realtime.
     #[arg(long, value_enum, default_value_t = BackendClock::Lockstep)]
     backend_clock: BackendClock,
+    /// With a CAN backend: write the host's candump log of the link to this file.
+    #[arg(long)]
+    can_log: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -168,6 +171,7 @@ where
     let stats = common::run_two_rate_on(
         &args.backend,
         clock,
+        args.can_log.as_deref(),
         a.nominal,
         estimator,
         backend,

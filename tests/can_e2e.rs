@@ -42,6 +42,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
     common::run_two_rate_on(
         choice,
         Clock::Lockstep,
+        None,
         nominal,
         estimator,
         SimBackend::new(nominal, sim),

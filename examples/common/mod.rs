@@ -4,9 +4,10 @@
 
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, McKibbenParameters, ScrewCableSea, StiffSea};
+use sinew::can::candump::CandumpWriter;
 use sinew::can::protocol::NodeId;
 use sinew::can::{
-    open_transport, BoardEstimate, CanBackend, CanBackendConfig, Clock, TransportSpec,
+    open_transport, BoardEstimate, CanBackend, CanBackendConfig, Clock, Logged, TransportSpec,
 };
 use sinew::ddp::{Mpc, RegularizationKind};
 use sinew::executor::{
@@ -166,12 +167,14 @@ impl std::str::FromStr for BackendChoice {
 
 /// [`run_two_rate`] on the chosen backend: the simulator (`sim_backend` with `estimator`), or
 /// the board at the CAN address (node 1, clock `clock`), which runs the feedback law and its
-/// own plant. `record` gets every tick and the joint angle q (rad): the simulator's true one,
-/// or the board's joint encoder. Prints the link's counters after a CAN run.
+/// own plant; `can_log` is where the host writes the candump log of the link, if anywhere.
+/// `record` gets every tick and the joint angle q (rad): the simulator's true one, or the
+/// board's joint encoder. Prints the link's counters after a CAN run.
 #[allow(clippy::too_many_arguments)]
 pub fn run_two_rate_on<M, C>(
     choice: &BackendChoice,
     clock: Clock,
+    can_log: Option<&std::path::Path>,
     nominal: M,
     estimator: Estimator,
     sim_backend: SimBackend<M>,
@@ -204,7 +207,11 @@ where
                     NodeId::new(1).expect("1 is a node id"),
                 )
             };
-            let mut can = CanBackend::connect(config, open_transport(spec, false)?)?;
+            let mut link = open_transport(spec, false)?;
+            if let Some(path) = can_log {
+                link = Box::new(Logged::new(link, CandumpWriter::create(path, "can0")?));
+            }
+            let mut can = CanBackend::connect(config, link)?;
             // The executor borrows the backend, so that it can report the link afterwards.
             let result = run_two_rate(
                 nominal,
