@@ -77,6 +77,15 @@ struct Args {
     /// With a CAN backend: write the host's candump log of the link to this file.
     #[arg(long)]
     can_log: Option<PathBuf>,
+    /// With a CAN backend: fraction of the host's knot frames dropped on purpose (0–1).
+    #[arg(long, default_value_t = 0.0)]
+    can_drop: f64,
+    /// With a CAN backend: fraction of the host's knot frames sent after the next one (0–1).
+    #[arg(long, default_value_t = 0.0)]
+    can_reorder: f64,
+    /// With a CAN backend: delay of the host's knot frames, in knot frames (3 per MPC tick).
+    #[arg(long, default_value_t = 0)]
+    can_delay: usize,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -164,14 +173,21 @@ where
         current: Vec::new(),
         current2: Vec::new(),
     };
-    let clock = match args.backend_clock {
-        BackendClock::Lockstep => Clock::Lockstep,
-        BackendClock::Realtime => Clock::FreeRunning,
+    let mut can = common::CanOptions {
+        clock: match args.backend_clock {
+            BackendClock::Lockstep => Clock::Lockstep,
+            BackendClock::Realtime => Clock::FreeRunning,
+        },
+        log: args.can_log.as_deref(),
+        ..common::CanOptions::default()
     };
+    can.faults.drop_fraction = args.can_drop;
+    can.faults.reorder_fraction = args.can_reorder;
+    can.faults.delay_frames = args.can_delay;
+    can.faults.seed = args.seed;
     let stats = common::run_two_rate_on(
         &args.backend,
-        clock,
-        args.can_log.as_deref(),
+        &can,
         a.nominal,
         estimator,
         backend,

@@ -13,7 +13,6 @@ use common::{BackendChoice, HORIZON, MPC_DT};
 use sinew::actuators::tasks;
 use sinew::can::candump::parse_line;
 use sinew::can::protocol::{decode, Message};
-use sinew::can::Clock;
 use sinew::costs::StepReference;
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
@@ -41,8 +40,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
     let (mut time, mut q) = (Vec::new(), Vec::new());
     common::run_two_rate_on(
         choice,
-        Clock::Lockstep,
-        None,
+        &common::CanOptions::default(),
         nominal,
         estimator,
         SimBackend::new(nominal, sim),

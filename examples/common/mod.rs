@@ -5,9 +5,10 @@
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, McKibbenParameters, ScrewCableSea, StiffSea};
 use sinew::can::candump::CandumpWriter;
-use sinew::can::protocol::NodeId;
+use sinew::can::protocol::{Function, NodeId};
 use sinew::can::{
-    open_transport, BoardEstimate, CanBackend, CanBackendConfig, Clock, Logged, TransportSpec,
+    open_transport, BoardEstimate, CanBackend, CanBackendConfig, Clock, FaultConfig, Faulty,
+    Logged, TransportSpec,
 };
 use sinew::ddp::{Mpc, RegularizationKind};
 use sinew::executor::{
@@ -165,16 +166,38 @@ impl std::str::FromStr for BackendChoice {
     }
 }
 
+/// How the host talks to a CAN board.
+#[derive(Clone, Copy, Debug)]
+pub struct CanOptions<'a> {
+    /// Who drives the board's clock.
+    pub clock: Clock,
+    /// Where the host writes the candump log of the link, if anywhere.
+    pub log: Option<&'a std::path::Path>,
+    /// Faults injected into the host's knot frames (loss, reordering, delay).
+    pub faults: FaultConfig,
+}
+
+impl Default for CanOptions<'_> {
+    fn default() -> Self {
+        Self {
+            clock: Clock::Lockstep,
+            log: None,
+            faults: FaultConfig {
+                only: Some(Function::Knot),
+                ..FaultConfig::default()
+            },
+        }
+    }
+}
+
 /// [`run_two_rate`] on the chosen backend: the simulator (`sim_backend` with `estimator`), or
-/// the board at the CAN address (node 1, clock `clock`), which runs the feedback law and its
-/// own plant; `can_log` is where the host writes the candump log of the link, if anywhere.
-/// `record` gets every tick and the joint angle q (rad): the simulator's true one, or the
-/// board's joint encoder. Prints the link's counters after a CAN run.
+/// the board at the CAN address (node 1) with `can` options, which runs the feedback law and
+/// its own plant. `record` gets every tick and the joint angle q (rad): the simulator's true
+/// one, or the board's joint encoder. Prints the link's counters after a CAN run.
 #[allow(clippy::too_many_arguments)]
 pub fn run_two_rate_on<M, C>(
     choice: &BackendChoice,
-    clock: Clock,
-    can_log: Option<&std::path::Path>,
+    can: &CanOptions<'_>,
     nominal: M,
     estimator: Estimator,
     sim_backend: SimBackend<M>,
@@ -200,18 +223,19 @@ where
             |sample, backend| record(sample, backend.true_state()[2]),
         ),
         BackendChoice::Can(spec) => {
+            let options = can;
             let config = CanBackendConfig {
-                clock,
+                clock: options.clock,
                 ..CanBackendConfig::new(
                     "actuator (node 1)",
                     NodeId::new(1).expect("1 is a node id"),
                 )
             };
             let mut link = open_transport(spec, false)?;
-            if let Some(path) = can_log {
+            if let Some(path) = options.log {
                 link = Box::new(Logged::new(link, CandumpWriter::create(path, "can0")?));
             }
-            let mut can = CanBackend::connect(config, link)?;
+            let mut can = CanBackend::connect(config, Faulty::new(link, options.faults))?;
             // The executor borrows the backend, so that it can report the link afterwards.
             let result = run_two_rate(
                 nominal,
@@ -227,8 +251,8 @@ where
             if let (Ok(s), Some(c)) = (&result, can.board_counters()) {
                 let safe = s.safe_commands;
                 println!(
-                    "  CAN link: {} publications sent; board at its last heartbeat (t = {:.1} s): {} applied, refused {} malformed, {} bad values, {} stale, {} incomplete, {} watchdog trips; {safe} safe-mode ticks",
-                    can.counters().publications, c.time_us as f64 * 1e-6, c.applied, c.malformed, c.bad_values, c.stale, c.incomplete, c.watchdog_trips
+                    "  CAN link: {} publications sent, {} knot frames dropped and {} reordered on purpose; board at its last heartbeat (t = {:.1} s): {} applied, refused {} malformed, {} bad values, {} stale, {} incomplete, {} watchdog trips; {safe} safe-mode ticks",
+                    can.counters().publications, can.transport().counts().dropped, can.transport().counts().reordered, c.time_us as f64 * 1e-6, c.applied, c.malformed, c.bad_values, c.stale, c.incomplete, c.watchdog_trips
                 );
             }
             result
