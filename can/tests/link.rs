@@ -2,12 +2,14 @@
 //! the in-process simulation, survives lost, delayed and reordered frames, refuses malformed
 //! ones, and both sides notice when the other goes silent.
 
+mod common;
+
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use common::{board, estimator, law, mpc, node_id, Board, DURATION, HORIZON, STEP};
 use nalgebra::{SMatrix, SVector};
-use sinew_actuators::{tasks, ScrewCableSea};
-use sinew_can::node::{Node, NodeConfig};
+use sinew_actuators::ScrewCableSea;
 use sinew_can::protocol::{
     decode, encode, ControlCommand, ControlFrame, FaultCode, Frame, Function, KnotFrame, Message,
     ModeCode, NodeId,
@@ -15,64 +17,10 @@ use sinew_can::protocol::{
 use sinew_can::{
     BoardEstimate, CanBackend, CanBackendConfig, FaultConfig, Faulty, InProcess, Transport,
 };
-use sinew_costs::StepReference;
-use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
-use sinew_dynamics::{Discretized, Rk4};
 use sinew_executor::{
-    sim_estimator, Backend, BackendError, ComputeDelay, Estimator, Executor, ExecutorConfig,
-    ExecutorError, FeedbackLaw, Policy, SafeMode, SimBackend, SimConfig, StateEstimator,
+    Backend, BackendError, ComputeDelay, Executor, ExecutorConfig, ExecutorError, Policy,
+    SimBackend, SimConfig, StateEstimator,
 };
-
-const HORIZON: usize = 60;
-const STEP: f64 = 0.3; // rad
-const DURATION: f64 = 0.3; // s
-
-type Task = tasks::OutputTracking<4, 1, StepReference<1>>;
-type Dyn = Discretized<ScrewCableSea, Rk4>;
-type Board = Node<SimBackend<ScrewCableSea>>;
-
-fn node_id() -> NodeId {
-    NodeId::new(1).unwrap()
-}
-
-fn mpc() -> Mpc<Dyn, Task, 4, 1> {
-    let nominal = ScrewCableSea::paper();
-    let step = StepReference {
-        before: SVector::from([0.0]),
-        after: SVector::from([STEP]),
-        step_knot: 0,
-    };
-    let problem = Problem::new(
-        Discretized::new(nominal, Rk4, 1e-3).with_substeps(4),
-        tasks::position(&nominal, HORIZON, step),
-        HORIZON,
-    )
-    .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
-    Mpc::new(problem, 1e-3, Options::default(), 2).unwrap()
-}
-
-fn estimator() -> Estimator {
-    let mut linear = ScrewCableSea::paper();
-    linear.parameters.coulomb_friction = 0.0;
-    let p = linear.parameters;
-    sim_estimator(
-        linear,
-        p.reduction,
-        p.stiffness,
-        &SimConfig::default(),
-        5000.0,
-    )
-    .unwrap()
-}
-
-fn law<const CAP: usize>() -> FeedbackLaw<4, 1, CAP> {
-    FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent).unwrap()
-}
-
-fn board() -> Board {
-    let plant = SimBackend::new(ScrewCableSea::paper(), SimConfig::default());
-    Node::new(NodeConfig::new(node_id()), law(), estimator(), plant).unwrap()
-}
 
 /// The board in lock-step on its own thread; it returns when the host is gone.
 fn spawn_board(mut link: impl Transport + 'static) -> JoinHandle<Board> {

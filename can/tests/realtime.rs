@@ -2,35 +2,60 @@
 //! watchdog enters safe mode within two policy periods (of board time) and says so in its
 //! state frames; and the board's feedback tick allocates nothing.
 
+mod common;
+
 use std::time::Duration;
 
 use nalgebra::SVector;
-use sinew_actuators::ScrewCableSea;
-use sinew_can::node::{Node, NodeConfig};
 use sinew_can::protocol::{
     encode, ControlCommand, ControlFrame, KnotFrame, Message, ModeCode, NodeId,
 };
-use sinew_can::{CanBackend, CanBackendConfig, Clock, UdpTransport};
-use sinew_executor::{
-    sim_estimator, Backend, FeedbackLaw, Policy, SafeMode, SimBackend, SimConfig,
-};
+use sinew_can::{BoardEstimate, CanBackend, CanBackendConfig, Clock, UdpTransport};
+use sinew_executor::{Backend, Executor, ExecutorConfig, Policy};
 
 #[global_allocator]
 static GLOBAL: sinew_testing::CountingAllocator = sinew_testing::CountingAllocator;
 
-fn board() -> Node<SimBackend<ScrewCableSea>> {
-    let plant = ScrewCableSea::paper();
-    let p = plant.parameters;
-    let sim = SimConfig::default();
-    let estimator = sim_estimator(plant, p.reduction, p.stiffness, &sim, 5000.0).unwrap();
-    let law = FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent).unwrap();
-    Node::new(
-        NodeConfig::new(NodeId::new(1).unwrap()),
-        law,
-        estimator,
-        SimBackend::new(plant, sim),
+use common::board;
+
+#[test]
+fn the_realtime_executor_drives_a_realtime_board_over_udp() {
+    let mut link = UdpTransport::listen("127.0.0.1:0").unwrap();
+    let addr = link.local_addr().unwrap().to_string();
+    let handle = std::thread::spawn(move || {
+        let mut node = board();
+        node.run_realtime(
+            &mut link,
+            Some(Duration::from_secs(5)),
+            Duration::from_millis(300),
+        )
+        .unwrap();
+        node.counters()
+    });
+    let config = CanBackendConfig {
+        clock: Clock::FreeRunning,
+        ..CanBackendConfig::new("hip", NodeId::new(1).unwrap())
+    };
+    let can = CanBackend::connect(config, UdpTransport::connect(&addr).unwrap()).unwrap();
+    let mut ex: Executor<_, _, _, { common::HORIZON }, BoardEstimate> = Executor::new(
+        common::mpc(),
+        common::law(),
+        BoardEstimate,
+        can,
+        ExecutorConfig::default(),
     )
-    .unwrap()
+    .unwrap();
+    let mut ticks = 0;
+    // A debug-build MPC misses its 1 ms deadlines: the point is the plumbing, not tracking.
+    let stats = ex.run_realtime(0.1, |_, _| ticks += 1).unwrap();
+    assert_eq!(ticks, 500);
+    assert!(stats.policies_applied >= 1, "{stats:?}");
+    drop(ex);
+    let counters = handle.join().unwrap();
+    assert!(
+        counters.applied >= 1 && counters.malformed == 0,
+        "{counters:?}"
+    );
 }
 
 #[test]
