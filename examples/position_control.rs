@@ -14,6 +14,11 @@
 //! pressure sensors ([`McKibbenEstimator`](sinew::executor::McKibbenEstimator)), the MPC looks
 //! 0.5 s ahead at 200 Hz. The `current` columns then hold P₁_ref (Pa) and `current2` P₂_ref.
 //!
+//! With `--backend can-udp:HOST:PORT` (or `can:IFACE`) the plant is a board behind the CAN FD
+//! protocol, e.g. `sinew node --transport udp:HOST:PORT`: the board runs the feedback law, the
+//! estimator and its own (unbiased preset) plant; one run `can_ff_fb`, q from the board's joint
+//! encoder. Start a fresh node for each run.
+//!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
 
 mod common;
@@ -29,7 +34,8 @@ use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
-use common::{Bias, HORIZON, MPC_DT};
+use common::{BackendChoice, Bias, HORIZON, MPC_DT};
+use sinew::can::Clock;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -66,6 +72,30 @@ struct Args {
     /// model (less offset on a biased plant, more overshoot).
     #[arg(long)]
     offset_free: bool,
+    /// The plant: sim, can-udp:HOST:PORT or can:IFACE (a board behind the CAN FD protocol).
+    #[arg(long, default_value = "sim")]
+    backend: BackendChoice,
+    /// With a CAN backend: lockstep (the host drives the board's clock) or realtime.
+    #[arg(long, value_enum, default_value_t = BackendClock::Lockstep)]
+    backend_clock: BackendClock,
+    /// With a CAN backend: write the host's candump log of the link to this file.
+    #[arg(long)]
+    can_log: Option<PathBuf>,
+    /// With a CAN backend: fraction of the host's knot frames dropped on purpose (0–1).
+    #[arg(long, default_value_t = 0.0)]
+    can_drop: f64,
+    /// With a CAN backend: fraction of the host's knot frames sent after the next one (0–1).
+    #[arg(long, default_value_t = 0.0)]
+    can_reorder: f64,
+    /// With a CAN backend: delay of the host's knot frames, in knot frames (3 per MPC tick).
+    #[arg(long, default_value_t = 0)]
+    can_delay: usize,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BackendClock {
+    Lockstep,
+    Realtime,
 }
 
 const STEP_TIME: f64 = 0.05; // s
@@ -147,7 +177,21 @@ where
         current: Vec::new(),
         current2: Vec::new(),
     };
-    let stats = common::run_two_rate(
+    let mut can = common::CanOptions {
+        clock: match args.backend_clock {
+            BackendClock::Lockstep => Clock::Lockstep,
+            BackendClock::Realtime => Clock::FreeRunning,
+        },
+        log: args.can_log.as_deref(),
+        ..common::CanOptions::default()
+    };
+    can.faults.drop_fraction = args.can_drop;
+    can.faults.reorder_fraction = args.can_reorder;
+    can.faults.delay_frames = args.can_delay;
+    can.faults.seed = args.seed;
+    let stats = common::run_two_rate_on(
+        &args.backend,
+        &can,
         a.nominal,
         estimator,
         backend,
@@ -155,9 +199,9 @@ where
         a.current_limit,
         terms,
         args.duration,
-        |sample, backend| {
+        |sample, q| {
             trace.time.push(sample.time);
-            trace.q.push(backend.true_state()[2]);
+            trace.q.push(q);
             trace.q_hat.push(sample.estimate[2]);
             trace.current.push(sample.current);
         },
@@ -261,6 +305,10 @@ where
         feedforward: false,
         feedback: true,
     };
+    if let BackendChoice::Can(_) = args.backend {
+        // The board has one plant: one run on it.
+        return Ok(vec![run("can_ff_fb", a, false, PolicyTerms::BOTH, args)?]);
+    }
     Ok(vec![
         run("ideal_ff_fb", a, false, PolicyTerms::BOTH, args)?,
         run("biased_ff", a, true, feedforward_only, args)?,
@@ -302,6 +350,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 current_limit: p.current_limit,
             };
             all_runs(&a, &args)?
+        }
+        Actuator::Mckibben if matches!(args.backend, BackendChoice::Can(_)) => {
+            return Err(
+                "the CAN protocol carries the two-mass actuators only (one current)".into(),
+            );
         }
         Actuator::Mckibben => {
             let nominal = McKibbenPair::preset();
