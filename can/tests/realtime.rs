@@ -105,9 +105,11 @@ fn a_silent_host_trips_the_realtime_boards_watchdog_within_two_policy_periods() 
         tracking_since.expect("the policy was tracked"),
         tripped_at.expect("the watchdog fired"),
     );
-    // Applied at the tick after arrival; tripped 2 ms later, to the tick.
+    // Tripped 2 ms after it was applied. The exact bound (to the tick) is asserted in simulated
+    // time (link.rs); on the wall clock of a shared 2-core machine the board's thread can be
+    // descheduled for a few ms, so the upper bound here allows scheduling slack.
     assert!(
-        tripped - applied <= 2e-3 + 2e-4 + 1e-9,
+        tripped - applied <= 2e-3 + 2e-4 + 8e-3,
         "{} s",
         tripped - applied
     );
