@@ -49,6 +49,12 @@ pub enum ParameterError {
         /// The model asked for.
         expected: &'static str,
     },
+    /// A parameter of an effect that is switched off was addressed.
+    #[error("`{field}`: that effect is off in this model (switch it on first)")]
+    EffectOff {
+        /// The parameter path (`effect.field`).
+        field: &'static str,
+    },
 }
 
 impl ParameterError {
@@ -76,6 +82,7 @@ impl ParameterError {
                 found,
                 expected,
             },
+            Self::EffectOff { field } => Self::EffectOff { field },
         }
     }
 }

@@ -5,6 +5,7 @@
 //!
 //! with the switchable [`Effects`] of REFERENCE §4 added where their equations say.
 
+use std::ops::{Add, Div, Mul, Sub};
 use std::path::Path;
 
 use nalgebra::SVector;
@@ -13,7 +14,8 @@ use sinew_dynamics::{ContinuousDynamics, Scalar};
 
 use crate::effects::Effects;
 use crate::params::{check_model, parse_toml, read_toml, Check, ParameterError};
-use crate::smooth::{smooth_abs, smooth_dead_zone, smooth_sign};
+use crate::screw_cable_parameter::{ScrewCableParameter, PARAMETER_COUNT};
+use crate::smooth::{smooth_abs, smooth_relu, smooth_sign};
 
 /// The parameters of eq. (1) (paper Table 1 notation).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +68,27 @@ impl ScrewCableParameters {
         c.positive("current_limit", self.current_limit)?;
         Ok(())
     }
+}
+
+/// A state scalar that combines with parameters of scalar type P (P = f64, or P = S itself).
+trait WithParameters<P>:
+    Scalar
+    + Add<P, Output = Self>
+    + Sub<P, Output = Self>
+    + Mul<P, Output = Self>
+    + Div<P, Output = Self>
+    + From<P>
+{
+}
+
+impl<S, P> WithParameters<P> for S where
+    S: Scalar
+        + Add<P, Output = S>
+        + Sub<P, Output = S>
+        + Mul<P, Output = S>
+        + Div<P, Output = S>
+        + From<P>
+{
 }
 
 #[derive(Deserialize)]
@@ -195,74 +218,178 @@ impl ScrewCableSea {
     /// and hardening-spring effects when on.
     #[inline]
     pub fn spring_torque<S: Scalar>(&self, deflection: S) -> S {
-        let p = &self.parameters;
+        self.spring_torque_with(&|p| self.coefficient(p), deflection)
+    }
+
+    /// A parameter's value for the dynamics (0 for an effect that is off: never read then).
+    #[inline(always)]
+    fn coefficient(&self, parameter: ScrewCableParameter) -> f64 {
+        self.parameter(parameter).unwrap_or(0.0)
+    }
+
+    /// ẋ of the 4-state form with every [`ScrewCableParameter`] taken from `values` (indexed
+    /// by `parameter as usize`) instead of `self`: the same equations in the state's scalar
+    /// type, so that dual numbers seeded on parameters give ∂ẋ/∂θ (identification). The
+    /// structural numbers (effect switches, harmonics, smoothing widths, sign sharpness) and
+    /// the external torque still come from `self`; entries of effects that are off are unused.
+    ///
+    /// ```
+    /// use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
+    /// use sinew_dynamics::{num_dual::{Dual64, DualNum}, ContinuousDynamics, SVector};
+    ///
+    /// let sea = ScrewCableSea::paper();
+    /// // Seed ∂/∂k: the joint acceleration's derivative is δ/J_L.
+    /// let mut values = [Dual64::from(0.0); PARAMETER_COUNT];
+    /// for p in ScrewCableParameter::ALL {
+    ///     values[p as usize] = Dual64::from(sea.parameter(p).unwrap_or(0.0));
+    /// }
+    /// values[ScrewCableParameter::Stiffness as usize].eps = 1.0;
+    /// let x = SVector::from([96.1 * 0.01, 0.0, 0.0, 0.0].map(Dual64::from));
+    /// let xdot = sea.derivative_with_parameters(&values, &x, &SVector::from([Dual64::from(0.0)]));
+    /// assert!((xdot[3].eps - 0.01 / 8.5e-4).abs() < 1e-9);
+    /// ```
+    #[inline]
+    pub fn derivative_with_parameters<S: Scalar>(
+        &self,
+        values: &[S; PARAMETER_COUNT],
+        x: &SVector<S, 4>,
+        u: &SVector<S, 1>,
+    ) -> SVector<S, 4> {
+        let get = |p: ScrewCableParameter| values[p as usize];
+        let (motor_acc, joint_acc) = self.accelerations(&get, &[x[0], x[1], x[2], x[3]], u[0]);
+        SVector::from([x[1], motor_acc, x[3], joint_acc])
+    }
+
+    /// The 5-state form (x₅ = motor current, see `ContinuousDynamics<5, 1>`) of
+    /// [`derivative_with_parameters`](Self::derivative_with_parameters).
+    #[inline]
+    pub fn derivative_with_parameters5<S: Scalar>(
+        &self,
+        values: &[S; PARAMETER_COUNT],
+        x: &SVector<S, 5>,
+        u: &SVector<S, 1>,
+    ) -> SVector<S, 5> {
+        let get = |p: ScrewCableParameter| values[p as usize];
+        self.derivative5(&get, x, u)
+    }
+
+    /// τ_s(δ) with the parameters read through `get` (P: f64, or the state's scalar).
+    #[inline(always)]
+    fn spring_torque_with<S, P>(&self, get: &impl Fn(ScrewCableParameter) -> P, deflection: S) -> S
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        use ScrewCableParameter as Q;
         let e = &self.effects;
         let delta = match &e.backlash {
-            Some(b) => smooth_dead_zone(deflection, b.half_width, b.smoothing),
+            Some(b) => {
+                // The smooth dead zone of `smooth::smooth_dead_zone`, with β in P.
+                let half_width = get(Q::BacklashHalfWidth);
+                smooth_relu(deflection - half_width, b.smoothing)
+                    - smooth_relu(-deflection - half_width, b.smoothing)
+            }
             None => deflection,
         };
-        let mut torque = delta * p.stiffness;
-        if let Some(a) = &e.asymmetric_stiffness {
+        let mut torque = delta * get(Q::Stiffness);
+        if e.asymmetric_stiffness.is_some() {
             // Smoothing of |δ| over 1e-5 rad: far below any deflection the encoders resolve.
-            torque += smooth_abs(delta, 1e5) * (0.5 * a.stiffness_difference);
+            torque += smooth_abs(delta, 1e5) * (get(Q::StiffnessDifference) * 0.5);
         }
-        if let Some(h) = &e.hardening_spring {
-            torque += delta * delta * delta * h.cubic_stiffness;
+        if e.hardening_spring.is_some() {
+            torque += delta * delta * delta * get(Q::CubicStiffness);
         }
         torque
     }
 
-    /// Motor and joint accelerations (rad/s²) for a motor current `current` (A).
-    #[inline]
-    fn accelerations<S: Scalar>(&self, x: &[S; 4], current: S) -> (S, S) {
+    /// Motor and joint accelerations (rad/s²) for a motor current `current` (A), the
+    /// parameters read through `get`: `self`'s own f64 values for simulation and control (the
+    /// arithmetic is then exactly that of f64 coefficients), dual numbers for identification.
+    #[inline(always)]
+    fn accelerations<S, P>(
+        &self,
+        get: &impl Fn(ScrewCableParameter) -> P,
+        x: &[S; 4],
+        current: S,
+    ) -> (S, S)
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        use ScrewCableParameter as Q;
         let p = &self.parameters;
         let e = &self.effects;
         let [motor_angle, motor_velocity, joint_angle, joint_velocity] = *x;
-        let spring = self.spring_torque(self.spring_deflection(motor_angle, joint_angle));
+        let inverse_reduction = get(Q::Reduction).recip();
+        let spring = self.spring_torque_with(get, motor_angle * inverse_reduction - joint_angle);
         let direction = smooth_sign(motor_velocity, p.sign_sharpness);
 
         // Dry friction level on the motor side (N·m), signed by the direction of motion.
-        let mut dry = S::from(p.coulomb_friction);
+        let mut dry = S::from(get(Q::CoulombFriction));
         if let Some(f) = &e.position_dependent_friction {
             let screw_angle = motor_angle * (f.harmonic as f64 / f.screw_ratio);
             let (sin, cos) = screw_angle.sin_cos();
-            dry += sin * f.sin_amplitude + cos * f.cos_amplitude;
+            dry += sin * get(Q::PositionFrictionSin) + cos * get(Q::PositionFrictionCos);
         }
-        if let Some(f) = &e.stribeck_friction {
-            let ratio = motor_velocity * (1.0 / f.stribeck_velocity);
-            dry += (-(ratio * ratio)).exp() * f.stiction_excess;
+        if e.stribeck_friction.is_some() {
+            let ratio = motor_velocity / get(Q::StribeckVelocity);
+            dry += (-(ratio * ratio)).exp() * get(Q::StictionExcess);
         }
-        if let Some(f) = &e.load_dependent_friction {
+        if e.load_dependent_friction.is_some() {
             // |τ_s| smoothed over ~1 mN·m (sharpness 1e3 per N·m), the order of k times the
             // 1e-5 rad used for |δ| in `spring_torque`. Not the sign sharpness: that is in s/rad,
             // for velocities, and at c = 1 it made |τ_s| 24 % low at 1 N·m.
-            dry += smooth_abs(spring, 1e3) * (f.coefficient / p.reduction.abs());
+            dry += smooth_abs(spring, 1e3)
+                * (get(Q::LoadFrictionCoefficient) * inverse_reduction.abs());
         }
-        let mut motor_torque = current * (p.efficiency * p.torque_constant)
-            - spring * (1.0 / p.reduction)
-            - motor_velocity * p.motor_damping
+        let mut motor_torque = current * (get(Q::Efficiency) * get(Q::TorqueConstant))
+            - spring * inverse_reduction
+            - motor_velocity * get(Q::MotorDamping)
             - dry * direction;
         if let Some(c) = &e.cogging_torque {
-            motor_torque +=
-                (motor_angle * c.cycles_per_revolution as f64 + c.phase).sin() * c.amplitude;
+            motor_torque += (motor_angle * c.cycles_per_revolution as f64 + get(Q::CoggingPhase))
+                .sin()
+                * get(Q::CoggingAmplitude);
         }
 
-        let mut joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
-        if let Some(f) = &e.load_coulomb_friction {
-            joint_torque -=
-                smooth_sign(joint_velocity, p.sign_sharpness * p.reduction.abs()) * f.coulomb;
+        let mut joint_torque = spring - joint_velocity * get(Q::LoadDamping) + self.external_torque;
+        if e.load_coulomb_friction.is_some() {
+            joint_torque -= smooth_sign(joint_velocity, p.sign_sharpness * p.reduction.abs())
+                * get(Q::LoadCoulomb);
         }
         (
-            motor_torque * (1.0 / p.motor_inertia),
-            joint_torque * (1.0 / p.load_inertia),
+            motor_torque / get(Q::MotorInertia),
+            joint_torque / get(Q::LoadInertia),
         )
+    }
+
+    /// The 5-state derivative with the parameters read through `get`.
+    #[inline(always)]
+    fn derivative5<S, P>(
+        &self,
+        get: &impl Fn(ScrewCableParameter) -> P,
+        x: &SVector<S, 5>,
+        u: &SVector<S, 1>,
+    ) -> SVector<S, 5>
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        let (motor_acc, joint_acc) = self.accelerations(get, &[x[0], x[1], x[2], x[3]], x[4]);
+        let current_rate = match self.effects.current_lag {
+            Some(_) => (u[0] - x[4]) / get(ScrewCableParameter::CurrentTimeConstant),
+            // With the effect off, i tracks u with a 1 µs time constant.
+            None => (u[0] - x[4]) * 1e6,
+        };
+        SVector::from([x[1], motor_acc, x[3], joint_acc, current_rate])
     }
 }
 
 impl ContinuousDynamics<4, 1> for ScrewCableSea {
     #[inline]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
-        let (motor_acc, joint_acc) = self.accelerations(&[x[0], x[1], x[2], x[3]], u[0]);
+        let get = |p| self.coefficient(p);
+        let (motor_acc, joint_acc) = self.accelerations(&get, &[x[0], x[1], x[2], x[3]], u[0]);
         SVector::from([x[1], motor_acc, x[3], joint_acc])
     }
 
@@ -276,15 +403,7 @@ impl ContinuousDynamics<5, 1> for ScrewCableSea {
     /// first-order loop (with the effect off, i tracks u with a 1 µs time constant).
     #[inline]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 5>, u: &SVector<S, 1>) -> SVector<S, 5> {
-        let (motor_acc, joint_acc) = self.accelerations(&[x[0], x[1], x[2], x[3]], x[4]);
-        let time_constant = self.effects.current_lag.map_or(1e-6, |l| l.time_constant);
-        SVector::from([
-            x[1],
-            motor_acc,
-            x[3],
-            joint_acc,
-            (u[0] - x[4]) * (1.0 / time_constant),
-        ])
+        self.derivative5(&|p| self.coefficient(p), x, u)
     }
 
     fn is_velocity(&self, index: usize) -> bool {

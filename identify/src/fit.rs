@@ -1,0 +1,678 @@
+//! Offline identification (paper Fig. 6): output error over re-initialised windows,
+//! Levenberg–Marquardt (Nielsen's damping schedule, Marquardt scaling) on transformed
+//! parameters (logarithms of the positive ones), Jacobians from forward-mode AD sensitivities
+//! through the integrator, covariance, standard errors, correlations and identifiability
+//! warnings (REFERENCE §5).
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
+use thiserror::Error;
+
+use crate::log::BenchLog;
+use crate::problem::{evaluation, lag1_autocorrelation, Problem, Transform};
+use crate::windows::{Window, WindowSet, Windows};
+
+/// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
+const CORRELATION_LIMIT: f64 = 0.95;
+
+/// Settings of [`fit`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FitOptions {
+    /// Window length (s).
+    pub window: f64,
+    /// Start of each window not counted in the residual (s): the error of the smoothed initial
+    /// velocities decays within it.
+    pub settle: f64,
+    /// Every `holdout_every`-th window is held out for validation (0: none).
+    pub holdout_every: usize,
+    /// RK4 steps per sample in the fit's simulation (≥ 1): a minimum, raised automatically
+    /// to keep RK4 stable on the start model's fastest rate (see [`stable_substeps`]).
+    pub substeps: usize,
+    /// Half-width of the Savitzky–Golay velocity filter (samples).
+    pub derivative_half_width: usize,
+    /// Levenberg–Marquardt iteration limit (per pass; there are two passes, the second with
+    /// the signal weights re-estimated from the first one's residuals).
+    pub max_iterations: usize,
+    /// Stop when a step changes the transformed parameters by less than this (relative) or
+    /// the cost by less than this fraction.
+    pub tolerance: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            window: 0.2,
+            settle: 0.01,
+            holdout_every: 5,
+            substeps: 2,
+            derivative_half_width: 8,
+            max_iterations: 40,
+            tolerance: 1e-7,
+        }
+    }
+}
+
+/// Why a fit could not be made.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum FitError {
+    /// The log is too short for one training window.
+    #[error(
+        "{file}: {samples} samples make no training window of {window} s (plus a held-out one)"
+    )]
+    TooShort {
+        /// The log.
+        file: String,
+        /// Its samples.
+        samples: usize,
+        /// The window length (s).
+        window: f64,
+    },
+    /// A free parameter is unknown to the model (its effect is off) or badly set.
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// A positive parameter, fitted on a logarithmic scale, starts at zero or below.
+    #[error("free parameter `{parameter}` starts at {value}: a positive parameter is fitted as its logarithm and needs a start > 0")]
+    NonPositiveStart {
+        /// The parameter.
+        parameter: &'static str,
+        /// Its start value.
+        value: f64,
+    },
+    /// The model cannot be simulated on the log from the start values.
+    #[error("the model diverges on the log from the start values (window at t = {t} s)")]
+    Diverged {
+        /// Start of the offending window (s).
+        t: f64,
+    },
+    /// An option is out of range.
+    #[error("fit option `{option}` = {value}: {reason}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        reason: &'static str,
+    },
+}
+
+/// Per-signal values: motor angle θm and joint angle q.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Signals {
+    /// θm (unit of the quantity).
+    pub theta_m: f64,
+    /// q (unit of the quantity).
+    pub q: f64,
+}
+
+/// How well a model predicts a set of windows.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Root-mean-square output error (rad).
+    pub rmse: Signals,
+    /// Residual sum of squares (rad²).
+    pub rss: Signals,
+    /// Residual samples per signal.
+    pub samples: usize,
+    /// Σ (r/σ)² over both signals with the weights σ used by the fit (–): the RSS of the
+    /// weighted least-squares problem, for AIC/BIC/F-tests with N = 2·samples.
+    pub weighted_rss: f64,
+}
+
+impl Evaluation {
+    /// BIC = N·ln(RSS/N) + p·ln N on the weighted residuals (N = 2·samples) for `parameters`
+    /// fitted parameters (REFERENCE §5; mind the autocorrelation caveat there).
+    pub fn bic(&self, parameters: usize) -> f64 {
+        let n = 2.0 * self.samples as f64;
+        n * (self.weighted_rss / n).ln() + parameters as f64 * n.ln()
+    }
+}
+
+/// One parameter in a [`FitReport`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParameterEstimate {
+    /// Its name ([`ScrewCableParameter::name`]).
+    pub name: &'static str,
+    /// Its SI unit.
+    pub unit: &'static str,
+    /// The start value.
+    pub initial: f64,
+    /// The fitted (or fixed) value.
+    pub value: f64,
+    /// True when fitted, false when held at its start value.
+    pub free: bool,
+    /// Standard error (unit of the parameter; 0 for a fixed one).
+    pub standard_error: f64,
+    /// Standard error / |value| (–).
+    pub relative_standard_error: f64,
+}
+
+/// μ·K_T, the identifiable product, with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MotorTorqueGain {
+    /// μ·K_T (N·m/A).
+    pub value: f64,
+    /// Its standard error (N·m/A).
+    pub standard_error: f64,
+}
+
+/// The result of a fit, as written to `report.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    /// `screw-cable`.
+    pub model: &'static str,
+    /// The switched-on effects.
+    pub effects: Vec<&'static str>,
+    /// Every parameter of the model (free and fixed).
+    pub parameters: Vec<ParameterEstimate>,
+    /// The names of the fitted parameters, in the order of `correlation`.
+    pub free_parameters: Vec<&'static str>,
+    /// Number of fitted parameters p.
+    pub parameter_count: usize,
+    /// Correlation matrix of the fitted parameters (–).
+    pub correlation: Vec<Vec<f64>>,
+    /// μ·K_T.
+    pub motor_torque_gain: MotorTorqueGain,
+    /// On the training windows.
+    pub training: Evaluation,
+    /// On the held-out windows (zero samples when none are held out).
+    pub heldout: Evaluation,
+    /// The noise scales σ weighting the signals (rad): the training RMSE of the first pass.
+    pub signal_weights: Signals,
+    /// Lag-1 autocorrelation of the training residuals (–); the covariance is inflated by
+    /// (1 + ρ₁)/(1 − ρ₁) for it (effective N, REFERENCE §5).
+    pub residual_autocorrelation: f64,
+    /// Condition number of the correlation matrix of the estimates (–).
+    pub condition_number: f64,
+    /// RK4 steps per sample used.
+    pub substeps: usize,
+    /// Levenberg–Marquardt iterations (both passes).
+    pub iterations: usize,
+    /// True when the last pass met the tolerance before the iteration limit.
+    pub converged: bool,
+    /// Identifiability and convergence warnings, in words.
+    pub warnings: Vec<String>,
+    /// Training and held-out window counts.
+    pub windows: (usize, usize),
+    /// The options used.
+    pub options: FitOptions,
+}
+
+/// A fitted model and its report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fit {
+    /// The model with the fitted parameters (effects and structure as given).
+    pub model: ScrewCableSea,
+    /// Estimates, uncertainties, errors, warnings.
+    pub report: FitReport,
+}
+
+/// RK4 steps per sample period `dt` (s), at least `minimum`, such that the model's fastest
+/// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
+/// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
+/// viscous slope c·C_f (c the sign sharpness) that with J_M ≈ 1e-5 kg·m² is ~7000 s⁻¹ for
+/// the paper preset; the load mode √(k/J_L); the current lag 1/τ_c.
+pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize {
+    let p = &model.parameters;
+    let e = &model.effects;
+    let mut dry = p.coulomb_friction;
+    if let Some(f) = &e.position_dependent_friction {
+        dry += f.sin_amplitude.abs() + f.cos_amplitude.abs();
+    }
+    if let Some(f) = &e.stribeck_friction {
+        dry += f.stiction_excess;
+    }
+    if let Some(f) = &e.load_dependent_friction {
+        // At the paper's ~10 N·m spring torques.
+        dry += f.coefficient * 10.0 / p.reduction.abs();
+    }
+    let motor_rate = (p.motor_damping + p.sign_sharpness * dry) / p.motor_inertia;
+    let stiffness = p.stiffness
+        + e.asymmetric_stiffness
+            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs());
+    let coupled =
+        stiffness * (1.0 / p.load_inertia + 1.0 / (p.reduction.powi(2) * p.motor_inertia));
+    let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
+    let lag_rate = e.current_lag.map_or(0.0, |l| 1.0 / l.time_constant);
+    let rate = motor_rate.max(load_rate).max(lag_rate);
+    let needed = (dt * rate / 1.4).ceil();
+    if needed.is_finite() {
+        (needed as usize).clamp(minimum.max(1), 10_000)
+    } else {
+        minimum.max(1)
+    }
+}
+
+/// The parameters fitted by default: eq. (1) without R (a design value) and μ (only μ·K_T is
+/// identifiable), plus every parameter of the switched-on effects.
+pub fn default_free_parameters(model: &ScrewCableSea) -> Vec<ScrewCableParameter> {
+    model
+        .available_parameters()
+        .into_iter()
+        .filter(|p| {
+            !matches!(
+                p,
+                ScrewCableParameter::Reduction | ScrewCableParameter::Efficiency
+            )
+        })
+        .collect()
+}
+
+/// Outcome of one Levenberg–Marquardt pass.
+struct Pass {
+    phi: DVector<f64>,
+    iterations: usize,
+    converged: bool,
+}
+
+/// Levenberg–Marquardt with Marquardt's scaling D = diag(JᵀJ) and Nielsen's damping update
+/// (REFERENCE §5).
+fn levenberg_marquardt(
+    problem: &Problem<'_>,
+    mut phi: DVector<f64>,
+    options: &FitOptions,
+) -> Result<Pass, FitError> {
+    let p = phi.len();
+    let mut jacobian = DMatrix::zeros(0, 0);
+    let mut r = problem
+        .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
+        .ok_or(FitError::Diverged { t: 0.0 })?;
+    let mut cost = 0.5 * r.norm_squared();
+    let mut a = jacobian.tr_mul(&jacobian);
+    let mut g = jacobian.tr_mul(&r);
+    let mut lambda = 1e-3 * a.diagonal().max();
+    let mut nu = 2.0;
+    for iteration in 1..=options.max_iterations {
+        let scaling = DVector::from_fn(p, |i, _| a[(i, i)].max(1e-12 * a.diagonal().max()));
+        let mut damped = a.clone();
+        for i in 0..p {
+            damped[(i, i)] += lambda * scaling[i];
+        }
+        let Some(cholesky) = damped.cholesky() else {
+            lambda *= nu;
+            nu *= 2.0;
+            continue;
+        };
+        let step = -cholesky.solve(&g);
+        if step.norm() <= options.tolerance * (phi.norm() + options.tolerance) {
+            return Ok(Pass {
+                phi,
+                iterations: iteration,
+                converged: true,
+            });
+        }
+        let candidate = &phi + &step;
+        let predicted = 0.5 * step.dot(&(step.component_mul(&scaling) * lambda - &g));
+        let trial = problem.residuals(&candidate, WindowSet::Training, None);
+        let new_cost = trial
+            .as_ref()
+            .map_or(f64::INFINITY, |r| 0.5 * r.norm_squared());
+        let gain = (cost - new_cost) / predicted;
+        if gain > 0.0 && new_cost.is_finite() {
+            let decrease = cost - new_cost;
+            phi = candidate;
+            r = problem
+                .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
+                .ok_or(FitError::Diverged { t: 0.0 })?;
+            cost = 0.5 * r.norm_squared();
+            a = jacobian.tr_mul(&jacobian);
+            g = jacobian.tr_mul(&r);
+            lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * gain - 1.0).powi(3));
+            nu = 2.0;
+            if decrease <= options.tolerance * cost {
+                return Ok(Pass {
+                    phi,
+                    iterations: iteration,
+                    converged: true,
+                });
+            }
+        } else {
+            lambda *= nu;
+            nu *= 2.0;
+        }
+    }
+    Ok(Pass {
+        phi,
+        iterations: options.max_iterations,
+        converged: false,
+    })
+}
+
+/// Fits the `free` parameters of `initial` (its effects and every other parameter kept) to a
+/// bench log by output error over windows (see [`FitOptions`]).
+///
+/// μ and K_T appear only as their product: if both are free, the fit warns, holds μ at its
+/// start value and fits K_T, and the report gives μ·K_T (`motor_torque_gain`).
+///
+/// ```no_run
+/// use sinew_actuators::ScrewCableSea;
+/// use sinew_identify::{default_free_parameters, fit, BenchLog, FitOptions};
+///
+/// let log = BenchLog::from_csv_file("bench.csv").unwrap();
+/// let start = ScrewCableSea::paper();
+/// let result = fit(&start, &log, &default_free_parameters(&start), &FitOptions::default()).unwrap();
+/// println!("{}", result.model.to_toml());
+/// ```
+pub fn fit(
+    initial: &ScrewCableSea,
+    log: &BenchLog,
+    free: &[ScrewCableParameter],
+    options: &FitOptions,
+) -> Result<Fit, FitError> {
+    check_options(options)?;
+    let mut warnings = Vec::new();
+    let mut free: Vec<ScrewCableParameter> = free.to_vec();
+    free.sort();
+    free.dedup();
+    if free.contains(&ScrewCableParameter::Efficiency)
+        && free.contains(&ScrewCableParameter::TorqueConstant)
+    {
+        free.retain(|&p| p != ScrewCableParameter::Efficiency);
+        warnings.push(format!(
+            "efficiency (μ) and torque_constant (K_T) enter the model only as their product μ·K_T: \
+             they cannot both be fitted; μ is held at {} and the product is fitted (motor_torque_gain)",
+            initial.parameters.efficiency
+        ));
+    }
+    let mut transforms = Vec::with_capacity(free.len());
+    let mut phi = DVector::zeros(free.len());
+    for (j, &p) in free.iter().enumerate() {
+        let value = initial
+            .parameter(p)
+            .ok_or(ParameterError::EffectOff { field: p.name() })?;
+        let transform = if p.is_signed() {
+            Transform::Linear(if value != 0.0 { value.abs() } else { 1.0 })
+        } else {
+            if value <= 0.0 {
+                return Err(FitError::NonPositiveStart {
+                    parameter: p.name(),
+                    value,
+                });
+            }
+            Transform::Log
+        };
+        phi[j] = transform.to_phi(value);
+        transforms.push(transform);
+    }
+
+    let windows = Windows::new(
+        log,
+        options.window,
+        options.settle,
+        options.holdout_every,
+        options.derivative_half_width,
+    );
+    if windows.select(WindowSet::Training).next().is_none() {
+        return Err(FitError::TooShort {
+            file: log.source.display().to_string(),
+            samples: log.len(),
+            window: options.window,
+        });
+    }
+    let mut problem = Problem {
+        base: *initial,
+        free: free.clone(),
+        transforms,
+        log,
+        windows: &windows,
+        substeps: stable_substeps(initial, log.sample_period(), options.substeps),
+        weights: Signals {
+            theta_m: 1.0,
+            q: 1.0,
+        },
+        estimate_initial_state: true,
+    };
+    // Weights: first balance the signals at the start values, then re-estimate the noise scale
+    // of each from the first pass's residuals and refit.
+    let diverged = |problem: &Problem<'_>| {
+        let t = problem
+            .windows
+            .select(WindowSet::Training)
+            .find(|w| {
+                let single = Windows {
+                    windows: vec![**w],
+                    ..problem.windows.clone()
+                };
+                let p = Problem {
+                    windows: &single,
+                    ..problem.clone()
+                };
+                p.residuals(&phi, WindowSet::All, None).is_none()
+            })
+            .map_or(0.0, |w| log.t[w.start]);
+        FitError::Diverged { t }
+    };
+    let start = problem
+        .residuals(&phi, WindowSet::Training, None)
+        .ok_or_else(|| diverged(&problem))?;
+    problem.weights = rms_weights(&start, problem.weights);
+    let first = levenberg_marquardt(&problem, phi, options)?;
+    let r = problem
+        .residuals(&first.phi, WindowSet::Training, None)
+        .ok_or(FitError::Diverged { t: 0.0 })?;
+    problem.weights = rms_weights(&r, problem.weights);
+    let second = levenberg_marquardt(&problem, first.phi, options)?;
+    if !second.converged {
+        warnings.push(format!(
+            "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
+            options.max_iterations, options.tolerance
+        ));
+    }
+    let phi = second.phi;
+    let model = problem
+        .model_at(&phi)
+        .ok_or(FitError::Diverged { t: 0.0 })?;
+
+    // Covariance σ̂²(JᵀJ)⁻¹ in φ, inflated for residual autocorrelation, mapped to values.
+    let mut jacobian = DMatrix::zeros(0, 0);
+    let r = problem
+        .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
+        .ok_or(FitError::Diverged { t: 0.0 })?;
+    let training = evaluation(&r, problem.weights);
+    let heldout = problem
+        .residuals(&phi, WindowSet::Heldout, None)
+        .map_or(evaluation(&DVector::zeros(0), problem.weights), |r| {
+            evaluation(&r, problem.weights)
+        });
+    let p = free.len();
+    let n = r.len();
+    let rho = lag1_autocorrelation(&r).clamp(0.0, 0.99);
+    let inflation = (1.0 + rho) / (1.0 - rho);
+    let sigma2 = r.norm_squared() / (n.saturating_sub(p)).max(1) as f64;
+    let information = jacobian.tr_mul(&jacobian);
+    let covariance = information
+        .clone()
+        .pseudo_inverse(1e-14 * information.diagonal().max())
+        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::NAN))
+        * (sigma2 * inflation);
+    let mut standard_errors = vec![0.0; p];
+    let mut correlation = vec![vec![0.0; p]; p];
+    for i in 0..p {
+        let value = model.parameter(free[i]).unwrap_or(0.0);
+        standard_errors[i] = problem.transforms[i].slope(value).abs() * covariance[(i, i)].sqrt();
+        for j in 0..p {
+            correlation[i][j] =
+                covariance[(i, j)] / (covariance[(i, i)] * covariance[(j, j)]).sqrt();
+        }
+    }
+    let condition_number = {
+        let c = DMatrix::from_fn(p, p, |i, j| correlation[i][j]);
+        let eigen = c.symmetric_eigenvalues();
+        let (lo, hi) = eigen.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
+            (lo.min(e), hi.max(e))
+        });
+        if lo > 0.0 {
+            hi / lo
+        } else {
+            f64::INFINITY
+        }
+    };
+    for i in 0..p {
+        for j in i + 1..p {
+            if correlation[i][j].abs() > CORRELATION_LIMIT {
+                warnings.push(format!(
+                    "`{}` and `{}` are correlated ({:.3}): the data hardly separate them; \
+                     excite differently or fix one",
+                    free[i], free[j], correlation[i][j]
+                ));
+            }
+        }
+        let value = model.parameter(free[i]).unwrap_or(0.0);
+        if !(standard_errors[i] < 0.5 * value.abs()) {
+            warnings.push(format!(
+                "`{}` is poorly determined: standard error {:.3e} for a value of {:.3e} {}",
+                free[i],
+                standard_errors[i],
+                value,
+                free[i].unit()
+            ));
+        }
+    }
+    if condition_number > 1e8 {
+        warnings.push(format!(
+            "the estimates' correlation matrix is ill-conditioned (condition number {condition_number:.2e}): \
+             some combination of parameters is not identifiable from this log"
+        ));
+    }
+
+    let parameters = model
+        .available_parameters()
+        .into_iter()
+        .map(|q| {
+            let value = model.parameter(q).unwrap_or(0.0);
+            let index = free.iter().position(|&f| f == q);
+            let standard_error = index.map_or(0.0, |i| standard_errors[i]);
+            ParameterEstimate {
+                name: q.name(),
+                unit: q.unit(),
+                initial: initial.parameter(q).unwrap_or(0.0),
+                value,
+                free: index.is_some(),
+                standard_error,
+                relative_standard_error: if value != 0.0 {
+                    standard_error / value.abs()
+                } else {
+                    0.0
+                },
+            }
+        })
+        .collect();
+    let gain_error = free
+        .iter()
+        .position(|&f| f == ScrewCableParameter::TorqueConstant)
+        .map_or(0.0, |i| standard_errors[i] * model.parameters.efficiency);
+    let report = FitReport {
+        model: "screw-cable",
+        effects: model.effects.enabled(),
+        parameters,
+        free_parameters: free.iter().map(|p| p.name()).collect(),
+        parameter_count: p,
+        correlation,
+        motor_torque_gain: MotorTorqueGain {
+            value: model.parameters.efficiency * model.parameters.torque_constant,
+            standard_error: gain_error,
+        },
+        training,
+        heldout,
+        signal_weights: problem.weights,
+        residual_autocorrelation: rho,
+        condition_number,
+        substeps: problem.substeps,
+        iterations: first.iterations + second.iterations,
+        converged: second.converged,
+        warnings,
+        windows: (
+            windows.select(WindowSet::Training).count(),
+            windows.select(WindowSet::Heldout).count(),
+        ),
+        options: *options,
+    };
+    Ok(Fit { model, report })
+}
+
+/// New signal weights: the RMS of each signal's residual, given residuals weighted by `old`.
+fn rms_weights(r: &DVector<f64>, old: Signals) -> Signals {
+    let e = evaluation(r, old);
+    let floor = |v: f64| if v > 0.0 { v } else { 1e-12 };
+    Signals {
+        theta_m: floor(e.rmse.theta_m),
+        q: floor(e.rmse.q),
+    }
+}
+
+fn check_options(options: &FitOptions) -> Result<(), FitError> {
+    let bad = |option, value, reason| {
+        Err(FitError::BadOption {
+            option,
+            value,
+            reason,
+        })
+    };
+    if !(options.window.is_finite() && options.window > 0.0) {
+        return bad("window", options.window, "must be finite and > 0 s");
+    }
+    if !(options.settle.is_finite() && options.settle >= 0.0 && options.settle < options.window) {
+        return bad(
+            "settle",
+            options.settle,
+            "must be ≥ 0 s and shorter than the window",
+        );
+    }
+    if options.substeps == 0 {
+        return bad("substeps", 0.0, "must be ≥ 1");
+    }
+    if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
+        return bad("tolerance", options.tolerance, "must be finite and > 0");
+    }
+    Ok(())
+}
+
+/// Evaluates `model` on a set of windows with the given signal weights σ (rad): the same
+/// windows and weights as a fit make RSS and BIC comparable between models.
+pub fn evaluate(
+    model: &ScrewCableSea,
+    log: &BenchLog,
+    windows: &Windows,
+    set: WindowSet,
+    weights: Signals,
+    substeps: usize,
+) -> Option<Evaluation> {
+    let problem = Problem {
+        base: *model,
+        free: Vec::new(),
+        transforms: Vec::new(),
+        log,
+        windows,
+        substeps: substeps.max(1),
+        weights,
+        estimate_initial_state: true,
+    };
+    problem
+        .residuals(&DVector::zeros(0), set, None)
+        .map(|r| evaluation(&r, weights))
+}
+
+/// Simulated θm and q (rad) of `model` on every window, sample by sample: (k, θm, q) with k
+/// the log sample (for overlays and residual plots). Each window starts from the measured
+/// angles and the velocities that best explain it, as in the fit; `weights` as in
+/// [`evaluate`].
+pub fn predict(
+    model: &ScrewCableSea,
+    log: &BenchLog,
+    windows: &Windows,
+    weights: Signals,
+    substeps: usize,
+) -> Vec<(Window, Vec<(usize, f64, f64)>)> {
+    Problem {
+        base: *model,
+        free: Vec::new(),
+        transforms: Vec::new(),
+        log,
+        windows,
+        substeps: substeps.max(1),
+        weights,
+        estimate_initial_state: true,
+    }
+    .traces(model)
+}

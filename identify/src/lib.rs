@@ -1,0 +1,36 @@
+//! # sinew-identify
+//!
+//! Identification of the Sinew actuator models from bench logs (paper §4, Fig. 6 and 7;
+//! REFERENCE §1 and §5):
+//!
+//! - [`BenchLog`]: CSV logs in SI units with errors naming file, line and column;
+//!   [`smoothed_derivative`] (Savitzky–Golay) for velocities;
+//! - [`Excitation`]: chirp, Schroeder multisine, PRBS, speed plateaus;
+//! - [`simulate_bench`]: synthetic logs from any [`ScrewCableSea`](sinew_actuators::ScrewCableSea)
+//!   with any effects, under the paper's low-gain PID bench, with quantisation and noise;
+//! - [`fit`]: output-error Levenberg–Marquardt over re-initialised [`Windows`], log-parameters,
+//!   AD Jacobians, standard errors, correlations, identifiability warnings, held-out errors;
+//! - [`torque`]: online joint-torque estimation from the encoders, from the current, and both
+//!   fused by a Kalman filter.
+#![deny(missing_docs)]
+
+mod bench;
+mod excitation;
+mod fit;
+mod log;
+mod noise;
+mod problem;
+mod smoothing;
+pub mod torque;
+mod windows;
+
+pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};
+pub use excitation::Excitation;
+pub use fit::{
+    default_free_parameters, evaluate, fit, predict, stable_substeps, Evaluation, Fit, FitError,
+    FitOptions, FitReport, MotorTorqueGain, ParameterEstimate, Signals,
+};
+pub use log::{BenchLog, LogError, MIN_SAMPLES};
+pub use noise::Gaussian;
+pub use smoothing::smoothed_derivative;
+pub use windows::{Window, WindowSet, Windows};

@@ -1,0 +1,453 @@
+//! The output-error least-squares problem: weighted residuals of the fit windows, each
+//! started from the measured angles and the initial velocities that best explain it
+//! (variable projection), and their Jacobian from forward-mode AD sensitivities.
+
+use nalgebra::{Const, DMatrix, DVector, SVector, U1};
+use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
+use sinew_dynamics::num_dual::DualSVec64;
+
+use crate::fit::{Evaluation, Signals};
+use crate::log::BenchLog;
+use crate::windows::{measured_state, simulate_window, Window, WindowSet, Windows};
+
+/// Gauss–Newton iterations for a window's initial state (it is nearly linear in them).
+const INITIAL_STATE_ITERATIONS: usize = 6;
+
+/// Parameters differentiated per AD pass (more free parameters take several passes).
+pub(crate) const CHUNK: usize = 8;
+
+/// How a free parameter is mapped to the optimisation variable φ.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Transform {
+    /// p = exp(φ).
+    Log,
+    /// p = scale·φ.
+    Linear(f64),
+}
+
+impl Transform {
+    pub(crate) fn to_value(self, phi: f64) -> f64 {
+        match self {
+            Self::Log => phi.exp(),
+            Self::Linear(scale) => scale * phi,
+        }
+    }
+    pub(crate) fn to_phi(self, value: f64) -> f64 {
+        match self {
+            Self::Log => value.ln(),
+            Self::Linear(scale) => value / scale,
+        }
+    }
+    /// dp/dφ at value p.
+    pub(crate) fn slope(self, value: f64) -> f64 {
+        match self {
+            Self::Log => value,
+            Self::Linear(scale) => scale,
+        }
+    }
+}
+
+/// The least-squares problem: model structure, free set, data, windows, weights.
+#[derive(Clone)]
+pub(crate) struct Problem<'a> {
+    pub(crate) base: ScrewCableSea,
+    pub(crate) free: Vec<ScrewCableParameter>,
+    pub(crate) transforms: Vec<Transform>,
+    pub(crate) log: &'a BenchLog,
+    pub(crate) windows: &'a Windows,
+    pub(crate) substeps: usize,
+    pub(crate) weights: Signals,
+    /// Re-estimate each window's initial velocities (variable projection); false: start from
+    /// the smoothed measurement.
+    pub(crate) estimate_initial_state: bool,
+}
+
+impl Problem<'_> {
+    pub(crate) fn model_at(&self, phi: &DVector<f64>) -> Option<ScrewCableSea> {
+        let mut model = self.base;
+        for ((&p, &t), &v) in self.free.iter().zip(&self.transforms).zip(phi.iter()) {
+            model.set_parameter(p, t.to_value(v)).ok()?;
+        }
+        Some(model)
+    }
+
+    /// Residual rows of one window: θm and q at every sample from `start + settle` (and after
+    /// the start) to the end.
+    pub(crate) fn window_rows(&self, window: &Window) -> usize {
+        2 * (window.length + 1 - self.windows.settle.clamp(1, window.length))
+    }
+
+    pub(crate) fn residual_count(&self, set: WindowSet) -> usize {
+        self.windows.select(set).map(|w| self.window_rows(w)).sum()
+    }
+
+    /// Weighted residuals [(θm_sim − θm)/σ_θ, (q_sim − q)/σ_q, …] of a set of windows, with
+    /// each window's initial velocities (and current, 5-state form) re-estimated for the
+    /// model (see [`FitOptions`]), and the Jacobian d r/d φ of these projected residuals if
+    /// asked. None when the model diverges or is out of range.
+    pub(crate) fn residuals(
+        &self,
+        phi: &DVector<f64>,
+        set: WindowSet,
+        jacobian: Option<&mut DMatrix<f64>>,
+    ) -> Option<DVector<f64>> {
+        let model = self.model_at(phi)?;
+        if model.state_dimension() == 5 {
+            self.residuals_nx::<5>(&model, set, jacobian)
+        } else {
+            self.residuals_nx::<4>(&model, set, jacobian)
+        }
+    }
+
+    fn residuals_nx<const NX: usize>(
+        &self,
+        model: &ScrewCableSea,
+        set: WindowSet,
+        mut jacobian: Option<&mut DMatrix<f64>>,
+    ) -> Option<DVector<f64>> {
+        let n = self.residual_count(set);
+        let p = self.free.len();
+        let values: [f64; PARAMETER_COUNT] =
+            std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
+        let mut r = DVector::zeros(n);
+        if let Some(j) = jacobian.as_deref_mut() {
+            *j = DMatrix::zeros(n, p);
+        }
+        let mut row = 0;
+        for window in self.windows.select(set) {
+            let rows = self.window_rows(window);
+            let (r_w, jz, x0) = self.solve_initial_state::<NX>(model, &values, window)?;
+            r.rows_mut(row, rows).copy_from(&r_w);
+            if let Some(j) = jacobian.as_deref_mut() {
+                let mut jt = DMatrix::zeros(rows, p);
+                for chunk_start in (0..p).step_by(CHUNK) {
+                    self.jacobian_chunk::<NX>(model, &values, window, &x0, chunk_start, &mut jt)?;
+                }
+                if !self.estimate_initial_state {
+                    j.rows_mut(row, rows).copy_from(&jt);
+                    row += rows;
+                    continue;
+                }
+                // Variable projection (Kaufman): remove the part of ∂r/∂φ that the window's
+                // initial state absorbs, J̃ = J − J_z (J_zᵀJ_z)⁻¹ J_zᵀ J.
+                let normal = jz.tr_mul(&jz);
+                let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
+                let normal = normal + DMatrix::identity(jz.ncols(), jz.ncols()) * ridge;
+                let coefficients = normal.cholesky()?.solve(&jz.tr_mul(&jt));
+                let projected = jt - &jz * coefficients;
+                j.rows_mut(row, rows).copy_from(&projected);
+            }
+            row += rows;
+        }
+        (r.iter().all(|v| v.is_finite())
+            && jacobian.is_none_or(|j| j.iter().all(|v| v.is_finite())))
+        .then_some(r)
+    }
+
+    /// The initial velocities (and current) of a window that best explain it for `model`, by
+    /// Gauss–Newton from the smoothed measurement (the positions stay as measured): returns the
+    /// window's residuals, their Jacobian in those states and the initial state.
+    #[allow(clippy::type_complexity)]
+    fn solve_initial_state<const NX: usize>(
+        &self,
+        model: &ScrewCableSea,
+        values: &[f64; PARAMETER_COUNT],
+        window: &Window,
+    ) -> Option<(DVector<f64>, DMatrix<f64>, SVector<f64, NX>)> {
+        type Z = DualSVec64<3>;
+        let free_states: &[usize] = if NX == 5 { &[1, 3, 4] } else { &[1, 3] };
+        let m = free_states.len();
+        let rows = self.window_rows(window);
+        let lifted: [Z; PARAMETER_COUNT] = std::array::from_fn(|i| Z::from_re(values[i]));
+        let mut x0 = measured_state::<NX>(self.log, self.windows, window);
+        let first = window.start + self.windows.settle.max(1);
+        let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
+        let mut r = DVector::zeros(rows);
+        let mut jz = DMatrix::zeros(rows, m);
+        for iteration in 0..INITIAL_STATE_ITERATIONS {
+            let mut seeded = x0.map(Z::from_re);
+            for (c, &i) in free_states.iter().enumerate() {
+                seeded[i] = seeded[i].derivative(c);
+            }
+            let mut row = 0;
+            let ok = simulate_window::<Z, NX>(
+                model,
+                &lifted,
+                self.log,
+                window,
+                seeded,
+                self.substeps,
+                |k, theta, q| {
+                    if k >= first {
+                        let dtheta = theta.eps.unwrap_generic(Const::<3>, U1);
+                        let dq = q.eps.unwrap_generic(Const::<3>, U1);
+                        r[row] = (theta.re - self.log.theta_m[k]) * wt;
+                        r[row + 1] = (q.re - self.log.q[k]) * wq;
+                        for c in 0..m {
+                            jz[(row, c)] = dtheta[c] * wt;
+                            jz[(row + 1, c)] = dq[c] * wq;
+                        }
+                        row += 2;
+                    }
+                },
+            );
+            if !ok {
+                return None;
+            }
+            let normal = jz.tr_mul(&jz);
+            let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
+            let normal = normal + DMatrix::identity(m, m) * ridge;
+            let step = -normal.cholesky()?.solve(&jz.tr_mul(&r));
+            // The predicted reduction of ½|r|² relative to it: converged when negligible.
+            let predicted = -step.dot(&jz.tr_mul(&r));
+            if !self.estimate_initial_state
+                || predicted <= 1e-10 * r.norm_squared() + 1e-18
+                || iteration + 1 == INITIAL_STATE_ITERATIONS
+            {
+                break;
+            }
+            for (c, &i) in free_states.iter().enumerate() {
+                x0[i] += step[c];
+            }
+        }
+        Some((r, jz, x0))
+    }
+
+    /// Columns chunk_start.. chunk_start + CHUNK of one window's Jacobian in one dual pass.
+    fn jacobian_chunk<const NX: usize>(
+        &self,
+        model: &ScrewCableSea,
+        values: &[f64; PARAMETER_COUNT],
+        window: &Window,
+        x0: &SVector<f64, NX>,
+        chunk_start: usize,
+        jacobian: &mut DMatrix<f64>,
+    ) -> Option<()> {
+        type D = DualSVec64<CHUNK>;
+        let mut seeded: [D; PARAMETER_COUNT] = std::array::from_fn(|i| D::from_re(values[i]));
+        let chunk_end = (chunk_start + CHUNK).min(self.free.len());
+        for j in chunk_start..chunk_end {
+            let p = self.free[j];
+            let slope = self.transforms[j].slope(values[p as usize]);
+            seeded[p as usize] = D::from_re(values[p as usize]).derivative(j - chunk_start);
+            // d p/d φ_j: scale the seed.
+            seeded[p as usize].eps *= slope;
+        }
+        let first = window.start + self.windows.settle.max(1);
+        let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
+        let mut row = 0;
+        let ok = simulate_window::<D, NX>(
+            model,
+            &seeded,
+            self.log,
+            window,
+            x0.map(D::from_re),
+            self.substeps,
+            |k, theta, q| {
+                if k >= first {
+                    let dtheta = theta.eps.unwrap_generic(Const::<CHUNK>, U1);
+                    let dq = q.eps.unwrap_generic(Const::<CHUNK>, U1);
+                    for j in chunk_start..chunk_end {
+                        let c = j - chunk_start;
+                        jacobian[(row, j)] = dtheta[c] * wt;
+                        jacobian[(row + 1, j)] = dq[c] * wq;
+                    }
+                    row += 2;
+                }
+            },
+        );
+        ok.then_some(())
+    }
+
+    /// The simulated (θm, q) of every sample of every window after its start, from the
+    /// re-estimated initial states.
+    pub(crate) fn traces(&self, model: &ScrewCableSea) -> Vec<(Window, Vec<(usize, f64, f64)>)> {
+        let values: [f64; PARAMETER_COUNT] =
+            std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
+        self.windows
+            .windows
+            .iter()
+            .map(|w| {
+                let mut trace = Vec::with_capacity(w.length);
+                let visit = |k, theta, q| trace.push((k, theta, q));
+                if model.state_dimension() == 5 {
+                    let x0 = self
+                        .solve_initial_state::<5>(model, &values, w)
+                        .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
+                    simulate_window::<f64, 5>(
+                        model,
+                        &values,
+                        self.log,
+                        w,
+                        x0,
+                        self.substeps,
+                        visit,
+                    );
+                } else {
+                    let x0 = self
+                        .solve_initial_state::<4>(model, &values, w)
+                        .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
+                    simulate_window::<f64, 4>(
+                        model,
+                        &values,
+                        self.log,
+                        w,
+                        x0,
+                        self.substeps,
+                        visit,
+                    );
+                }
+                (*w, trace)
+            })
+            .collect()
+    }
+}
+
+/// RMSE and RSS per signal of weighted residuals r (interleaved θm, q).
+pub(crate) fn evaluation(r: &DVector<f64>, weights: Signals) -> Evaluation {
+    let samples = r.len() / 2;
+    let (mut rss_theta, mut rss_q) = (0.0, 0.0);
+    for pair in r.as_slice().chunks_exact(2) {
+        rss_theta += (pair[0] * weights.theta_m).powi(2);
+        rss_q += (pair[1] * weights.q).powi(2);
+    }
+    let per = |rss: f64| {
+        if samples > 0 {
+            (rss / samples as f64).sqrt()
+        } else {
+            0.0
+        }
+    };
+    Evaluation {
+        rmse: Signals {
+            theta_m: per(rss_theta),
+            q: per(rss_q),
+        },
+        rss: Signals {
+            theta_m: rss_theta,
+            q: rss_q,
+        },
+        samples,
+        weighted_rss: r.norm_squared(),
+    }
+}
+
+/// Mean lag-1 autocorrelation of the two interleaved residual signals.
+pub(crate) fn lag1_autocorrelation(r: &DVector<f64>) -> f64 {
+    let s = r.as_slice();
+    let mut total = 0.0;
+    for offset in 0..2 {
+        let signal: Vec<f64> = s.iter().skip(offset).step_by(2).copied().collect();
+        let energy: f64 = signal.iter().map(|v| v * v).sum();
+        let lagged: f64 = signal.windows(2).map(|w| w[0] * w[1]).sum();
+        total += if energy > 0.0 { lagged / energy } else { 0.0 };
+    }
+    total / 2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{simulate_bench, stable_substeps, BenchConfig};
+    use sinew_actuators::effects::{CurrentLag, HardeningSpring, StribeckFriction};
+    use sinew_actuators::Effects;
+
+    /// The AD Jacobian of the window residuals equals central finite differences: exactly
+    /// with the initial states held at the measurement, and to the Kaufman approximation
+    /// (which drops terms of the order of the residual) with them re-estimated.
+    fn check_jacobian(model: ScrewCableSea) {
+        check_jacobian_with(model, false, 2e-5);
+        check_jacobian_with(model, true, 2e-2);
+    }
+
+    fn check_jacobian_with(model: ScrewCableSea, estimate_initial_state: bool, tolerance: f64) {
+        let log = simulate_bench(
+            &model,
+            &BenchConfig {
+                duration: 0.3,
+                ..BenchConfig::default()
+            },
+        )
+        .unwrap();
+        let windows = Windows::new(&log, 0.05, 0.005, 0, 4);
+        let free = model.available_parameters();
+        let transforms: Vec<Transform> = free
+            .iter()
+            .map(|p| {
+                if p.is_signed() {
+                    Transform::Linear(model.parameter(*p).unwrap().abs().max(1.0))
+                } else {
+                    Transform::Log
+                }
+            })
+            .collect();
+        let phi = DVector::from_iterator(
+            free.len(),
+            free.iter()
+                .zip(&transforms)
+                .map(|(p, t)| t.to_phi(model.parameter(*p).unwrap())),
+        );
+        let problem = Problem {
+            base: model,
+            free: free.clone(),
+            transforms,
+            log: &log,
+            windows: &windows,
+            substeps: stable_substeps(&model, log.sample_period(), 2),
+            weights: Signals {
+                theta_m: 1e-3,
+                q: 1e-4,
+            },
+            estimate_initial_state,
+        };
+        let mut jacobian = DMatrix::zeros(0, 0);
+        problem
+            .residuals(&phi, WindowSet::All, Some(&mut jacobian))
+            .unwrap();
+        for j in 0..free.len() {
+            let h = 1e-6;
+            let (mut plus, mut minus) = (phi.clone(), phi.clone());
+            plus[j] += h;
+            minus[j] -= h;
+            let rp = problem.residuals(&plus, WindowSet::All, None).unwrap();
+            let rm = problem.residuals(&minus, WindowSet::All, None).unwrap();
+            let fd = (rp - rm) / (2.0 * h);
+            let ad = jacobian.column(j);
+            let error = (&fd - ad).norm() / fd.norm().max(1e-9);
+            assert!(
+                error < tolerance,
+                "{}: relative error {error:.2e} (fd {:.3e}, ad {:.3e})",
+                free[j],
+                fd.norm(),
+                ad.norm()
+            );
+        }
+    }
+
+    #[test]
+    fn ad_jacobian_matches_finite_differences() {
+        check_jacobian(ScrewCableSea::paper());
+    }
+
+    #[test]
+    fn ad_jacobian_matches_finite_differences_with_effects_and_two_passes() {
+        let effects = Effects {
+            // Mild, so that the velocity-weakening friction stays above −d_M: a locally
+            // unstable plant has chaotic sensitivities that no difference matches.
+            stribeck_friction: Some(StribeckFriction {
+                stiction_excess: 0.02,
+                stribeck_velocity: 20.0,
+            }),
+            hardening_spring: Some(HardeningSpring {
+                cubic_stiffness: 2e5,
+            }),
+            current_lag: Some(CurrentLag {
+                time_constant: 2e-3,
+            }),
+            ..Effects::default()
+        };
+        let model = ScrewCableSea::paper().with_effects(effects).unwrap();
+        assert!(model.available_parameters().len() > CHUNK);
+        check_jacobian(model);
+    }
+}

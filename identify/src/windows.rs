@@ -1,0 +1,186 @@
+//! Fit windows: short stretches of the log, each simulated from the measured state at its start
+//! (a free simulation of the whole log drifts), split time-blocked into training and held-out.
+
+use nalgebra::SVector;
+use serde::Serialize;
+use sinew_actuators::{ScrewCableSea, PARAMETER_COUNT};
+use sinew_dynamics::Scalar;
+
+use crate::log::BenchLog;
+use crate::smoothing::smoothed_derivative;
+
+/// One window: samples `start ..= start + length` of the log; residuals are taken from sample
+/// `start + settle` on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Window {
+    /// First sample (the measured initial state).
+    pub start: usize,
+    /// Number of simulated steps.
+    pub length: usize,
+    /// True for a held-out (validation) window.
+    pub heldout: bool,
+}
+
+/// Which windows to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WindowSet {
+    /// The training windows.
+    Training,
+    /// The held-out windows.
+    Heldout,
+    /// All windows.
+    All,
+}
+
+/// The windows of a log and the measured initial states (velocities by Savitzky–Golay).
+///
+/// ```
+/// use sinew_identify::{simulate_bench, BenchConfig, Windows};
+/// use sinew_actuators::ScrewCableSea;
+///
+/// let log = simulate_bench(&ScrewCableSea::paper(), &BenchConfig { duration: 1.0, ..Default::default() }).unwrap();
+/// let windows = Windows::new(&log, 0.1, 0.01, 5, 8);
+/// assert_eq!(windows.windows.len(), 9); // 1 s in 0.1 s windows, the last sample closes the 9th
+/// assert_eq!(windows.windows.iter().filter(|w| w.heldout).count(), 1);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Windows {
+    /// The windows, in time order.
+    pub windows: Vec<Window>,
+    /// Samples skipped at the start of each window before residuals count (the measured
+    /// initial velocities are noisy; their error decays within a few ms).
+    pub settle: usize,
+    /// Smoothed motor velocity θ̇m (rad/s) at every sample.
+    pub motor_velocity: Vec<f64>,
+    /// Smoothed joint velocity q̇ (rad/s) at every sample.
+    pub joint_velocity: Vec<f64>,
+}
+
+impl Windows {
+    /// Windows of `length` s (at least 2 samples more than `settle` s), every
+    /// `holdout_every`-th one held out (0: none), velocities smoothed over
+    /// 2·`half_width` + 1 samples.
+    pub fn new(
+        log: &BenchLog,
+        length: f64,
+        settle: f64,
+        holdout_every: usize,
+        half_width: usize,
+    ) -> Self {
+        let dt = log.sample_period();
+        let settle = (settle / dt).round().max(0.0) as usize;
+        let steps = ((length / dt).round() as usize).max(settle + 2);
+        let mut windows = Vec::new();
+        let mut start = 0;
+        while start + steps < log.len() {
+            let index = windows.len();
+            windows.push(Window {
+                start,
+                length: steps,
+                heldout: holdout_every > 0 && index % holdout_every == holdout_every - 1,
+            });
+            start += steps;
+        }
+        Self {
+            windows,
+            settle,
+            motor_velocity: smoothed_derivative(&log.theta_m, dt, half_width),
+            joint_velocity: smoothed_derivative(&log.q, dt, half_width),
+        }
+    }
+
+    /// The windows of a set.
+    pub fn select(&self, set: WindowSet) -> impl Iterator<Item = &Window> + '_ {
+        self.windows.iter().filter(move |w| match set {
+            WindowSet::Training => !w.heldout,
+            WindowSet::Heldout => w.heldout,
+            WindowSet::All => true,
+        })
+    }
+}
+
+/// ẋ of the NX-state form (4, or 5 with `current_lag`) with parameters `values`.
+#[inline]
+fn derivative<S: Scalar, const NX: usize>(
+    model: &ScrewCableSea,
+    values: &[S; PARAMETER_COUNT],
+    x: &SVector<S, NX>,
+    u: S,
+) -> SVector<S, NX> {
+    let u = SVector::from([u]);
+    if NX == 5 {
+        let x5 = SVector::<S, 5>::from_fn(|i, _| x[i]);
+        let d = model.derivative_with_parameters5(values, &x5, &u);
+        SVector::from_fn(|i, _| d[i])
+    } else {
+        let x4 = SVector::<S, 4>::from_fn(|i, _| x[i]);
+        let d = model.derivative_with_parameters(values, &x4, &u);
+        SVector::from_fn(|i, _| d[i])
+    }
+}
+
+/// One RK4 step of `h` s.
+#[inline]
+fn rk4<S: Scalar, const NX: usize>(
+    model: &ScrewCableSea,
+    values: &[S; PARAMETER_COUNT],
+    x: &SVector<S, NX>,
+    u: S,
+    h: f64,
+) -> SVector<S, NX> {
+    let half = S::from(0.5 * h);
+    let k1 = derivative(model, values, x, u);
+    let k2 = derivative(model, values, &(x + k1 * half), u);
+    let k3 = derivative(model, values, &(x + k2 * half), u);
+    let k4 = derivative(model, values, &(x + k3 * S::from(h)), u);
+    x + (k1 + (k2 + k3) * S::from(2.0) + k4) * S::from(h / 6.0)
+}
+
+/// The measured state at a window's start: encoder angles, smoothed velocities and (5-state
+/// form) the logged current.
+pub(crate) fn measured_state<const NX: usize>(
+    log: &BenchLog,
+    windows: &Windows,
+    window: &Window,
+) -> SVector<f64, NX> {
+    let k0 = window.start;
+    let mut x = SVector::<f64, NX>::zeros();
+    x[0] = log.theta_m[k0];
+    x[1] = windows.motor_velocity[k0];
+    x[2] = log.q[k0];
+    x[3] = windows.joint_velocity[k0];
+    if NX == 5 {
+        x[4] = log.current[k0];
+    }
+    x
+}
+
+/// Simulates one window from the state `x` at its start with the logged current and τ_ext
+/// held over each sample, calling `visit(k, θm, q)` with the simulated motor and joint angles
+/// at every sample k after the start. Returns false if the state became non-finite.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_window<S: Scalar, const NX: usize>(
+    model: &ScrewCableSea,
+    values: &[S; PARAMETER_COUNT],
+    log: &BenchLog,
+    window: &Window,
+    mut x: SVector<S, NX>,
+    substeps: usize,
+    mut visit: impl FnMut(usize, S, S),
+) -> bool {
+    let k0 = window.start;
+    let h = log.sample_period() / substeps as f64;
+    let mut plant = *model;
+    for k in k0..k0 + window.length {
+        plant.external_torque = log.external_torque(k);
+        let u = S::from(log.current[k]);
+        for _ in 0..substeps {
+            x = rk4(&plant, values, &x, u, h);
+        }
+        if !x[0].re().is_finite() || !x[2].re().is_finite() {
+            return false;
+        }
+        visit(k + 1, x[0], x[2]);
+    }
+    true
+}
