@@ -16,13 +16,17 @@ use crate::windows::{Window, WindowSet, Windows};
 /// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
 const CORRELATION_LIMIT: f64 = 0.95;
 
-/// Settings of [`fit`].
+/// Settings of [`fit`]. Each window starts from the measured angles; its initial velocities
+/// (and, with `current_lag`, its initial current) are estimated with the model (variable
+/// projection: eliminated by an inner Gauss–Newton solve, their effect projected out of the
+/// Jacobian), so noisy smoothed velocities neither bias the fit nor need a settling time.
+/// Short windows (a few load-mode periods) keep the output-error cost nearly convex around an
+/// oscillatory mode; 0.04 s suits the paper's bench (load mode ≈ 130 Hz).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FitOptions {
     /// Window length (s).
     pub window: f64,
-    /// Start of each window not counted in the residual (s): the error of the smoothed initial
-    /// velocities decays within it.
+    /// Start of each window not counted in the residual (s).
     pub settle: f64,
     /// Every `holdout_every`-th window is held out for validation (0: none).
     pub holdout_every: usize,
@@ -31,8 +35,13 @@ pub struct FitOptions {
     pub substeps: usize,
     /// Half-width of the Savitzky–Golay velocity filter (samples).
     pub derivative_half_width: usize,
-    /// Levenberg–Marquardt iteration limit (per pass; there are two passes, the second with
-    /// the signal weights re-estimated from the first one's residuals).
+    /// Length of the windows of the first pass (s; 0: no such pass): the training windows cut
+    /// shorter, about two periods of the load mode, where output error is convex enough for a
+    /// start 20 % off.
+    pub warm_up_window: f64,
+    /// Levenberg–Marquardt iteration limit per pass. There are two passes: the first on the
+    /// warm-up windows with the signals weighted by their RMS error at the start, the second
+    /// on the full windows with the weights re-estimated from the first one's residuals.
     pub max_iterations: usize,
     /// Stop when a step changes the transformed parameters by less than this (relative) or
     /// the cost by less than this fraction.
@@ -42,12 +51,13 @@ pub struct FitOptions {
 impl Default for FitOptions {
     fn default() -> Self {
         Self {
-            window: 0.2,
-            settle: 0.01,
+            window: 0.04,
+            settle: 0.0,
             holdout_every: 5,
             substeps: 2,
-            derivative_half_width: 8,
-            max_iterations: 40,
+            derivative_half_width: 4,
+            warm_up_window: 0.015,
+            max_iterations: 60,
             tolerance: 1e-7,
         }
     }
@@ -180,8 +190,9 @@ pub struct FitReport {
     pub heldout: Evaluation,
     /// The noise scales σ weighting the signals (rad): the training RMSE of the first pass.
     pub signal_weights: Signals,
-    /// Lag-1 autocorrelation of the training residuals (–); the covariance is inflated by
-    /// (1 + ρ₁)/(1 − ρ₁) for it (effective N, REFERENCE §5).
+    /// Lag-1 autocorrelation of the training residuals (–), for effective-N corrections
+    /// (REFERENCE §5). The standard errors do not assume white residuals: they come from the
+    /// cluster-robust (sandwich) covariance over the training windows.
     pub residual_autocorrelation: f64,
     /// Condition number of the correlation matrix of the estimates (–).
     pub condition_number: f64,
@@ -447,7 +458,17 @@ pub fn fit(
         .residuals(&phi, WindowSet::Training, None)
         .ok_or_else(|| diverged(&problem))?;
     problem.weights = rms_weights(&start, problem.weights);
-    let first = levenberg_marquardt(&problem, phi, options)?;
+    let warm_up_windows;
+    let first = if options.warm_up_window > 0.0 && options.warm_up_window < options.window {
+        warm_up_windows = windows.subdivided(options.warm_up_window, log.sample_period());
+        let warm_up = Problem {
+            windows: &warm_up_windows,
+            ..problem.clone()
+        };
+        levenberg_marquardt(&warm_up, phi, options)?
+    } else {
+        levenberg_marquardt(&problem, phi, options)?
+    };
     let r = problem
         .residuals(&first.phi, WindowSet::Training, None)
         .ok_or(FitError::Diverged { t: 0.0 })?;
@@ -476,16 +497,27 @@ pub fn fit(
             evaluation(&r, problem.weights)
         });
     let p = free.len();
-    let n = r.len();
-    let rho = lag1_autocorrelation(&r).clamp(0.0, 0.99);
-    let inflation = (1.0 + rho) / (1.0 - rho);
-    let sigma2 = r.norm_squared() / (n.saturating_sub(p)).max(1) as f64;
+    let rho = lag1_autocorrelation(&r);
+    // Cluster-robust (sandwich) covariance over windows, A⁻¹ (Σ_w g_w g_wᵀ) A⁻¹ · W/(W − 1)
+    // with g_w = J_wᵀ r_w: residuals are correlated within a window (the response to current
+    // noise, the quantisation of slow signals), hardly between windows.
     let information = jacobian.tr_mul(&jacobian);
-    let covariance = information
+    let inverse = information
         .clone()
         .pseudo_inverse(1e-14 * information.diagonal().max())
-        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::NAN))
-        * (sigma2 * inflation);
+        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::NAN));
+    let mut meat = DMatrix::zeros(p, p);
+    let mut row = 0;
+    let mut clusters = 0usize;
+    for window in windows.select(WindowSet::Training) {
+        let rows = problem.window_rows(window);
+        let g = jacobian.rows(row, rows).tr_mul(&r.rows(row, rows));
+        meat += &g * g.transpose();
+        row += rows;
+        clusters += 1;
+    }
+    let correction = clusters as f64 / (clusters.max(2) - 1) as f64;
+    let covariance = &inverse * meat * &inverse * correction;
     let mut standard_errors = vec![0.0; p];
     let mut correlation = vec![vec![0.0; p]; p];
     for i in 0..p {
@@ -621,6 +653,13 @@ fn check_options(options: &FitOptions) -> Result<(), FitError> {
     }
     if options.substeps == 0 {
         return bad("substeps", 0.0, "must be ≥ 1");
+    }
+    if !(options.warm_up_window.is_finite() && options.warm_up_window >= 0.0) {
+        return bad(
+            "warm_up_window",
+            options.warm_up_window,
+            "must be finite and ≥ 0 s",
+        );
     }
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
         return bad("tolerance", options.tolerance, "must be finite and > 0");

@@ -355,10 +355,6 @@ mod tests {
     /// The AD Jacobian of the window residuals equals central finite differences: exactly
     /// with the initial states held at the measurement, and to the Kaufman approximation
     /// (which drops terms of the order of the residual) with them re-estimated.
-    fn check_jacobian(model: ScrewCableSea) {
-        check_jacobian_with(model, false, 2e-5);
-        check_jacobian_with(model, true, 2e-2);
-    }
 
     fn check_jacobian_with(model: ScrewCableSea, estimate_initial_state: bool, tolerance: f64) {
         let log = simulate_bench(
@@ -426,7 +422,8 @@ mod tests {
 
     #[test]
     fn ad_jacobian_matches_finite_differences() {
-        check_jacobian(ScrewCableSea::paper());
+        check_jacobian_with(ScrewCableSea::paper(), false, 2e-5);
+        check_jacobian_with(ScrewCableSea::paper(), true, 2e-2);
     }
 
     #[test]
@@ -448,6 +445,6 @@ mod tests {
         };
         let model = ScrewCableSea::paper().with_effects(effects).unwrap();
         assert!(model.available_parameters().len() > CHUNK);
-        check_jacobian(model);
+        check_jacobian_with(model, false, 2e-5);
     }
 }

@@ -89,6 +89,33 @@ impl Windows {
         }
     }
 
+    /// The training windows cut into windows of `length` s (held-out ones dropped), for a
+    /// first fit that short windows keep convex around an oscillatory mode.
+    pub fn subdivided(&self, length: f64, sample_period: f64) -> Self {
+        let steps = ((length / sample_period).round() as usize).max(self.settle + 2);
+        let mut windows = Vec::new();
+        for w in self.select(WindowSet::Training) {
+            let pieces = (w.length / steps).max(1);
+            let size = w.length / pieces;
+            for i in 0..pieces {
+                let length = if i + 1 == pieces {
+                    w.length - size * i
+                } else {
+                    size
+                };
+                windows.push(Window {
+                    start: w.start + size * i,
+                    length,
+                    heldout: false,
+                });
+            }
+        }
+        Self {
+            windows,
+            ..self.clone()
+        }
+    }
+
     /// The windows of a set.
     pub fn select(&self, set: WindowSet) -> impl Iterator<Item = &Window> + '_ {
         self.windows.iter().filter(move |w| match set {

@@ -1,94 +1,104 @@
-//! Parameters recovered from logs simulated with known parameters.
+//! Parameters recovered from logs simulated with known parameters (issue 6): 20 % away from
+//! the `paper` preset, noise and quantisation on, the paper's PID bench with a known τ_ext.
 
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
-use sinew_identify::{
-    default_free_parameters, fit, simulate_bench, BenchConfig, FitOptions, Windows as _W,
-};
+use sinew_identify::{default_free_parameters, fit, simulate_bench, BenchConfig, FitOptions};
 
-#[test]
-fn recovers_parameters_20_percent_off() {
-    let truth = ScrewCableSea::paper();
-    let config = BenchConfig {
-        duration: std::env::var("D")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(4.0),
-        current_noise: std::env::var("CN")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(0.02),
-        motor_encoder_counts: std::env::var("MC")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(1 << 16),
-        joint_encoder_counts: std::env::var("JC")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(1 << 18),
-        ..BenchConfig::default()
-    };
-    let t0 = std::time::Instant::now();
-    let log = simulate_bench(&truth, &config).unwrap();
-    eprintln!("simulate {:?}", t0.elapsed());
-    let q_max = log.q.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    let i_max = log.current.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    eprintln!("q max {q_max} i max {i_max}");
-    let windows = sinew_identify::Windows::new(&log, 0.2, 0.01, 5, 8);
-    for sub in [2, 4, 6, 8] {
-        let e = sinew_identify::evaluate(
-            &truth,
-            &log,
-            &windows,
-            sinew_identify::WindowSet::All,
-            sinew_identify::Signals {
-                theta_m: 1.0,
-                q: 1.0,
-            },
-            sub,
-        )
-        .unwrap();
-        eprintln!("truth substeps {sub}: {:?}", e.rmse);
-    }
-    let free = default_free_parameters(&truth);
-    let mut start = truth;
+/// The paper preset with every free parameter moved ±20 % (alternating).
+fn start_from(truth: &ScrewCableSea, free: &[ScrewCableParameter]) -> ScrewCableSea {
+    let mut start = *truth;
     for (j, &p) in free.iter().enumerate() {
         let factor = if j % 2 == 0 { 1.2 } else { 0.8 };
         start
             .set_parameter(p, truth.parameter(p).unwrap() * factor)
             .unwrap();
     }
-    let t0 = std::time::Instant::now();
-    let window: f64 = std::env::var("W")
-        .map(|v| v.parse().unwrap())
-        .unwrap_or(0.2);
-    let hw: usize = std::env::var("HW").map(|v| v.parse().unwrap()).unwrap_or(8);
-    let result = fit(
-        &start,
-        &log,
-        &free,
-        &FitOptions {
-            window,
-            derivative_half_width: hw,
-            ..FitOptions::default()
-        },
-    )
-    .unwrap();
-    eprintln!("fit {:?}", t0.elapsed());
-    let r = &result.report;
-    eprintln!(
-        "iterations {} converged {} warnings {:?}",
-        r.iterations, r.converged, r.warnings
+    start
+}
+
+fn log(truth: &ScrewCableSea, seed: u64) -> sinew_identify::BenchLog {
+    let config = BenchConfig {
+        duration: 4.0,
+        seed,
+        ..BenchConfig::default()
+    };
+    assert!(config.current_noise > 0.0 && config.motor_encoder_counts > 0);
+    simulate_bench(truth, &config).unwrap()
+}
+
+#[test]
+fn every_identifiable_parameter_is_recovered_within_5_percent_with_consistent_errors() {
+    let truth = ScrewCableSea::paper();
+    let free = default_free_parameters(&truth);
+    assert_eq!(
+        free.len(),
+        7,
+        "J_M, J_L, k, d_M, d_L, C_f, K_T (R and μ fixed)"
     );
-    eprintln!(
-        "train {:?}\nheldout {:?}\nrho {}",
-        r.training, r.heldout, r.residual_autocorrelation
-    );
-    for e in &r.parameters {
-        let p = ScrewCableParameter::from_name(e.name).unwrap();
-        let t = truth.parameter(p).unwrap();
-        eprintln!(
-            "{:20} truth {:10.4e} fit {:10.4e} err {:+.4}% se {:.4}% ",
-            e.name,
-            t,
-            e.value,
-            100.0 * (e.value / t - 1.0),
-            100.0 * e.relative_standard_error
+    let start = start_from(&truth, &free);
+    let result = fit(&start, &log(&truth, 7), &free, &FitOptions::default()).unwrap();
+    let report = &result.report;
+    assert!(report.converged, "{:?}", report.warnings);
+    for estimate in report.parameters.iter().filter(|e| e.free) {
+        let p = ScrewCableParameter::from_name(estimate.name).unwrap();
+        let true_value = truth.parameter(p).unwrap();
+        let error = estimate.value - true_value;
+        assert!(
+            error.abs() < 0.05 * true_value.abs(),
+            "{}: {} vs truth {true_value} ({:+.2} %)",
+            estimate.name,
+            estimate.value,
+            100.0 * error / true_value
         );
+        // The standard error is consistent with the actual error: the error lies within
+        // 4 σ, and σ is not a uselessly wide bound (at most 5× the 5 % tolerance / 4).
+        assert!(
+            error.abs() < 4.0 * estimate.standard_error,
+            "{}: error {error:.3e} vs standard error {:.3e}",
+            estimate.name,
+            estimate.standard_error
+        );
+        assert!(estimate.relative_standard_error < 0.0125 * 5.0);
     }
+    // The fixed ones stay, held-out errors sit at the level of the training errors.
+    assert_eq!(
+        result.model.parameters.reduction,
+        truth.parameters.reduction
+    );
+    assert!(report.heldout.samples > 0);
+    assert!(report.heldout.rmse.q < 2.0 * report.training.rmse.q);
+    assert!(report.heldout.rmse.theta_m < 2.0 * report.training.rmse.theta_m);
+    // Training error at the noise floor of this bench: the joint-encoder quantum
+    // 2π/2^18 = 2.4e-5 rad, and a fraction of a motor-encoder count per θm.
+    assert!(report.training.rmse.q < 2.4e-5, "{:?}", report.training);
+}
+
+#[test]
+fn efficiency_and_torque_constant_are_not_both_fitted_their_product_is() {
+    let truth = ScrewCableSea::paper();
+    let mut free = default_free_parameters(&truth);
+    free.push(ScrewCableParameter::Efficiency);
+    let start = start_from(&truth, &free);
+    let result = fit(&start, &log(&truth, 8), &free, &FitOptions::default()).unwrap();
+    let report = &result.report;
+    assert!(
+        report
+            .warnings
+            .iter()
+            .any(|w| w.contains("μ·K_T") && w.contains("cannot both be fitted")),
+        "{:?}",
+        report.warnings
+    );
+    assert!(!report.free_parameters.contains(&"efficiency"));
+    assert_eq!(
+        result.model.parameters.efficiency,
+        start.parameters.efficiency
+    );
+    let true_gain = truth.parameters.efficiency * truth.parameters.torque_constant;
+    let gain = report.motor_torque_gain;
+    assert!(
+        (gain.value - true_gain).abs() < 0.05 * true_gain,
+        "{gain:?} vs {true_gain}"
+    );
+    assert!((gain.value - true_gain).abs() < 4.0 * gain.standard_error);
 }
