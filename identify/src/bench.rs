@@ -199,7 +199,6 @@ where
     let dt = 1.0 / config.sample_rate;
     let h = dt / config.substeps as f64;
     let limit = model.parameters.current_limit;
-    let reduction = model.parameters.reduction;
     let mut noise = Gaussian::new(config.seed);
     let mut plant = *model;
     let mut x = SVector::<f64, NX>::zeros();
@@ -215,12 +214,17 @@ where
             .map(|_| Vec::with_capacity(samples)),
         source: "<simulated>".into(),
     };
+    let reference = config.reference.sample(dt, samples);
+    let external = config
+        .external_torque
+        .as_ref()
+        .map(|e| e.sample(dt, samples));
     for k in 0..samples {
         let t = k as f64 * dt;
         let theta_m = quantise(x[0], config.motor_encoder_counts);
         // The joint encoder reads q; the motor encoder θm (its count is per motor revolution).
         let q = quantise(x[2], config.joint_encoder_counts);
-        let error = config.reference.value(t) - q;
+        let error = reference[k] - q;
         // Filtered derivative: ḋ = (ė − d)/T_f, ė by backward difference.
         let raw_rate = previous_error.map_or(0.0, |e| (error - e) / dt);
         previous_error = Some(error);
@@ -233,7 +237,7 @@ where
         if command == unclamped {
             integral += error * dt;
         }
-        let tau = config.external_torque.as_ref().map_or(0.0, |e| e.value(t));
+        let tau = external.as_ref().map_or(0.0, |e| e[k]);
         log.t.push(t);
         log.current
             .push(command + config.current_noise * noise.sample());
@@ -254,6 +258,5 @@ where
             });
         }
     }
-    let _ = reduction;
     Ok(log)
 }

@@ -68,7 +68,7 @@ const PRBS_TAPS: [(u32, u32); 14] = [
     (5, 3),
     (6, 5),
     (7, 6),
-    (8, 6), // with 5 and 4, see `prbs_bit`
+    (8, 6), // with 5 and 4, see `prbs_period`
     (9, 5),
     (10, 7),
     (11, 9),
@@ -79,8 +79,9 @@ const PRBS_TAPS: [(u32, u32); 14] = [
     (16, 15), // with 13 and 4
 ];
 
-/// Bit `index` of the maximum-length sequence of `order` (register seeded with all ones).
-fn prbs_bit(order: u32, index: u64) -> bool {
+/// One period (2^order − 1 bits) of the maximum-length sequence of `order` (3–16, clamped),
+/// from a Fibonacci shift register seeded with all ones.
+pub fn prbs_period(order: u32) -> Vec<bool> {
     let order = order.clamp(3, 16);
     let tap = PRBS_TAPS[(order - 3) as usize].1;
     // Orders whose primitive polynomial needs four taps.
@@ -92,22 +93,58 @@ fn prbs_bit(order: u32, index: u64) -> bool {
         16 => &[13, 4],
         _ => &[],
     };
-    let period = (1u64 << order) - 1;
-    let mut state: u32 = (1 << order) - 1;
-    let mut out = state & 1 == 1;
-    for _ in 0..(index % period) {
+    let period = (1usize << order) - 1;
+    let mask = (1u32 << order) - 1;
+    let mut state = mask;
+    let mut bits = Vec::with_capacity(period);
+    for _ in 0..period {
+        bits.push(state & 1 == 1);
         let mut feedback = ((state >> (order - 1)) ^ (state >> (tap - 1))) & 1;
         for &t in extra {
             feedback ^= (state >> (t - 1)) & 1;
         }
-        state = ((state << 1) | feedback) & ((1 << order) - 1);
-        out = state & 1 == 1;
+        state = ((state << 1) | feedback) & mask;
     }
-    out
+    bits
 }
 
 impl Excitation {
-    /// s(t) at time `t` (s).
+    /// s at the `count` sample times k·`period` (s): [`value`](Self::value) at each, with the
+    /// PRBS register run once instead of per sample.
+    pub fn sample(&self, period: f64, count: usize) -> Vec<f64> {
+        match self {
+            Self::Prbs {
+                amplitude,
+                bit_period,
+                order,
+            } => {
+                let bits = prbs_period(*order);
+                (0..count)
+                    .map(|k| {
+                        let index = (k as f64 * period / bit_period).floor() as usize % bits.len();
+                        if bits[index] {
+                            *amplitude
+                        } else {
+                            -amplitude
+                        }
+                    })
+                    .collect()
+            }
+            Self::Sum(parts) => {
+                let mut total = vec![0.0; count];
+                for part in parts {
+                    for (sum, v) in total.iter_mut().zip(part.sample(period, count)) {
+                        *sum += v;
+                    }
+                }
+                total
+            }
+            _ => (0..count).map(|k| self.value(k as f64 * period)).collect(),
+        }
+    }
+
+    /// s(t) at time `t` (s). (For a PRBS this regenerates the register's period: use
+    /// [`sample`](Self::sample) for many samples.)
     pub fn value(&self, t: f64) -> f64 {
         use std::f64::consts::PI;
         match self {
@@ -144,8 +181,9 @@ impl Excitation {
                 bit_period,
                 order,
             } => {
-                let index = (t / bit_period).floor().max(0.0) as u64;
-                if prbs_bit(*order, index) {
+                let bits = prbs_period(*order);
+                let index = (t / bit_period).floor().max(0.0) as usize % bits.len();
+                if bits[index] {
                     *amplitude
                 } else {
                     -amplitude

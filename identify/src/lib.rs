@@ -25,7 +25,7 @@ pub mod torque;
 mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};
-pub use excitation::Excitation;
+pub use excitation::{prbs_period, Excitation};
 pub use fit::{
     default_free_parameters, evaluate, fit, predict, stable_substeps, Evaluation, Fit, FitError,
     FitOptions, FitReport, MotorTorqueGain, ParameterEstimate, Signals,
