@@ -14,8 +14,11 @@
 //!   parameter files, the position and torque tasks;
 //! - [`executor`] (`sinew-executor`): the two-rate deployment — policy, `no_std` feedback law
 //!   and estimator, simulator backend, executor;
+//! - [`identify`] (`sinew-identify`): bench logs, excitation signals, synthetic benches,
+//!   parameter fitting, online torque estimation;
 //!
-//! and adds [`report`] (CSV, SVG and JSON output) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
+//! and adds [`report`] (CSV, SVG and JSON output), [`identification`] (the `sinew simulate` /
+//! `sinew identify` commands as calls) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
 //!
 //! ```
@@ -40,6 +43,7 @@
 
 pub mod analysis;
 pub mod benchmarks;
+pub mod identification;
 pub mod report;
 
 /// The README's code, compiled and run as a doc test so that it stays true.
@@ -52,6 +56,7 @@ pub use sinew_costs as costs;
 pub use sinew_ddp as ddp;
 pub use sinew_dynamics as dynamics;
 pub use sinew_executor as executor;
+pub use sinew_identify as identify;
 
 /// The names most programs need.
 pub mod prelude {

@@ -2,9 +2,14 @@
 
 use std::process::ExitCode;
 
+use std::path::PathBuf;
+
 use clap::{Parser, Subcommand};
+use sinew::actuators::ScrewCableSea;
 use sinew::benchmarks::{self, BenchProblem};
 use sinew::ddp::{Mode, Options};
+use sinew::identification::{identify_to_dir, parse_free};
+use sinew::identify::{simulate_bench, BenchConfig, BenchLog, Excitation, FitOptions};
 
 /// Sinew: optimal control of flexible robot actuators.
 #[derive(Parser)]
@@ -35,11 +40,285 @@ enum Command {
         #[arg(long)]
         mode: Option<String>,
     },
+    /// Make a synthetic bench log (CSV: t [s], current [A], theta_m [rad], q [rad], tau_ext
+    /// [N·m]): the model under the paper's low-gain PID on q following an excitation, with
+    /// encoder quantisation and current noise.
+    Simulate {
+        /// The actuator model (screw-cable).
+        #[arg(long, default_value = "screw-cable")]
+        model: String,
+        /// Shipped preset: paper | romeo-code (ignored with --params).
+        #[arg(long, default_value = "paper")]
+        preset: String,
+        /// A parameter file (TOML, model = "screw-cable"); its [effects] tables switch effects on.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Log length (s).
+        #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+        /// Sample rate (Hz).
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        /// q reference: default (chirp + speed plateaus) | chirp | multisine | prbs | plateaus.
+        #[arg(long, default_value = "default")]
+        excitation: String,
+        /// Amplitude of the q reference (rad; speed in rad/s for plateaus).
+        #[arg(long, default_value_t = 0.15)]
+        amplitude: f64,
+        /// Amplitude of the known external torque multisine, 2–300 Hz (N·m; 0: no tau_ext).
+        #[arg(long, default_value_t = 1.0)]
+        tau_ext: f64,
+        /// Motor encoder counts per revolution (0: no quantisation).
+        #[arg(long, default_value_t = 65536)]
+        motor_counts: u32,
+        /// Joint encoder counts per revolution (0: no quantisation).
+        #[arg(long, default_value_t = 262144)]
+        joint_counts: u32,
+        /// Standard deviation of the current measurement noise (A).
+        #[arg(long, default_value_t = 0.02)]
+        current_noise: f64,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The CSV file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Fit a model to a bench log (output error over re-initialised windows, Levenberg–
+    /// Marquardt): writes params.toml (a loadable preset), report.json (parameters, standard
+    /// errors, correlations, held-out RMSE per signal, warnings) and overlay SVG/CSV in --out.
+    Identify {
+        /// The actuator model (screw-cable).
+        #[arg(long, default_value = "screw-cable")]
+        model: String,
+        /// The bench log (CSV).
+        #[arg(long)]
+        data: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Start values and effects from a parameter file (default: --preset).
+        #[arg(long)]
+        initial: Option<PathBuf>,
+        /// Start values from a shipped preset: paper | romeo-code.
+        #[arg(long, default_value = "paper")]
+        preset: String,
+        /// Parameters to fit, comma-separated (default: all but reduction and efficiency).
+        #[arg(long, value_delimiter = ',')]
+        free: Vec<String>,
+        /// Window length (s).
+        #[arg(long, default_value_t = 0.04)]
+        window: f64,
+        /// Every n-th window is held out for validation (0: none).
+        #[arg(long, default_value_t = 5)]
+        holdout_every: usize,
+    },
+}
+
+/// A preset or a parameter file.
+fn load_model(model: &str, preset: &str, file: Option<&PathBuf>) -> Result<ScrewCableSea, String> {
+    if model != "screw-cable" {
+        return Err(format!("unknown model `{model}` (expected screw-cable)"));
+    }
+    match (file, preset) {
+        (Some(path), _) => ScrewCableSea::from_toml_file(path).map_err(|e| e.to_string()),
+        (None, "paper") => Ok(ScrewCableSea::paper()),
+        (None, "romeo-code") => Ok(ScrewCableSea::romeo_code()),
+        (None, other) => Err(format!(
+            "unknown preset `{other}` (expected paper or romeo-code)"
+        )),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulate_command(
+    model: &str,
+    preset: &str,
+    params: Option<&PathBuf>,
+    duration: f64,
+    rate: f64,
+    excitation: &str,
+    amplitude: f64,
+    tau_ext: f64,
+    counts: (u32, u32),
+    current_noise: f64,
+    seed: u64,
+    out: &PathBuf,
+) -> Result<String, String> {
+    let sea = load_model(model, preset, params)?;
+    let reference = match excitation {
+        "default" => BenchConfig::default().reference,
+        "chirp" => Excitation::Chirp {
+            amplitude,
+            start_frequency: 0.05,
+            end_frequency: 4.0,
+            duration: duration.max(1e-3),
+        },
+        "multisine" => Excitation::Multisine {
+            amplitude,
+            frequencies: Excitation::log_frequencies(0.1, 5.0, 12),
+        },
+        "prbs" => Excitation::Prbs {
+            amplitude,
+            bit_period: 0.2,
+            order: 7,
+        },
+        "plateaus" => Excitation::SpeedPlateaus {
+            speeds: vec![amplitude / 3.0, amplitude],
+            plateau: 0.5,
+        },
+        other => return Err(format!(
+            "unknown excitation `{other}` (expected default, chirp, multisine, prbs or plateaus)"
+        )),
+    };
+    let config = BenchConfig {
+        duration,
+        sample_rate: rate,
+        reference,
+        external_torque: (tau_ext != 0.0).then(|| Excitation::Multisine {
+            amplitude: tau_ext,
+            frequencies: Excitation::log_frequencies(2.0, 300.0, 24),
+        }),
+        motor_encoder_counts: counts.0,
+        joint_encoder_counts: counts.1,
+        current_noise,
+        seed,
+        ..BenchConfig::default()
+    };
+    let log = simulate_bench(&sea, &config).map_err(|e| e.to_string())?;
+    log.write_csv(out).map_err(|e| e.to_string())?;
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    Ok(format!(
+        "{}: {} samples at {} Hz, effects [{}], |q| ≤ {:.3} rad, |i| ≤ {:.2} A",
+        out.display(),
+        log.len(),
+        rate,
+        sea.effects.enabled().join(", "),
+        peak(&log.q),
+        peak(&log.current)
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn identify_command(
+    model: &str,
+    data: &PathBuf,
+    out: &PathBuf,
+    initial: Option<&PathBuf>,
+    preset: &str,
+    free: &[String],
+    window: f64,
+    holdout_every: usize,
+) -> Result<String, String> {
+    let start = load_model(model, preset, initial)?;
+    let log = BenchLog::from_csv_file(data).map_err(|e| e.to_string())?;
+    let free = parse_free(&start, free).map_err(|e| e.to_string())?;
+    let options = FitOptions {
+        window,
+        holdout_every,
+        ..FitOptions::default()
+    };
+    let output =
+        identify_to_dir(&start, &log, &free, &options, out, 2.0).map_err(|e| e.to_string())?;
+    let report = &output.fit.report;
+    let mut text = format!(
+        "{}: {} parameters fitted in {} iterations ({}); held-out RMSE q {:.3e} rad, θm {:.3e} rad\n",
+        data.display(),
+        report.parameter_count,
+        report.iterations,
+        if report.converged { "converged" } else { "NOT converged" },
+        report.heldout.rmse.q,
+        report.heldout.rmse.theta_m
+    );
+    for e in report.parameters.iter().filter(|e| e.free) {
+        text += &format!(
+            "  {:<44} {:>12.5e} ± {:.2e} {}\n",
+            e.name, e.value, e.standard_error, e.unit
+        );
+    }
+    text += &format!(
+        "  μ·K_T = {:.5e} ± {:.2e} N·m/A\n",
+        report.motor_torque_gain.value, report.motor_torque_gain.standard_error
+    );
+    for w in &report.warnings {
+        text += &format!("  warning: {w}\n");
+    }
+    text += &format!(
+        "wrote {}, {} and {} figures/data in {}",
+        output.params.display(),
+        output.report.display(),
+        output.figures.len(),
+        out.display()
+    );
+    Ok(text)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let finish = |command: &str, result: Result<String, String>| match result {
+        Ok(summary) => {
+            println!("{summary}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("sinew {command}: {e}");
+            ExitCode::FAILURE
+        }
+    };
     match cli.command {
+        Command::Simulate {
+            model,
+            preset,
+            params,
+            duration,
+            rate,
+            excitation,
+            amplitude,
+            tau_ext,
+            motor_counts,
+            joint_counts,
+            current_noise,
+            seed,
+            out,
+        } => finish(
+            "simulate",
+            simulate_command(
+                &model,
+                &preset,
+                params.as_ref(),
+                duration,
+                rate,
+                &excitation,
+                amplitude,
+                tau_ext,
+                (motor_counts, joint_counts),
+                current_noise,
+                seed,
+                &out,
+            ),
+        ),
+        Command::Identify {
+            model,
+            data,
+            out,
+            initial,
+            preset,
+            free,
+            window,
+            holdout_every,
+        } => finish(
+            "identify",
+            identify_command(
+                &model,
+                &data,
+                &out,
+                initial.as_ref(),
+                &preset,
+                &free,
+                window,
+                holdout_every,
+            ),
+        ),
         Command::Bench {
             problem,
             horizon,
