@@ -198,10 +198,11 @@ impl Problem<'_> {
             let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
             let normal = normal + DMatrix::identity(m, m) * ridge;
             let step = -normal.cholesky()?.solve(&jz.tr_mul(&r));
-            // The predicted reduction of ½|r|² relative to it: converged when negligible.
+            // Converged when the step would reduce |r|² by less than 1e-7 of it: far below
+            // what moves the outer fit, and reached in two or three passes.
             let predicted = -step.dot(&jz.tr_mul(&r));
             if !self.estimate_initial_state
-                || predicted <= 1e-10 * r.norm_squared() + 1e-18
+                || predicted <= 1e-7 * r.norm_squared() + 1e-18
                 || iteration + 1 == INITIAL_STATE_ITERATIONS
             {
                 break;

@@ -167,9 +167,11 @@ fn simulate_command(
             speeds: vec![amplitude / 3.0, amplitude],
             plateau: 0.5,
         },
-        other => return Err(format!(
+        other => {
+            return Err(format!(
             "unknown excitation `{other}` (expected default, chirp, multisine, prbs or plateaus)"
-        )),
+        ))
+        }
     };
     let config = BenchConfig {
         duration,
