@@ -120,8 +120,9 @@ pub fn identify_to_dir(
     let mut rows = Vec::new();
     let (mut q_measured, mut q_simulated, mut m_measured, mut m_simulated) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for (window, trace) in &traces {
-        for &(k, theta, q) in trace {
+    for trace in &traces {
+        let window = &trace.window;
+        for &(k, theta, q) in &trace.samples {
             let t = log.t[k];
             rows.push(vec![
                 t,

@@ -11,7 +11,7 @@ use thiserror::Error;
 
 use crate::log::BenchLog;
 use crate::problem::{evaluation, lag1_autocorrelation, Problem, Transform};
-use crate::windows::{Window, WindowSet, Windows};
+use crate::windows::{WindowSet, WindowTrace, Windows};
 
 /// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
 const CORRELATION_LIMIT: f64 = 0.95;
@@ -551,7 +551,7 @@ pub fn fit(
             }
         }
         let value = model.parameter(free[i]).unwrap_or(0.0);
-        if !(standard_errors[i] < 0.5 * value.abs()) {
+        if standard_errors[i].is_nan() || standard_errors[i] >= 0.5 * value.abs() {
             warnings.push(format!(
                 "`{}` is poorly determined: standard error {:.3e} for a value of {:.3e} {}",
                 free[i],
@@ -702,7 +702,7 @@ pub fn predict(
     windows: &Windows,
     weights: Signals,
     substeps: usize,
-) -> Vec<(Window, Vec<(usize, f64, f64)>)> {
+) -> Vec<WindowTrace> {
     Problem {
         base: *model,
         free: Vec::new(),

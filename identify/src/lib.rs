@@ -33,4 +33,4 @@ pub use fit::{
 pub use log::{BenchLog, LogError, MIN_SAMPLES};
 pub use noise::Gaussian;
 pub use smoothing::smoothed_derivative;
-pub use windows::{Window, WindowSet, Windows};
+pub use windows::{Window, WindowSet, WindowTrace, Windows};

@@ -8,7 +8,7 @@ use sinew_dynamics::num_dual::DualSVec64;
 
 use crate::fit::{Evaluation, Signals};
 use crate::log::BenchLog;
-use crate::windows::{measured_state, simulate_window, Window, WindowSet, Windows};
+use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
 /// Gauss–Newton iterations for a window's initial state (it is nearly linear in them).
 const INITIAL_STATE_ITERATIONS: usize = 6;
@@ -262,7 +262,7 @@ impl Problem<'_> {
 
     /// The simulated (θm, q) of every sample of every window after its start, from the
     /// re-estimated initial states.
-    pub(crate) fn traces(&self, model: &ScrewCableSea) -> Vec<(Window, Vec<(usize, f64, f64)>)> {
+    pub(crate) fn traces(&self, model: &ScrewCableSea) -> Vec<WindowTrace> {
         let values: [f64; PARAMETER_COUNT] =
             std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
         self.windows
@@ -298,7 +298,10 @@ impl Problem<'_> {
                         visit,
                     );
                 }
-                (*w, trace)
+                WindowTrace {
+                    window: *w,
+                    samples: trace,
+                }
             })
             .collect()
     }
@@ -356,7 +359,6 @@ mod tests {
     /// The AD Jacobian of the window residuals equals central finite differences: exactly
     /// with the initial states held at the measurement, and to the Kaufman approximation
     /// (which drops terms of the order of the residual) with them re-estimated.
-
     fn check_jacobian_with(model: ScrewCableSea, estimate_initial_state: bool, tolerance: f64) {
         let log = simulate_bench(
             &model,

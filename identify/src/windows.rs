@@ -21,6 +21,15 @@ pub struct Window {
     pub heldout: bool,
 }
 
+/// A model's simulated angles over one window (see [`predict`](crate::predict)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowTrace {
+    /// The window.
+    pub window: Window,
+    /// (log sample k, simulated θm (rad), simulated q (rad)) for every sample after its start.
+    pub samples: Vec<(usize, f64, f64)>,
+}
+
 /// Which windows to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WindowSet {

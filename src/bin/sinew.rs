@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use sinew::actuators::ScrewCableSea;
@@ -143,7 +143,7 @@ fn simulate_command(
     counts: (u32, u32),
     current_noise: f64,
     seed: u64,
-    out: &PathBuf,
+    out: &Path,
 ) -> Result<String, String> {
     let sea = load_model(model, preset, params)?;
     let reference = match excitation {
@@ -204,8 +204,8 @@ fn simulate_command(
 #[allow(clippy::too_many_arguments)]
 fn identify_command(
     model: &str,
-    data: &PathBuf,
-    out: &PathBuf,
+    data: &Path,
+    out: &Path,
     initial: Option<&PathBuf>,
     preset: &str,
     free: &[String],
