@@ -227,7 +227,8 @@ pub struct Fit {
 /// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
 /// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
 /// viscous slope c·C_f (c the sign sharpness) that with J_M ≈ 1e-5 kg·m² is ~7000 s⁻¹ for
-/// the paper preset; the load mode √(k/J_L); the current lag 1/τ_c.
+/// the paper preset; the load mode √(k/J_L) (with the tangent stiffness of a hardening
+/// spring); the current lag 1/τ_c.
 pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize {
     let p = &model.parameters;
     let e = &model.effects;
@@ -243,9 +244,16 @@ pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize 
         dry += f.coefficient * 10.0 / p.reduction.abs();
     }
     let motor_rate = (p.motor_damping + p.sign_sharpness * dry) / p.motor_inertia;
+    // The hardening spring's tangent stiffness at the largest deflection the current limit
+    // can hold, i_max·R·μK_T / k.
+    let largest_deflection =
+        p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
     let stiffness = p.stiffness
         + e.asymmetric_stiffness
-            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs());
+            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs())
+        + e.hardening_spring.map_or(0.0, |h| {
+            3.0 * h.cubic_stiffness * largest_deflection.powi(2)
+        });
     let coupled =
         stiffness * (1.0 / p.load_inertia + 1.0 / (p.reduction.powi(2) * p.motor_inertia));
     let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
