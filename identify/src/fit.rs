@@ -368,14 +368,22 @@ fn levenberg_marquardt(
 /// μ and K_T appear only as their product: if both are free, the fit warns, holds μ at its
 /// start value and fits K_T, and the report gives μ·K_T (`motor_torque_gain`).
 ///
-/// ```no_run
-/// use sinew_actuators::ScrewCableSea;
-/// use sinew_identify::{default_free_parameters, fit, BenchLog, FitOptions};
+/// ```
+/// use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
+/// use sinew_identify::{fit, simulate_bench, BenchConfig, FitOptions};
 ///
-/// let log = BenchLog::from_csv_file("bench.csv").unwrap();
-/// let start = ScrewCableSea::paper();
-/// let result = fit(&start, &log, &default_free_parameters(&start), &FitOptions::default()).unwrap();
-/// println!("{}", result.model.to_toml());
+/// // A 1 s synthetic bench log (a file: `BenchLog::from_csv_file("bench.csv")`).
+/// let truth = ScrewCableSea::paper();
+/// let log = simulate_bench(&truth, &BenchConfig { duration: 1.0, ..Default::default() }).unwrap();
+/// // Start the stiffness and the load inertia 10 % off and fit them.
+/// let mut start = truth;
+/// start.parameters.stiffness *= 1.1;
+/// start.parameters.load_inertia *= 0.9;
+/// let free = [ScrewCableParameter::Stiffness, ScrewCableParameter::LoadInertia];
+/// let result = fit(&start, &log, &free, &FitOptions::default()).unwrap();
+/// assert!((result.model.parameters.stiffness / 588.0 - 1.0).abs() < 0.01);
+/// assert!(result.report.heldout.samples > 0);
+/// println!("{}", result.model.to_toml()); // a loadable parameter file
 /// ```
 pub fn fit(
     initial: &ScrewCableSea,
