@@ -109,39 +109,59 @@ impl Problem<'_> {
         let p = self.free.len();
         let values: [f64; PARAMETER_COUNT] =
             std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
+        let windows: Vec<&Window> = self.windows.select(set).collect();
+        let with_jacobian = jacobian.is_some();
+        // Windows are independent: simulated in parallel, assembled in order (deterministic).
+        let blocks = parallel_map(&windows, |window| {
+            self.window_block::<NX>(model, &values, window, with_jacobian)
+        });
         let mut r = DVector::zeros(n);
         if let Some(j) = jacobian.as_deref_mut() {
             *j = DMatrix::zeros(n, p);
         }
         let mut row = 0;
-        for window in self.windows.select(set) {
-            let rows = self.window_rows(window);
-            let (r_w, jz, x0) = self.solve_initial_state::<NX>(model, &values, window)?;
+        for block in blocks {
+            let (r_w, j_w) = block?;
+            let rows = r_w.len();
             r.rows_mut(row, rows).copy_from(&r_w);
-            if let Some(j) = jacobian.as_deref_mut() {
-                let mut jt = DMatrix::zeros(rows, p);
-                for chunk_start in (0..p).step_by(CHUNK) {
-                    self.jacobian_chunk::<NX>(model, &values, window, &x0, chunk_start, &mut jt)?;
-                }
-                if !self.estimate_initial_state {
-                    j.rows_mut(row, rows).copy_from(&jt);
-                    row += rows;
-                    continue;
-                }
-                // Variable projection (Kaufman): remove the part of ∂r/∂φ that the window's
-                // initial state absorbs, J̃ = J − J_z (J_zᵀJ_z)⁻¹ J_zᵀ J.
-                let normal = jz.tr_mul(&jz);
-                let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
-                let normal = normal + DMatrix::identity(jz.ncols(), jz.ncols()) * ridge;
-                let coefficients = normal.cholesky()?.solve(&jz.tr_mul(&jt));
-                let projected = jt - &jz * coefficients;
-                j.rows_mut(row, rows).copy_from(&projected);
+            if let (Some(j), Some(j_w)) = (jacobian.as_deref_mut(), j_w) {
+                j.rows_mut(row, rows).copy_from(&j_w);
             }
             row += rows;
         }
         (r.iter().all(|v| v.is_finite())
             && jacobian.is_none_or(|j| j.iter().all(|v| v.is_finite())))
         .then_some(r)
+    }
+
+    /// One window's residuals and, if asked, its rows of the (projected) Jacobian.
+    fn window_block<const NX: usize>(
+        &self,
+        model: &ScrewCableSea,
+        values: &[f64; PARAMETER_COUNT],
+        window: &Window,
+        with_jacobian: bool,
+    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
+        let p = self.free.len();
+        let rows = self.window_rows(window);
+        let (r_w, jz, x0) = self.solve_initial_state::<NX>(model, values, window)?;
+        if !with_jacobian {
+            return Some((r_w, None));
+        }
+        let mut jt = DMatrix::zeros(rows, p);
+        for chunk_start in (0..p).step_by(CHUNK) {
+            self.jacobian_chunk::<NX>(model, values, window, &x0, chunk_start, &mut jt)?;
+        }
+        if !self.estimate_initial_state {
+            return Some((r_w, Some(jt)));
+        }
+        // Variable projection (Kaufman): remove the part of ∂r/∂φ that the window's initial
+        // state absorbs, J̃ = J − J_z (J_zᵀJ_z)⁻¹ J_zᵀ J.
+        let normal = jz.tr_mul(&jz);
+        let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
+        let normal = normal + DMatrix::identity(jz.ncols(), jz.ncols()) * ridge;
+        let coefficients = normal.cholesky()?.solve(&jz.tr_mul(&jt));
+        Some((r_w, Some(jt - &jz * coefficients)))
     }
 
     /// The initial velocities (and current) of a window that best explain it for `model`, by
@@ -305,6 +325,32 @@ impl Problem<'_> {
             })
             .collect()
     }
+}
+
+/// `f` applied to every item on up to `available_parallelism` scoped threads, results in item
+/// order.
+fn parallel_map<'a, T, F>(items: &[&'a Window], f: F) -> Vec<T>
+where
+    T: Send,
+    F: Fn(&'a Window) -> T + Sync,
+{
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.iter().map(|w| f(w)).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = items
+            .chunks(chunk)
+            .map(|part| scope.spawn(|| part.iter().map(|w| f(w)).collect::<Vec<T>>()))
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| worker.join().expect("a window worker panicked"))
+            .collect()
+    })
 }
 
 /// RMSE and RSS per signal of weighted residuals r (interleaved θm, q).
