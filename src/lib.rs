@@ -16,8 +16,11 @@
 //!   and estimator, simulator backend, executor;
 //! - [`can`] (`sinew-can`): the CAN FD actuator protocol, its transports, the board-side node
 //!   and the host-side `CanBackend`;
+//! - [`identify`] (`sinew-identify`): bench logs, excitation signals, synthetic benches,
+//!   parameter fitting, online torque estimation;
 //!
-//! and adds [`report`] (CSV, SVG and JSON output) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
+//! and adds [`report`] (CSV, SVG and JSON output), [`identification`] (the `sinew simulate` /
+//! `sinew identify` commands as calls) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
 //!
 //! ```
@@ -42,6 +45,7 @@
 
 pub mod analysis;
 pub mod benchmarks;
+pub mod identification;
 pub mod report;
 
 /// The README's code, compiled and run as a doc test so that it stays true.
@@ -55,6 +59,7 @@ pub use sinew_costs as costs;
 pub use sinew_ddp as ddp;
 pub use sinew_dynamics as dynamics;
 pub use sinew_executor as executor;
+pub use sinew_identify as identify;
 
 /// The names most programs need.
 pub mod prelude {
