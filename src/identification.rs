@@ -101,13 +101,7 @@ pub fn identify_to_dir(
     report::write_json(&report_path, &result.report)?;
 
     // The overlay, Fig. 6: each window simulated from its start, against the measurement.
-    let windows = Windows::new(
-        log,
-        options.window,
-        options.settle,
-        options.holdout_every,
-        options.derivative_half_width,
-    );
+    let windows = Windows::from_options(log, options);
     let traces = predict(
         &result.model,
         log,

@@ -46,6 +46,9 @@ pub struct FitOptions {
     /// Stop when a step changes the transformed parameters by less than this (relative) or
     /// the cost by less than this fraction.
     pub tolerance: f64,
+    /// Fixed signal weights σ (rad) instead of the two-stage estimate (e.g. the weights of a
+    /// nominal fit, so that the weighted RSS of competing models compare).
+    pub weights: Option<Signals>,
 }
 
 impl Default for FitOptions {
@@ -59,6 +62,7 @@ impl Default for FitOptions {
             warm_up_window: 0.015,
             max_iterations: 60,
             tolerance: 1e-7,
+            weights: None,
         }
     }
 }
@@ -407,13 +411,7 @@ pub fn fit(
         transforms.push(transform);
     }
 
-    let windows = Windows::new(
-        log,
-        options.window,
-        options.settle,
-        options.holdout_every,
-        options.derivative_half_width,
-    );
+    let windows = Windows::from_options(log, options);
     if windows.select(WindowSet::Training).next().is_none() {
         return Err(FitError::TooShort {
             file: log.source.display().to_string(),
@@ -457,7 +455,9 @@ pub fn fit(
     let start = problem
         .residuals(&phi, WindowSet::Training, None)
         .ok_or_else(|| diverged(&problem))?;
-    problem.weights = rms_weights(&start, problem.weights);
+    problem.weights = options
+        .weights
+        .unwrap_or_else(|| rms_weights(&start, problem.weights));
     let warm_up_windows;
     let first = if options.warm_up_window > 0.0 && options.warm_up_window < options.window {
         warm_up_windows = windows.subdivided(options.warm_up_window, log.sample_period());
@@ -472,7 +472,9 @@ pub fn fit(
     let r = problem
         .residuals(&first.phi, WindowSet::Training, None)
         .ok_or(FitError::Diverged { t: 0.0 })?;
-    problem.weights = rms_weights(&r, problem.weights);
+    if options.weights.is_none() {
+        problem.weights = rms_weights(&r, problem.weights);
+    }
     let second = levenberg_marquardt(&problem, first.phi, options)?;
     if !second.converged {
         warnings.push(format!(
@@ -660,6 +662,11 @@ fn check_options(options: &FitOptions) -> Result<(), FitError> {
             options.warm_up_window,
             "must be finite and ≥ 0 s",
         );
+    }
+    if let Some(w) = options.weights {
+        if !(w.theta_m.is_finite() && w.theta_m > 0.0 && w.q.is_finite() && w.q > 0.0) {
+            return bad("weights", w.theta_m.min(w.q), "must be finite and > 0 rad");
+        }
     }
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
         return bad("tolerance", options.tolerance, "must be finite and > 0");

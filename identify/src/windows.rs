@@ -98,6 +98,18 @@ impl Windows {
         }
     }
 
+    /// The windows a [`fit`](crate::fit) with these options uses (the same split and
+    /// velocities, for [`evaluate`](crate::evaluate) and [`predict`](crate::predict)).
+    pub fn from_options(log: &BenchLog, options: &crate::FitOptions) -> Self {
+        Self::new(
+            log,
+            options.window,
+            options.settle,
+            options.holdout_every,
+            options.derivative_half_width,
+        )
+    }
+
     /// The training windows cut into windows of `length` s (held-out ones dropped), for a
     /// first fit that short windows keep convex around an oscillatory mode.
     pub fn subdivided(&self, length: f64, sample_period: f64) -> Self {
