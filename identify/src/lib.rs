@@ -10,11 +10,14 @@
 //!   with any effects, under the paper's low-gain PID bench, with quantisation and noise;
 //! - [`fit`]: output-error Levenberg–Marquardt over re-initialised [`Windows`], log-parameters,
 //!   AD Jacobians, standard errors, correlations, identifiability warnings, held-out errors;
+//! - [`diagnose`]: the discrepancy workflow — where model and log disagree, which effect of
+//!   the library is missing, added and refitted while it pays, or `unexplained`;
 //! - [`torque`]: online joint-torque estimation from the encoders, from the current, and both
 //!   fused by a Kalman filter.
 #![deny(missing_docs)]
 
 mod bench;
+mod diagnose;
 mod excitation;
 mod fit;
 mod log;
@@ -25,6 +28,10 @@ pub mod torque;
 mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};
+pub use diagnose::{
+    diagnose, CandidateScore, ConditionBin, DiagnoseError, DiagnoseOptions, Diagnosis,
+    EffectEvidence, FoundEffect, Localisation, Report, RevealingPlot, Verdict,
+};
 pub use excitation::{prbs_period, Excitation};
 pub use fit::{
     default_free_parameters, evaluate, fit, predict, stable_substeps, Evaluation, Fit, FitError,

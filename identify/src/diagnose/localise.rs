@@ -1,0 +1,289 @@
+//! Where the model and the log disagree: the output error per signal and per operating
+//! condition (direction of motion, position, deflection sign, speed), the equation-error
+//! residual per equation, and each accepted effect's residual against the signal that
+//! reveals it (REFERENCE §4, "signal it correlates with").
+
+use serde::Serialize;
+use sinew_actuators::ScrewCableSea;
+
+use crate::fit::{predict, Signals};
+use crate::log::BenchLog;
+use crate::smoothing::smoothed_derivative;
+use crate::windows::Windows;
+
+use super::report::FoundEffect;
+use super::screening::Operating;
+use super::DiagnoseOptions;
+
+/// The output error of the nominal model under one operating condition.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ConditionBin {
+    /// The condition: `direction`, `position`, `deflection_sign` or `speed`.
+    pub condition: &'static str,
+    /// The bin, in words (e.g. `θ̇m < 0`, `q in [-0.10, 0.02) rad`).
+    pub bin: String,
+    /// Samples in the bin.
+    pub samples: usize,
+    /// RMS output error in the bin (rad), nominal model.
+    pub rmse_before: Signals,
+    /// RMS output error in the bin (rad), final model.
+    pub rmse_after: Signals,
+}
+
+/// Where the nominal model and the log disagree.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Localisation {
+    /// The signal whose output error is furthest above its noise floor: `q` or `theta_m`.
+    pub signal: &'static str,
+    /// The equation whose torque residual the final model reduced most, relatively: `motor`
+    /// (eq. 1a) or `load` (eq. 1b); `none` when neither changed by 5 %.
+    pub equation: &'static str,
+    /// RMS equation-error torque residual [motor, load] of the nominal model (N·m).
+    pub equation_rms_before: [f64; 2],
+    /// The same for the final model (N·m).
+    pub equation_rms_after: [f64; 2],
+    /// Output error by operating condition.
+    pub conditions: Vec<ConditionBin>,
+}
+
+/// An accepted effect's equation-error residual against the signal that reveals it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RevealingPlot {
+    /// The effect.
+    pub effect: &'static str,
+    /// The revealing signal with its unit (the x axis).
+    pub signal: &'static str,
+    /// The residual plotted, with its unit (the y axis).
+    pub residual: &'static str,
+    /// (signal, residual) of the nominal model.
+    pub before: Vec<(f64, f64)>,
+    /// (signal, residual) of the final model.
+    pub after: Vec<(f64, f64)>,
+}
+
+/// Per-sample output errors (θm, q) of `model` on all windows (NaN where no window).
+fn output_errors(
+    model: &ScrewCableSea,
+    log: &BenchLog,
+    windows: &Windows,
+    weights: Signals,
+    substeps: usize,
+) -> Vec<[f64; 2]> {
+    let mut errors = vec![[f64::NAN; 2]; log.len()];
+    for trace in predict(model, log, windows, weights, substeps) {
+        for (k, theta, q) in trace.samples {
+            errors[k] = [theta - log.theta_m[k], q - log.q[k]];
+        }
+    }
+    errors
+}
+
+/// The localisation and the revealing plots.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn localise(
+    log: &BenchLog,
+    windows: &Windows,
+    nominal: &ScrewCableSea,
+    final_model: &ScrewCableSea,
+    effects: &[FoundEffect],
+    weights: Signals,
+    substeps: (usize, usize),
+    floor: Signals,
+    nominal_rmse: Signals,
+    options: &DiagnoseOptions,
+) -> (Localisation, Vec<RevealingPlot>) {
+    let before = output_errors(nominal, log, windows, weights, substeps.0);
+    let after = output_errors(final_model, log, windows, weights, substeps.1);
+    let r = nominal.parameters.reduction;
+    let positions: Vec<f64> = {
+        let mut q: Vec<f64> = log.q.clone();
+        q.sort_by(f64::total_cmp);
+        (1..4).map(|i| q[i * (q.len() - 1) / 4]).collect()
+    };
+    let speeds: Vec<f64> = {
+        let mut v: Vec<f64> = windows.motor_velocity.iter().map(|v| v.abs()).collect();
+        v.sort_by(f64::total_cmp);
+        (1..3).map(|i| v[i * (v.len() - 1) / 3]).collect()
+    };
+    let bin_of = |condition: &str, k: usize| -> usize {
+        let v = windows.motor_velocity[k];
+        match condition {
+            "direction" => usize::from(v > 0.0),
+            "position" => positions.iter().filter(|&&p| log.q[k] >= p).count(),
+            "deflection_sign" => usize::from(log.theta_m[k] / r - log.q[k] > 0.0),
+            _ => speeds.iter().filter(|&&s| v.abs() >= s).count(),
+        }
+    };
+    let label = |condition: &str, bin: usize| -> String {
+        let range = |edges: &[f64], unit: &str| {
+            let lo = if bin == 0 { f64::NEG_INFINITY } else { edges[bin - 1] };
+            let hi = edges.get(bin).copied().unwrap_or(f64::INFINITY);
+            format!("[{lo:.3}, {hi:.3}) {unit}")
+        };
+        match condition {
+            "direction" => ["θ̇m ≤ 0", "θ̇m > 0"][bin].to_string(),
+            "position" => format!("q in {}", range(&positions, "rad")),
+            "deflection_sign" => ["δ ≤ 0", "δ > 0"][bin].to_string(),
+            _ => format!("|θ̇m| in {}", range(&speeds, "rad/s")),
+        }
+    };
+    let mut conditions = Vec::new();
+    for (condition, bins) in [
+        ("direction", 2),
+        ("position", 4),
+        ("deflection_sign", 2),
+        ("speed", 3),
+    ] {
+        for bin in 0..bins {
+            let mut sums = [[0.0f64; 2]; 2];
+            let mut count = 0;
+            for k in (0..log.len()).filter(|&k| !before[k][0].is_nan() && !after[k][0].is_nan())
+            {
+                if bin_of(condition, k) == bin {
+                    count += 1;
+                    for s in 0..2 {
+                        sums[0][s] += before[k][s] * before[k][s];
+                        sums[1][s] += after[k][s] * after[k][s];
+                    }
+                }
+            }
+            let rms = |s: [f64; 2]| Signals {
+                theta_m: (s[0] / count.max(1) as f64).sqrt(),
+                q: (s[1] / count.max(1) as f64).sqrt(),
+            };
+            conditions.push(ConditionBin {
+                condition,
+                bin: label(condition, bin),
+                samples: count,
+                rmse_before: rms(sums[0]),
+                rmse_after: rms(sums[1]),
+            });
+        }
+    }
+
+    // Equation error on a decimated stretch (at most ~4000 points).
+    let stride = (log.len() / 4000).max(1);
+    let points = Operating::new(log, 0..log.len(), options.fit.derivative_half_width, stride);
+    let eq_before = points.residuals(nominal, log);
+    let eq_after = points.residuals(final_model, log);
+    let rms = |r: &[[f64; 2]], j: usize| {
+        (r.iter().map(|v| v[j] * v[j]).sum::<f64>() / r.len().max(1) as f64).sqrt()
+    };
+    let equation_rms_before = [rms(&eq_before, 0), rms(&eq_before, 1)];
+    let equation_rms_after = [rms(&eq_after, 0), rms(&eq_after, 1)];
+    let drop = |j: usize| 1.0 - equation_rms_after[j] / equation_rms_before[j].max(1e-300);
+    let equation = if drop(0).max(drop(1)) < 0.05 {
+        "none"
+    } else if drop(0) >= drop(1) {
+        "motor"
+    } else {
+        "load"
+    };
+    let excess = |rmse: f64, floor: f64| rmse / floor.max(1e-300);
+    let signal = if excess(nominal_rmse.q, floor.q) >= excess(nominal_rmse.theta_m, floor.theta_m)
+    {
+        "q"
+    } else {
+        "theta_m"
+    };
+
+    let current_rate = smoothed_derivative(
+        &log.current,
+        log.sample_period(),
+        options.fit.derivative_half_width,
+    );
+    let current_rate = &current_rate;
+    let states = &points.states;
+    let samples = &points.samples;
+    let revealing = effects
+        .iter()
+        .map(|effect| {
+            let e = &final_model.effects;
+            let tau = std::f64::consts::TAU;
+            let (signal, residual, x_of, equation): (_, _, Box<dyn Fn(usize) -> f64 + '_>, usize) =
+                match effect.name {
+                    "position_dependent_friction" => {
+                        let f = e.position_dependent_friction;
+                        let scale = f.map_or(1.0, |f| f.harmonic as f64 / f.screw_ratio);
+                        (
+                            "n·φ mod 2π (rad)",
+                            "motor torque residual × sgn(θ̇m) (N·m)",
+                            Box::new(move |i| (states[i][0] * scale).rem_euclid(tau)),
+                            2,
+                        )
+                    }
+                    "cogging_torque" => {
+                        let n = e.cogging_torque.map_or(1.0, |c| c.cycles_per_revolution as f64);
+                        (
+                            "N_c·θm mod 2π (rad)",
+                            "motor torque residual (N·m)",
+                            Box::new(move |i| (states[i][0] * n).rem_euclid(tau)),
+                            0,
+                        )
+                    }
+                    "stribeck_friction" => (
+                        "θ̇m (rad/s)",
+                        "motor torque residual (N·m)",
+                        Box::new(move |i| states[i][1]),
+                        0,
+                    ),
+                    "load_coulomb_friction" => (
+                        "q̇ (rad/s)",
+                        "load torque residual (N·m)",
+                        Box::new(move |i| states[i][3]),
+                        1,
+                    ),
+                    "load_dependent_friction" => {
+                        let k = nominal.parameters.stiffness;
+                        (
+                            "|τ_s| = k·|δ| (N·m)",
+                            "motor torque residual × sgn(θ̇m) (N·m)",
+                            Box::new(move |i| {
+                                (k * (states[i][0] / r - states[i][2])).abs()
+                            }),
+                            2,
+                        )
+                    }
+                    "current_lag" => (
+                        "di/dt (A/s)",
+                        "motor torque residual (N·m)",
+                        Box::new(move |i| current_rate[samples[i]]),
+                        0,
+                    ),
+                    _ => (
+                        "δ = θm/R − q (rad)",
+                        "load torque residual (N·m)",
+                        Box::new(move |i| states[i][0] / r - states[i][2]),
+                        1,
+                    ),
+                };
+            let y = |res: &[[f64; 2]], i: usize| match equation {
+                0 => res[i][0],
+                1 => res[i][1],
+                _ => res[i][0] * states[i][1].signum(),
+            };
+            let collect = |res: &[[f64; 2]]| {
+                (0..res.len())
+                    .map(|i| (x_of(i), y(res, i)))
+                    .collect::<Vec<_>>()
+            };
+            RevealingPlot {
+                effect: effect.name,
+                signal,
+                residual,
+                before: collect(&eq_before),
+                after: collect(&eq_after),
+            }
+        })
+        .collect();
+    (
+        Localisation {
+            signal,
+            equation,
+            equation_rms_before,
+            equation_rms_after,
+            conditions,
+        },
+        revealing,
+    )
+}

@@ -1,0 +1,562 @@
+//! The discrepancy workflow (issue 7, REFERENCE §5): fit the nominal model, localise where it
+//! and the log disagree, score every effect of the library by refitting the full model plus
+//! that effect, add effects greedily while one passes the acceptance rules, and give a
+//! verdict — `effects_found`, `no_missing_effect` or `unexplained` (never a forced name).
+
+mod floor;
+mod localise;
+mod report;
+mod screening;
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+use sinew_actuators::{Effects, ScrewCableSea};
+
+use crate::fit::{
+    default_free_parameters, evaluate, fit, stable_substeps, Evaluation, Fit, FitError, FitOptions, Signals,
+};
+use crate::log::BenchLog;
+use crate::windows::{WindowSet, Windows};
+
+pub use localise::{ConditionBin, Localisation, RevealingPlot};
+pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, Verdict};
+
+use screening::{screen, Operating};
+
+/// Settings of [`diagnose`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DiagnoseOptions {
+    /// The output-error fits (window, hold-out split, iterations); its `weights` are set by
+    /// the workflow (the nominal fit's, so that all candidates' RSS compare).
+    pub fit: FitOptions,
+    /// Length of log the fits use (s, from its start); held-out errors use the whole log.
+    /// Keeps the run fast on long logs.
+    pub fit_duration: f64,
+    /// ΔBIC (effective N) an effect must gain (–); > 10 is very strong evidence.
+    pub bic_threshold: f64,
+    /// Relative improvement of the held-out weighted RMS error an effect must bring (–).
+    pub heldout_improvement: f64,
+    /// The model is complete when its held-out RMSE of both signals is within this factor of
+    /// the noise floor (–).
+    pub noise_floor_factor: f64,
+    /// At most this many effects are added.
+    pub max_effects: usize,
+    /// Standard deviation of the current measurement noise (A), from the sensor's data sheet.
+    pub current_noise: f64,
+    /// Motor encoder counts per motor revolution (0: none).
+    pub motor_encoder_counts: u32,
+    /// Joint encoder counts per joint revolution (0: none).
+    pub joint_encoder_counts: u32,
+    /// Motor revolutions per screw revolution (–), for position-dependent friction.
+    pub screw_ratio: f64,
+    /// Harmonic numbers (per screw revolution) tried for position-dependent friction.
+    pub harmonics: Vec<u32>,
+    /// Cycles per motor revolution tried for cogging.
+    pub cogging_cycles: Vec<u32>,
+    /// Stribeck velocities tried (rad/s, motor side).
+    pub stribeck_velocities: Vec<f64>,
+    /// Backlash half-widths tried (rad, joint side).
+    pub backlash_widths: Vec<f64>,
+    /// Smoothing width of the backlash dead zone (rad).
+    pub backlash_smoothing: f64,
+    /// Current-loop time constants tried (s).
+    pub current_time_constants: Vec<f64>,
+    /// Training windows used to profile each candidate's start values by output error.
+    pub profile_windows: usize,
+    /// Levenberg–Marquardt iteration limit of each candidate's refit.
+    pub candidate_iterations: usize,
+    /// Every `screening_stride`-th sample enters the equation-error screening.
+    pub screening_stride: usize,
+    /// Seed of the synthetic noise of the noise-floor estimate.
+    pub seed: u64,
+    /// Print progress on stderr.
+    pub progress: bool,
+}
+
+impl Default for DiagnoseOptions {
+    /// Sensors of the default bench (`BenchConfig::default()`: 16-bit motor and 18-bit joint
+    /// encoders, 0.02 A current noise), 6 s of fitting, ΔBIC > 10, 5 % held-out gain.
+    fn default() -> Self {
+        Self {
+            fit: FitOptions {
+                max_iterations: 40,
+                ..FitOptions::default()
+            },
+            fit_duration: 6.0,
+            bic_threshold: 10.0,
+            heldout_improvement: 0.05,
+            noise_floor_factor: 2.0,
+            max_effects: 3,
+            current_noise: 0.02,
+            motor_encoder_counts: 1 << 16,
+            joint_encoder_counts: 1 << 18,
+            screw_ratio: 1.0,
+            harmonics: (1..=6).collect(),
+            cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
+            stribeck_velocities: vec![0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0],
+            backlash_widths: vec![2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3],
+            backlash_smoothing: 1e-5,
+            current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
+            candidate_iterations: 20,
+            profile_windows: 16,
+            screening_stride: 2,
+            seed: 11,
+            progress: false,
+        }
+    }
+}
+
+/// The outcome of [`diagnose`]: the report and what the figures need.
+#[derive(Clone, Debug)]
+pub struct Diagnosis {
+    /// As written to `report.json`.
+    pub report: Report,
+    /// The nominal model fitted to the log.
+    pub nominal: ScrewCableSea,
+    /// The final model (nominal plus the accepted effects, all refitted).
+    pub final_model: ScrewCableSea,
+    /// The signal weights σ (rad) of every fit and evaluation.
+    pub weights: Signals,
+    /// RK4 steps per sample of the final model's simulations.
+    pub substeps: usize,
+    /// Residuals against the signal that reveals each accepted effect.
+    pub revealing: Vec<RevealingPlot>,
+}
+
+/// A failure of the workflow.
+#[derive(Debug, thiserror::Error)]
+pub enum DiagnoseError {
+    /// The nominal fit failed.
+    #[error("nominal fit: {0}")]
+    Fit(#[from] FitError),
+    /// An option is out of range.
+    #[error("diagnose option `{option}` = {value}: {reason}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        reason: &'static str,
+    },
+    /// The log has no held-out window.
+    #[error("{file}: no held-out window (log too short for the hold-out split)")]
+    NoHeldout {
+        /// The log.
+        file: String,
+    },
+}
+
+/// The first `duration` s of `log`.
+fn head(log: &BenchLog, duration: f64) -> BenchLog {
+    let n = ((duration / log.sample_period()).round() as usize).clamp(1, log.len());
+    BenchLog {
+        t: log.t[..n].to_vec(),
+        current: log.current[..n].to_vec(),
+        theta_m: log.theta_m[..n].to_vec(),
+        q: log.q[..n].to_vec(),
+        tau_ext: log.tau_ext.as_ref().map(|c| c[..n].to_vec()),
+        source: log.source.clone(),
+    }
+}
+
+/// Every parameter value of `model` by name.
+pub(crate) fn parameter_map(model: &ScrewCableSea) -> BTreeMap<String, f64> {
+    model
+        .available_parameters()
+        .into_iter()
+        .filter_map(|p| model.parameter(p).map(|v| (p.name().to_string(), v)))
+        .collect()
+}
+
+/// A scored candidate fit.
+struct Scored {
+    fit: Fit,
+    heldout: Evaluation,
+    score: CandidateScore,
+}
+
+/// Runs the workflow on `log` from `nominal` (its effects, if any, are kept as part of the
+/// nominal model). Deterministic.
+///
+/// ```no_run
+/// use sinew_actuators::ScrewCableSea;
+/// use sinew_identify::{diagnose, BenchLog, DiagnoseOptions};
+///
+/// let log = BenchLog::from_csv_file("bench.csv").unwrap();
+/// let diagnosis = diagnose(&log, &ScrewCableSea::paper(), &DiagnoseOptions::default()).unwrap();
+/// println!("{:?}: {:?}", diagnosis.report.verdict, diagnosis.report.effects);
+/// ```
+pub fn diagnose(
+    log: &BenchLog,
+    nominal: &ScrewCableSea,
+    options: &DiagnoseOptions,
+) -> Result<Diagnosis, DiagnoseError> {
+    check(options)?;
+    let progress = |text: String| {
+        if options.progress {
+            eprintln!("diagnose: {text}");
+        }
+    };
+    let fit_log = head(log, options.fit_duration);
+    let full_windows = Windows::from_options(log, &options.fit);
+    if full_windows.select(WindowSet::Heldout).next().is_none() {
+        return Err(DiagnoseError::NoHeldout {
+            file: log.source.display().to_string(),
+        });
+    }
+    progress(format!(
+        "fitting the nominal model on {:.1} s of {:.1} s",
+        fit_log.t.last().unwrap_or(&0.0) - fit_log.t[0],
+        log.t.last().unwrap_or(&0.0) - log.t[0]
+    ));
+    let nominal_fit = fit(
+        nominal,
+        &fit_log,
+        &default_free_parameters(nominal),
+        &options.fit,
+    )?;
+    let weights = nominal_fit.report.signal_weights;
+    // Candidates start from the fitted model: no warm-up pass on shorter windows.
+    let fit_options = FitOptions {
+        weights: Some(weights),
+        warm_up_window: 0.0,
+        max_iterations: options.candidate_iterations,
+        ..options.fit
+    };
+    let heldout_of = |model: &ScrewCableSea, substeps: usize| {
+        evaluate(
+            model,
+            log,
+            &full_windows,
+            WindowSet::Heldout,
+            weights,
+            substeps,
+        )
+    };
+    let nominal_substeps = nominal_fit.report.substeps;
+    let nominal_heldout =
+        heldout_of(&nominal_fit.model, nominal_substeps).ok_or(FitError::Diverged { t: 0.0 })?;
+    let floor = floor::noise_floor(
+        &nominal_fit.model,
+        &fit_log,
+        nominal_substeps,
+        weights,
+        options,
+    )
+    .unwrap_or(Signals {
+        theta_m: 0.0,
+        q: 0.0,
+    });
+    progress(format!(
+        "nominal held-out RMSE q {:.2e} rad, θm {:.2e} rad; noise floor q {:.2e}, θm {:.2e}",
+        nominal_heldout.rmse.q, nominal_heldout.rmse.theta_m, floor.q, floor.theta_m
+    ));
+    let at_floor = |e: &Evaluation| {
+        e.rmse.q <= options.noise_floor_factor * floor.q
+            && e.rmse.theta_m <= options.noise_floor_factor * floor.theta_m
+    };
+    let points = Operating::new(
+        &fit_log,
+        0..fit_log.len(),
+        options.fit.derivative_half_width,
+        options.screening_stride,
+    );
+
+    // A few training windows for the output-error profiles of the start values.
+    let profile_windows = {
+        let all = Windows::from_options(&fit_log, &options.fit);
+        let training: Vec<_> = all.select(WindowSet::Training).copied().collect();
+        let stride = training.len().div_ceil(options.profile_windows.max(1)).max(1);
+        Windows {
+            windows: training.into_iter().step_by(stride).collect(),
+            ..all
+        }
+    };
+    let mut current = nominal_fit.clone();
+    let mut current_heldout = nominal_heldout;
+    let mut effects = Vec::new();
+    let mut candidates = Vec::new();
+    let mut step = 0;
+    while effects.len() < options.max_effects && !at_floor(&current_heldout) {
+        step += 1;
+        let mut best: Option<Scored> = None;
+        for name in Effects::NAMES {
+            if current.model.effects.enabled().contains(&name) {
+                continue;
+            }
+            let trials = screen(name, &current.model, &fit_log, &points, options);
+            let Some(screened) = profile(name, trials, &fit_log, &profile_windows, weights, options)
+            else {
+                continue;
+            };
+            progress(format!(
+                "step {step}: {name} ({}) explains {:.1} % of the equation error; refitting from {:?}",
+                screened.shape,
+                100.0 * screened.explained,
+                report::effect_parameters(name, &screened.model)
+            ));
+            let scored = score(
+                name,
+                step,
+                &screened,
+                &current,
+                &current_heldout,
+                &fit_log,
+                &fit_options,
+                &heldout_of,
+                options,
+            );
+            match scored {
+                Ok(scored) => {
+                    progress(format!(
+                        "step {step}: {name}: ΔBIC {:.1}, held-out gain {:.1} %{}",
+                        scored.score.criterion_gain,
+                        100.0 * scored.score.heldout_improvement,
+                        scored
+                            .score
+                            .rejection
+                            .as_ref()
+                            .map_or(String::new(), |r| format!(" (rejected: {r})"))
+                    ));
+                    candidates.push(scored.score.clone());
+                    if scored.score.rejection.is_none()
+                        && best.as_ref().is_none_or(|b| {
+                            scored.score.criterion_gain > b.score.criterion_gain
+                        })
+                    {
+                        best = Some(scored);
+                    }
+                }
+                Err(score) => {
+                    progress(format!(
+                        "step {step}: {name}: {}",
+                        score.rejection.clone().unwrap_or_default()
+                    ));
+                    candidates.push(score);
+                }
+            }
+        }
+        let Some(best) = best else { break };
+        for c in candidates.iter_mut() {
+            if c.step == step && c.name == best.score.name {
+                c.accepted = true;
+            }
+        }
+        progress(format!("step {step}: adding {}", best.score.name));
+        effects.push(report::found_effect(
+            &best.score,
+            &best.fit,
+            &current_heldout,
+            &best.heldout,
+        ));
+        current = best.fit;
+        current_heldout = best.heldout;
+    }
+
+    let verdict = if at_floor(&current_heldout) {
+        if effects.is_empty() {
+            Verdict::NoMissingEffect
+        } else {
+            Verdict::EffectsFound
+        }
+    } else {
+        Verdict::Unexplained
+    };
+    progress(format!("verdict: {verdict:?}"));
+    let (localisation, revealing) = localise::localise(
+        log,
+        &full_windows,
+        &nominal_fit.model,
+        &current.model,
+        &effects,
+        weights,
+        (nominal_substeps, current.report.substeps),
+        floor,
+        nominal_heldout.rmse,
+        options,
+    );
+    let report = Report {
+        model: "screw-cable",
+        verdict,
+        effects,
+        rmse_before: nominal_heldout.rmse,
+        rmse_after: current_heldout.rmse,
+        noise_floor: floor,
+        nominal_parameters: parameter_map(&nominal_fit.model),
+        final_parameters: parameter_map(&current.model),
+        candidates,
+        localisation,
+        fit_samples: fit_log.len(),
+        log_samples: log.len(),
+        options: options.clone(),
+    };
+    Ok(Diagnosis {
+        report,
+        nominal: nominal_fit.model,
+        final_model: current.model,
+        weights,
+        substeps: current.report.substeps,
+        revealing,
+    })
+}
+
+/// Picks an effect's start values by output error on a few windows: the best shapes of the
+/// equation-error screening, each at a few amplitudes along the regression's direction.
+fn profile(
+    name: &str,
+    trials: Vec<screening::Trial>,
+    log: &BenchLog,
+    windows: &Windows,
+    weights: Signals,
+    options: &DiagnoseOptions,
+) -> Option<screening::Screened> {
+    let shaped_only = matches!(name, "backlash" | "current_lag");
+    let keep = match name {
+        "position_dependent_friction" | "cogging_torque" => 2,
+        "stribeck_friction" => 3,
+        _ => usize::MAX,
+    };
+    let amplitudes: &[f64] = if shaped_only {
+        &[1.0]
+    } else {
+        &[0.1, 0.3, 1.0, 3.0]
+    };
+    let mut best: Option<(f64, screening::Screened)> = None;
+    for trial in trials.into_iter().take(keep) {
+        let norm = trial.coefficients.iter().map(|c| c * c).sum::<f64>().sqrt();
+        for &amplitude in amplitudes {
+            let coefficients: Vec<f64> = trial
+                .coefficients
+                .iter()
+                .map(|c| amplitude * if norm > 0.0 { c / norm } else { 1.0 })
+                .collect();
+            let Some(model) = (trial.build)(&coefficients) else {
+                continue;
+            };
+            let substeps = stable_substeps(&model, log.sample_period(), options.fit.substeps);
+            let Some(e) = evaluate(&model, log, windows, WindowSet::All, weights, substeps) else {
+                continue;
+            };
+            if best.as_ref().is_none_or(|(rss, _)| e.weighted_rss < *rss) {
+                best = Some((
+                    e.weighted_rss,
+                    screening::Screened {
+                        model,
+                        explained: trial.explained,
+                        shape: trial.shape.clone(),
+                    },
+                ));
+            }
+        }
+    }
+    best.map(|(_, s)| s)
+}
+
+/// Refits `screened` (the current model plus one effect) and scores it against `current`.
+#[allow(clippy::too_many_arguments)]
+fn score(
+    name: &'static str,
+    step: usize,
+    screened: &screening::Screened,
+    current: &Fit,
+    current_heldout: &Evaluation,
+    fit_log: &BenchLog,
+    fit_options: &FitOptions,
+    heldout_of: &dyn Fn(&ScrewCableSea, usize) -> Option<Evaluation>,
+    options: &DiagnoseOptions,
+) -> Result<Scored, CandidateScore> {
+    let mut score = CandidateScore {
+        step,
+        name,
+        shape: screened.shape.clone(),
+        screening_explained: screened.explained,
+        criterion_gain: f64::NEG_INFINITY,
+        heldout_improvement: 0.0,
+        parameters: BTreeMap::new(),
+        rejection: None,
+        accepted: false,
+    };
+    let free = default_free_parameters(&screened.model);
+    let candidate = match fit(&screened.model, fit_log, &free, fit_options) {
+        Ok(f) => f,
+        Err(e) => {
+            score.rejection = Some(format!("refit failed: {e}"));
+            return Err(score);
+        }
+    };
+    let Some(heldout) = heldout_of(&candidate.model, candidate.report.substeps) else {
+        score.rejection = Some("diverges on the held-out windows".into());
+        return Err(score);
+    };
+    // ΔBIC with the effective N of the candidate's residuals (REFERENCE §5 caveat).
+    let n = 2.0 * candidate.report.training.samples as f64;
+    let rho = candidate.report.residual_autocorrelation.clamp(0.0, 0.999);
+    let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(2.0);
+    let extra = candidate.report.parameter_count as f64 - current.report.parameter_count as f64;
+    score.criterion_gain = n_eff
+        * (current.report.training.weighted_rss / candidate.report.training.weighted_rss).ln()
+        - extra * n_eff.ln();
+    score.heldout_improvement =
+        1.0 - (heldout.weighted_rss / current_heldout.weighted_rss.max(f64::MIN_POSITIVE)).sqrt();
+    score.parameters = report::effect_parameters(name, &candidate.model);
+    score.rejection = if !(score.criterion_gain > options.bic_threshold) {
+        Some(format!(
+            "ΔBIC {:.1} ≤ {}",
+            score.criterion_gain, options.bic_threshold
+        ))
+    } else if score.heldout_improvement < options.heldout_improvement {
+        Some(format!(
+            "held-out gain {:.1} % < {:.1} %",
+            100.0 * score.heldout_improvement,
+            100.0 * options.heldout_improvement
+        ))
+    } else {
+        report::implausible(name, &candidate)
+    };
+    Ok(Scored {
+        fit: candidate,
+        heldout,
+        score,
+    })
+}
+
+fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
+    let bad = |option, value, reason| {
+        Err(DiagnoseError::BadOption {
+            option,
+            value,
+            reason,
+        })
+    };
+    if !(options.fit_duration.is_finite() && options.fit_duration > 0.0) {
+        return bad("fit_duration", options.fit_duration, "must be finite and > 0 s");
+    }
+    if !(options.noise_floor_factor.is_finite() && options.noise_floor_factor >= 1.0) {
+        return bad(
+            "noise_floor_factor",
+            options.noise_floor_factor,
+            "must be finite and ≥ 1",
+        );
+    }
+    if !(options.screw_ratio.is_finite() && options.screw_ratio > 0.0) {
+        return bad("screw_ratio", options.screw_ratio, "must be finite and > 0");
+    }
+    if !(options.current_noise.is_finite() && options.current_noise >= 0.0) {
+        return bad("current_noise", options.current_noise, "must be finite and ≥ 0 A");
+    }
+    if options.stribeck_velocities.iter().any(|&v| !(v > 0.0))
+        || options.backlash_widths.iter().any(|&v| !(v >= 0.0))
+        || options.current_time_constants.iter().any(|&v| !(v > 0.0))
+        || options.harmonics.contains(&0)
+        || options.cogging_cycles.contains(&0)
+    {
+        return bad(
+            "grids",
+            f64::NAN,
+            "harmonics and cycles must be ≥ 1, velocities and time constants > 0, widths ≥ 0",
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,246 @@
+//! The diagnosis report (`report.json`) and the plausibility rules of an added effect.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+use sinew_actuators::ScrewCableSea;
+
+use crate::fit::{Evaluation, Fit, Signals};
+
+use super::localise::Localisation;
+use super::DiagnoseOptions;
+
+/// The workflow's conclusion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Effects were added and the final model's held-out error sits at the noise floor.
+    EffectsFound,
+    /// The nominal model's held-out error already sits at the noise floor.
+    NoMissingEffect,
+    /// The held-out error stays above the noise floor and no (further) candidate pays: a
+    /// structured residual the library does not explain (any effects listed explain part).
+    Unexplained,
+}
+
+/// The evidence for an added effect.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EffectEvidence {
+    /// The penalised criterion: `delta_bic_effective_n`.
+    pub criterion: &'static str,
+    /// ΔBIC = N_eff·ln(RSS₀/RSS₁) − Δp·ln N_eff on the training windows (–).
+    pub criterion_gain: f64,
+    /// Held-out RMSE before adding the effect (rad).
+    pub heldout_rmse_before: Signals,
+    /// Held-out RMSE after (rad).
+    pub heldout_rmse_after: Signals,
+    /// 1 − √(weighted held-out RSS after / before) (–).
+    pub heldout_improvement: f64,
+    /// Standard error / |value| of the effect's fitted parameters (–).
+    pub relative_standard_errors: BTreeMap<String, f64>,
+    /// The shape chosen by the screening grid.
+    pub shape: String,
+    /// Share of the equation-error residual the effect explained in the screening (–).
+    pub screening_explained: f64,
+}
+
+/// An effect added to the model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FoundEffect {
+    /// Its name ([`Effects::NAMES`](sinew_actuators::Effects::NAMES)).
+    pub name: &'static str,
+    /// Its parameters after the final refit of the step (SI units of the effect's fields).
+    pub parameters: BTreeMap<String, f64>,
+    /// Why it was accepted.
+    pub evidence: EffectEvidence,
+}
+
+/// One candidate scored at one step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CandidateScore {
+    /// The greedy step (1: the first effect).
+    pub step: usize,
+    /// The effect.
+    pub name: &'static str,
+    /// The shape chosen by the screening grid.
+    pub shape: String,
+    /// Share of the equation-error residual it explained in the screening (–).
+    pub screening_explained: f64,
+    /// ΔBIC (effective N) of its refit (–).
+    pub criterion_gain: f64,
+    /// Held-out improvement (–).
+    pub heldout_improvement: f64,
+    /// Its refitted parameters.
+    pub parameters: BTreeMap<String, f64>,
+    /// Why it was not acceptable (`None`: it passed every rule).
+    pub rejection: Option<String>,
+    /// True for the candidate added at this step.
+    pub accepted: bool,
+}
+
+/// The diagnosis, as written to `report.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// `screw-cable`.
+    pub model: &'static str,
+    /// The conclusion.
+    pub verdict: Verdict,
+    /// The effects in the order added.
+    pub effects: Vec<FoundEffect>,
+    /// Held-out RMSE of the nominal fit (rad).
+    pub rmse_before: Signals,
+    /// Held-out RMSE of the final model (rad).
+    pub rmse_after: Signals,
+    /// Held-out RMSE a complete model would leave with these sensors (rad).
+    pub noise_floor: Signals,
+    /// The nominal model's fitted parameters.
+    pub nominal_parameters: BTreeMap<String, f64>,
+    /// The final model's parameters.
+    pub final_parameters: BTreeMap<String, f64>,
+    /// Every candidate scored, step by step.
+    pub candidates: Vec<CandidateScore>,
+    /// Where the nominal model and the log disagree.
+    pub localisation: Localisation,
+    /// Samples the fits used.
+    pub fit_samples: usize,
+    /// Samples of the log.
+    pub log_samples: usize,
+    /// The options used.
+    pub options: DiagnoseOptions,
+}
+
+/// The effect's parameters in `model`: the fitted ones and its structural numbers.
+pub(crate) fn effect_parameters(name: &str, model: &ScrewCableSea) -> BTreeMap<String, f64> {
+    let mut map: BTreeMap<String, f64> = model
+        .available_parameters()
+        .into_iter()
+        .filter(|p| p.effect() == Some(name))
+        .filter_map(|p| {
+            let field = p.name().split_once('.').map_or(p.name(), |(_, f)| f);
+            model.parameter(p).map(|v| (field.to_string(), v))
+        })
+        .collect();
+    let e = &model.effects;
+    let mut put = |k: &str, v: f64| {
+        map.insert(k.to_string(), v);
+    };
+    match name {
+        "position_dependent_friction" => {
+            if let Some(f) = &e.position_dependent_friction {
+                put("harmonic", f.harmonic as f64);
+                put("screw_ratio", f.screw_ratio);
+            }
+        }
+        "cogging_torque" => {
+            if let Some(c) = &e.cogging_torque {
+                put("cycles_per_revolution", c.cycles_per_revolution as f64);
+            }
+        }
+        "backlash" => {
+            if let Some(b) = &e.backlash {
+                put("smoothing", b.smoothing);
+            }
+        }
+        _ => {}
+    }
+    map
+}
+
+/// The record of an accepted candidate.
+pub(crate) fn found_effect(
+    score: &CandidateScore,
+    fit: &Fit,
+    before: &Evaluation,
+    after: &Evaluation,
+) -> FoundEffect {
+    FoundEffect {
+        name: score.name,
+        parameters: score.parameters.clone(),
+        evidence: EffectEvidence {
+            criterion: "delta_bic_effective_n",
+            criterion_gain: score.criterion_gain,
+            heldout_rmse_before: before.rmse,
+            heldout_rmse_after: after.rmse,
+            heldout_improvement: score.heldout_improvement,
+            relative_standard_errors: fit
+                .report
+                .parameters
+                .iter()
+                .filter(|p| p.free && p.name.starts_with(score.name))
+                .map(|p| (p.name.to_string(), p.relative_standard_error))
+                .collect(),
+            shape: score.shape.clone(),
+            screening_explained: score.screening_explained,
+        },
+    }
+}
+
+/// Why the refitted effect is not physically plausible or not determined (`None`: fine): its
+/// amplitude's confidence interval (±2 standard errors) must exclude 0, and its size must be
+/// within physical bounds (REFERENCE §4's typical sizes, widened).
+pub(crate) fn implausible(name: &str, fit: &Fit) -> Option<String> {
+    let model = &fit.model;
+    let p = &model.parameters;
+    let estimates: Vec<_> = fit
+        .report
+        .parameters
+        .iter()
+        .filter(|e| e.free && e.name.starts_with(name))
+        .collect();
+    // Amplitude parameters (shape parameters such as v_s may be loosely determined).
+    let amplitude = |field: &str| estimates.iter().find(|e| e.name.ends_with(field));
+    let undetermined = |fields: &[&str]| -> Option<String> {
+        let found: Vec<_> = fields.iter().filter_map(|f| amplitude(f)).collect();
+        if found.is_empty() {
+            return None;
+        }
+        let size = found.iter().map(|e| e.value * e.value).sum::<f64>().sqrt();
+        let error = found
+            .iter()
+            .map(|e| e.standard_error)
+            .fold(0.0f64, f64::max);
+        (!(size > 2.0 * error)).then(|| {
+            format!("amplitude {size:.3e} not distinct from 0 (standard error {error:.3e})")
+        })
+    };
+    // The motor's torque capacity bounds any friction or ripple on the motor side (N·m).
+    let motor_capacity = p.current_limit * p.efficiency * p.torque_constant;
+    let e = &model.effects;
+    let out_of_range = match name {
+        "position_dependent_friction" => e.position_dependent_friction.and_then(|f| {
+            (f.sin_amplitude.hypot(f.cos_amplitude) > motor_capacity)
+                .then(|| "ripple beyond the motor's torque".to_string())
+        }),
+        "stribeck_friction" => e.stribeck_friction.and_then(|f| {
+            (f.stiction_excess > motor_capacity || f.stribeck_velocity > 1e3)
+                .then(|| "stiction or Stribeck velocity beyond physical range".to_string())
+        }),
+        "cogging_torque" => e.cogging_torque.and_then(|c| {
+            (c.amplitude > motor_capacity).then(|| "cogging beyond the motor's torque".to_string())
+        }),
+        "load_coulomb_friction" => e.load_coulomb_friction.and_then(|f| {
+            (f.coulomb > motor_capacity * p.reduction.abs())
+                .then(|| "joint friction beyond the actuator's torque".to_string())
+        }),
+        "backlash" => e
+            .backlash
+            .and_then(|b| (b.half_width > 0.05).then(|| "backlash wider than 3°".to_string())),
+        "current_lag" => e.current_lag.and_then(|l| {
+            (l.time_constant > 0.05).then(|| "current loop slower than 50 ms".to_string())
+        }),
+        _ => None,
+    };
+    let fields: &[&str] = match name {
+        "position_dependent_friction" => &["sin_amplitude", "cos_amplitude"],
+        "stribeck_friction" => &["stiction_excess"],
+        "load_coulomb_friction" => &["coulomb"],
+        "load_dependent_friction" => &["coefficient"],
+        "cogging_torque" => &["amplitude"],
+        "asymmetric_stiffness" => &["stiffness_difference"],
+        "hardening_spring" => &["cubic_stiffness"],
+        "backlash" => &["half_width"],
+        "current_lag" => &["time_constant"],
+        _ => &[],
+    };
+    out_of_range.or_else(|| undetermined(fields))
+}

@@ -1,0 +1,404 @@
+//! Equation-error screening of the candidate effects (REFERENCE §5, "equation error to
+//! generate hypotheses, output error to confirm"): the torque residual of each equation at the
+//! measured (smoothed) states, regressed on the change an effect makes to that equation. The
+//! regression picks each effect's shape parameters from a small grid (harmonic numbers,
+//! cogging cycles, Stribeck velocity, backlash width, current-lag time constant) and gives the
+//! output-error refit its start values.
+
+use nalgebra::{DMatrix, DVector, SVector};
+use sinew_actuators::effects::{
+    AsymmetricStiffness, Backlash, CoggingTorque, CurrentLag, HardeningSpring,
+    LoadCoulombFriction, LoadDependentFriction, PositionDependentFriction, StribeckFriction,
+};
+use sinew_actuators::ScrewCableSea;
+use sinew_dynamics::ContinuousDynamics;
+
+use crate::log::BenchLog;
+use crate::smoothing::smoothed_derivative;
+
+use super::DiagnoseOptions;
+
+/// The measured operating points of a stretch of log, every `stride`-th sample.
+pub(crate) struct Operating {
+    /// [θm, θ̇m, q, q̇, i] (rad, rad/s, rad, rad/s, A).
+    pub states: Vec<[f64; 5]>,
+    /// Smoothed θ̈m and q̈ (rad/s²).
+    pub accelerations: Vec<[f64; 2]>,
+    /// τ_ext (N·m).
+    pub external: Vec<f64>,
+    /// Log sample index of each point.
+    pub samples: Vec<usize>,
+}
+
+impl Operating {
+    /// Operating points of samples `range` of `log` (velocities and accelerations by
+    /// Savitzky–Golay over 2·`half_width` + 1 samples).
+    pub(crate) fn new(
+        log: &BenchLog,
+        range: std::ops::Range<usize>,
+        half_width: usize,
+        stride: usize,
+    ) -> Self {
+        let dt = log.sample_period();
+        let motor_velocity = smoothed_derivative(&log.theta_m, dt, half_width);
+        let joint_velocity = smoothed_derivative(&log.q, dt, half_width);
+        let motor_acceleration = smoothed_derivative(&motor_velocity, dt, half_width);
+        let joint_acceleration = smoothed_derivative(&joint_velocity, dt, half_width);
+        // Skip the ends, where the smoothing is one-sided.
+        let margin = 2 * half_width + 1;
+        let start = range.start.max(margin);
+        let end = range.end.min(log.len().saturating_sub(margin));
+        let mut points = Self {
+            states: Vec::new(),
+            accelerations: Vec::new(),
+            external: Vec::new(),
+            samples: Vec::new(),
+        };
+        for k in (start..end).step_by(stride.max(1)) {
+            points.states.push([
+                log.theta_m[k],
+                motor_velocity[k],
+                log.q[k],
+                joint_velocity[k],
+                log.current[k],
+            ]);
+            points
+                .accelerations
+                .push([motor_acceleration[k], joint_acceleration[k]]);
+            points.external.push(log.external_torque(k));
+            points.samples.push(k);
+        }
+        points
+    }
+
+    /// The torque residuals [J_M(θ̈m − f_m), J_L(q̈ − f_L)] (N·m) of `model` at every point;
+    /// with a current lag, the current state is the logged current filtered by its τ_c.
+    pub(crate) fn residuals(&self, model: &ScrewCableSea, log: &BenchLog) -> Vec<[f64; 2]> {
+        let accelerations = self.model_accelerations(model, log);
+        let p = &model.parameters;
+        self.accelerations
+            .iter()
+            .zip(accelerations)
+            .map(|(measured, model)| {
+                [
+                    p.motor_inertia * (measured[0] - model[0]),
+                    p.load_inertia * (measured[1] - model[1]),
+                ]
+            })
+            .collect()
+    }
+
+    /// The model's accelerations (rad/s²) at every point.
+    pub(crate) fn model_accelerations(
+        &self,
+        model: &ScrewCableSea,
+        log: &BenchLog,
+    ) -> Vec<[f64; 2]> {
+        let lagged = model
+            .effects
+            .current_lag
+            .map(|lag| lagged_current(log, lag.time_constant));
+        let mut plant = *model;
+        self.states
+            .iter()
+            .zip(&self.external)
+            .zip(&self.samples)
+            .map(|((x, &tau), &k)| {
+                plant.external_torque = tau;
+                let mut x5 = SVector::<f64, 5>::from(*x);
+                if let Some(i) = &lagged {
+                    x5[4] = i[k];
+                }
+                let d: SVector<f64, 5> = plant.derivative(&x5, &SVector::from([x[4]]));
+                [d[1], d[3]]
+            })
+            .collect()
+    }
+}
+
+/// The logged current through a first-order lag of `time_constant` s (exact discretisation,
+/// the current held over each sample).
+pub(crate) fn lagged_current(log: &BenchLog, time_constant: f64) -> Vec<f64> {
+    let a = (-log.sample_period() / time_constant).exp();
+    let mut state = log.current.first().copied().unwrap_or(0.0);
+    log.current
+        .iter()
+        .map(|&u| {
+            let now = state;
+            state = a * state + (1.0 - a) * u;
+            now
+        })
+        .collect()
+}
+
+/// A candidate with its shape chosen and its start values.
+#[derive(Clone, Debug)]
+pub(crate) struct Screened {
+    /// The model plus the effect at its start values.
+    pub model: ScrewCableSea,
+    /// Fraction of the weighted equation-error residual the effect's shape explains (–).
+    pub explained: f64,
+    /// The shape chosen, in words (e.g. `harmonic 2`).
+    pub shape: String,
+}
+
+/// One trial of an effect: its shape in words and the effect set at unit amplitude(s) — one
+/// model per linear coefficient — with a map from coefficients (in units of the unit
+/// amplitude) to the start model.
+pub(crate) struct Trial {
+    pub shape: String,
+    columns: Vec<ScrewCableSea>,
+    pub build: Box<dyn Fn(&[f64]) -> Option<ScrewCableSea>>,
+    /// The regression's coefficients (their direction is used, not their size: the smoothed
+    /// accelerations are biased near the load mode).
+    pub coefficients: Vec<f64>,
+    /// Share of the weighted equation error explained (–).
+    pub explained: f64,
+}
+
+/// The trials of effect `name` on top of `model`.
+fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<Trial> {
+    let base = *model;
+    let p = base.parameters;
+    let on = move |set: &dyn Fn(&mut sinew_actuators::Effects)| -> Option<ScrewCableSea> {
+        let mut effects = base.effects;
+        set(&mut effects);
+        base.with_effects(effects).ok()
+    };
+    let mut out = Vec::new();
+    // A friction scale for unit amplitudes (N·m): any positive number, the regression is linear.
+    let friction = p.coulomb_friction.max(1e-3);
+    match name {
+        "position_dependent_friction" => {
+            for &harmonic in &options.harmonics {
+                let ratio = options.screw_ratio;
+                let make = move |a: f64, b: f64| PositionDependentFriction {
+                    harmonic,
+                    sin_amplitude: a,
+                    cos_amplitude: b,
+                    screw_ratio: ratio,
+                };
+                let columns = [(friction, 0.0), (0.0, friction)]
+                    .iter()
+                    .filter_map(|&(a, b)| {
+                        on(&|e| e.position_dependent_friction = Some(make(a, b)))
+                    })
+                    .collect();
+                out.push(Trial {
+                    coefficients: Vec::new(),
+                    explained: 0.0,
+                    shape: format!("harmonic {harmonic} per screw revolution"),
+                    columns,
+                    build: Box::new(move |s| {
+                        on(&|e| {
+                            e.position_dependent_friction =
+                                Some(make(s[0] * friction, s[1] * friction))
+                        })
+                    }),
+                });
+            }
+        }
+        "stribeck_friction" => {
+            for &velocity in &options.stribeck_velocities {
+                let make = move |excess: f64| StribeckFriction {
+                    stiction_excess: excess,
+                    stribeck_velocity: velocity,
+                };
+                out.push(Trial {
+                    coefficients: Vec::new(),
+                    explained: 0.0,
+                    shape: format!("v_s = {velocity} rad/s"),
+                    columns: on(&|e| e.stribeck_friction = Some(make(friction)))
+                        .into_iter()
+                        .collect(),
+                    build: Box::new(move |s| {
+                        on(&|e| e.stribeck_friction = Some(make((s[0] * friction).max(1e-4))))
+                    }),
+                });
+            }
+        }
+        "load_coulomb_friction" => {
+            let unit = 0.1;
+            let make = move |coulomb: f64| LoadCoulombFriction { coulomb };
+            out.push(Trial {
+                coefficients: Vec::new(),
+                explained: 0.0,
+                shape: String::new(),
+                columns: on(&|e| e.load_coulomb_friction = Some(make(unit)))
+                    .into_iter()
+                    .collect(),
+                build: Box::new(move |s| {
+                    on(&|e| e.load_coulomb_friction = Some(make((s[0] * unit).max(1e-4))))
+                }),
+            });
+        }
+        "load_dependent_friction" => {
+            let unit = 0.1;
+            let make = move |coefficient: f64| LoadDependentFriction { coefficient };
+            out.push(Trial {
+                coefficients: Vec::new(),
+                explained: 0.0,
+                shape: String::new(),
+                columns: on(&|e| e.load_dependent_friction = Some(make(unit)))
+                    .into_iter()
+                    .collect(),
+                build: Box::new(move |s| {
+                    on(&|e| {
+                        e.load_dependent_friction = Some(make((s[0] * unit).clamp(1e-4, 0.9)))
+                    })
+                }),
+            });
+        }
+        "cogging_torque" => {
+            for &cycles in &options.cogging_cycles {
+                let make = move |amplitude: f64, phase: f64| CoggingTorque {
+                    amplitude,
+                    cycles_per_revolution: cycles,
+                    phase,
+                };
+                let columns = [0.0, std::f64::consts::FRAC_PI_2]
+                    .iter()
+                    .filter_map(|&phase| on(&|e| e.cogging_torque = Some(make(friction, phase))))
+                    .collect();
+                out.push(Trial {
+                    coefficients: Vec::new(),
+                    explained: 0.0,
+                    shape: format!("{cycles} cycles per motor revolution"),
+                    columns,
+                    build: Box::new(move |s| {
+                        // a·sin x + b·cos x = A·sin(x + ψ), A = √(a² + b²), ψ = atan2(b, a).
+                        let amplitude = s[0].hypot(s[1]) * friction;
+                        on(&|e| {
+                            e.cogging_torque =
+                                Some(make(amplitude.max(1e-5), s[1].atan2(s[0])))
+                        })
+                    }),
+                });
+            }
+        }
+        "asymmetric_stiffness" => {
+            let unit = 0.1 * p.stiffness;
+            let make = move |stiffness_difference: f64| AsymmetricStiffness {
+                stiffness_difference,
+            };
+            out.push(Trial {
+                coefficients: Vec::new(),
+                explained: 0.0,
+                shape: String::new(),
+                columns: on(&|e| e.asymmetric_stiffness = Some(make(unit)))
+                    .into_iter()
+                    .collect(),
+                build: Box::new(move |s| {
+                    let value = (s[0] * unit).clamp(-1.5 * p.stiffness, 1.5 * p.stiffness);
+                    on(&|e| e.asymmetric_stiffness = Some(make(value)))
+                }),
+            });
+        }
+        "hardening_spring" => {
+            // k₃ such that k₃δ³ = 10 % of kδ at δ = 0.01 rad.
+            let unit = 0.1 * p.stiffness / 1e-4;
+            let make = move |cubic_stiffness: f64| HardeningSpring { cubic_stiffness };
+            out.push(Trial {
+                coefficients: Vec::new(),
+                explained: 0.0,
+                shape: String::new(),
+                columns: on(&|e| e.hardening_spring = Some(make(unit)))
+                    .into_iter()
+                    .collect(),
+                build: Box::new(move |s| {
+                    on(&|e| e.hardening_spring = Some(make((s[0] * unit).max(1e-3 * unit))))
+                }),
+            });
+        }
+        "backlash" => {
+            let smoothing = options.backlash_smoothing;
+            for &half_width in &options.backlash_widths {
+                let make = move |half_width: f64| Backlash {
+                    half_width,
+                    smoothing,
+                };
+                out.push(Trial {
+                    coefficients: Vec::new(),
+                    explained: 0.0,
+                    shape: format!("β = {half_width:.1e} rad"),
+                    columns: on(&|e| e.backlash = Some(make(half_width)))
+                        .into_iter()
+                        .collect(),
+                    build: Box::new(move |_| on(&|e| e.backlash = Some(make(half_width)))),
+                });
+            }
+        }
+        "current_lag" => {
+            for &time_constant in &options.current_time_constants {
+                let make = move || CurrentLag { time_constant };
+                out.push(Trial {
+                    coefficients: Vec::new(),
+                    explained: 0.0,
+                    shape: format!("τ_c = {time_constant:.1e} s"),
+                    columns: on(&|e| e.current_lag = Some(make()))
+                        .into_iter()
+                        .collect(),
+                    build: Box::new(move |_| on(&|e| e.current_lag = Some(make()))),
+                });
+            }
+        }
+        _ => {}
+    }
+    out
+}
+
+/// Screens effect `name` on top of `model`: every trial with its equation-error regression,
+/// best first (empty when the effect cannot be built).
+pub(crate) fn screen(
+    name: &str,
+    model: &ScrewCableSea,
+    log: &BenchLog,
+    points: &Operating,
+    options: &DiagnoseOptions,
+) -> Vec<Trial> {
+    let base = points.residuals(model, log);
+    let n = base.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    // Each equation weighted by its residual RMS (they differ by orders of magnitude).
+    let rms = |j: usize| (base.iter().map(|r| r[j] * r[j]).sum::<f64>() / n as f64).sqrt();
+    let weights = [1.0 / rms(0).max(1e-12), 1.0 / rms(1).max(1e-12)];
+    let target = DVector::from_iterator(
+        2 * n,
+        base.iter()
+            .flat_map(|r| [r[0] * weights[0], r[1] * weights[1]]),
+    );
+    let total = target.norm_squared();
+    let (p_m, p_l) = (model.parameters.motor_inertia, model.parameters.load_inertia);
+    let base_acc = points.model_accelerations(model, log);
+    let mut out = Vec::new();
+    for mut trial in trials(name, model, options) {
+        if trial.columns.is_empty() {
+            continue;
+        }
+        // Column j: the change in each equation's torque that the unit effect makes.
+        let mut a = DMatrix::zeros(2 * n, trial.columns.len());
+        for (j, with) in trial.columns.iter().enumerate() {
+            for (i, (w, b)) in points
+                .model_accelerations(with, log)
+                .iter()
+                .zip(&base_acc)
+                .enumerate()
+            {
+                a[(2 * i, j)] = p_m * (w[0] - b[0]) * weights[0];
+                a[(2 * i + 1, j)] = p_l * (w[1] - b[1]) * weights[1];
+            }
+        }
+        let Some(cholesky) = a.tr_mul(&a).cholesky() else {
+            continue;
+        };
+        let coefficients = cholesky.solve(&a.tr_mul(&target));
+        trial.explained = (total - (&target - &a * &coefficients).norm_squared())
+            / total.max(f64::MIN_POSITIVE);
+        trial.coefficients = coefficients.iter().copied().collect();
+        out.push(trial);
+    }
+    out.sort_by(|a, b| b.explained.total_cmp(&a.explained));
+    out
+}
