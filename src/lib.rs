@@ -43,6 +43,7 @@
 
 pub mod analysis;
 pub mod benchmarks;
+pub mod diagnosis;
 pub mod identification;
 pub mod report;
 

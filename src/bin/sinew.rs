@@ -8,8 +8,11 @@ use clap::{Parser, Subcommand};
 use sinew::actuators::ScrewCableSea;
 use sinew::benchmarks::{self, BenchProblem};
 use sinew::ddp::{Mode, Options};
+use sinew::diagnosis::{diagnose_to_dir, verdict_text};
 use sinew::identification::{identify_to_dir, parse_free};
-use sinew::identify::{simulate_bench, BenchConfig, BenchLog, Excitation, FitOptions};
+use sinew::identify::{
+    simulate_bench, BenchConfig, BenchLog, DiagnoseOptions, Excitation, FitOptions,
+};
 
 /// Sinew: optimal control of flexible robot actuators.
 #[derive(Parser)]
@@ -113,6 +116,39 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         holdout_every: usize,
     },
+    /// Find where a model and a bench log disagree and name the missing effect: fits the
+    /// nominal model, scores every effect of the library by refitting the model plus that
+    /// effect, adds effects while one pays (ΔBIC > 10 with effective N, held-out gain,
+    /// plausibility) and writes report.json, report.md and SVG figures in --out.
+    Diagnose {
+        /// The actuator model (screw-cable).
+        #[arg(long, default_value = "screw-cable")]
+        model: String,
+        /// The bench log (CSV).
+        #[arg(long)]
+        data: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The nominal model from a parameter file (default: --preset).
+        #[arg(long)]
+        initial: Option<PathBuf>,
+        /// The nominal model from a shipped preset: paper | romeo-code.
+        #[arg(long, default_value = "paper")]
+        preset: String,
+        /// Seconds of log the fits use (from its start; held-out errors use all of it).
+        #[arg(long, default_value_t = 6.0)]
+        fit_duration: f64,
+        /// Motor revolutions per screw revolution (for position-dependent friction).
+        #[arg(long, default_value_t = 1.0)]
+        screw_ratio: f64,
+        /// Current measurement noise of the bench (A, standard deviation).
+        #[arg(long, default_value_t = 0.02)]
+        current_noise: f64,
+        /// Encoder counts per revolution: motor,joint.
+        #[arg(long, value_delimiter = ',', default_values_t = [65536u32, 262144])]
+        encoder_counts: Vec<u32>,
+    },
 }
 
 /// A preset or a parameter file.
@@ -199,6 +235,43 @@ fn simulate_command(
         peak(&log.q),
         peak(&log.current)
     ))
+}
+
+fn diagnose_command(
+    model: &str,
+    data: &Path,
+    out: &Path,
+    initial: Option<&PathBuf>,
+    preset: &str,
+    options: DiagnoseOptions,
+) -> Result<String, String> {
+    let nominal = load_model(model, preset, initial)?;
+    let log = BenchLog::from_csv_file(data).map_err(|e| e.to_string())?;
+    let output = diagnose_to_dir(&nominal, &log, &options, out, 2.0).map_err(|e| e.to_string())?;
+    let report = &output.diagnosis.report;
+    let mut text = format!("{}: {}\n", data.display(), verdict_text(report.verdict));
+    for e in &report.effects {
+        text += &format!(
+            "  + {:<28} ΔBIC {:>9.1}  held-out q RMSE {:.3e} → {:.3e} rad  {:?}\n",
+            e.name,
+            e.evidence.criterion_gain,
+            e.evidence.heldout_rmse_before.q,
+            e.evidence.heldout_rmse_after.q,
+            e.parameters
+        );
+    }
+    text += &format!(
+        "held-out RMSE q {:.3e} → {:.3e} rad (noise floor {:.3e}), θm {:.3e} → {:.3e} rad (noise floor {:.3e})\nwrote {} and {}",
+        report.rmse_before.q,
+        report.rmse_after.q,
+        report.noise_floor.q,
+        report.rmse_before.theta_m,
+        report.rmse_after.theta_m,
+        report.noise_floor.theta_m,
+        output.report.display(),
+        output.markdown.display()
+    );
+    Ok(text)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -319,6 +392,35 @@ fn main() -> ExitCode {
                 &free,
                 window,
                 holdout_every,
+            ),
+        ),
+        Command::Diagnose {
+            model,
+            data,
+            out,
+            initial,
+            preset,
+            fit_duration,
+            screw_ratio,
+            current_noise,
+            encoder_counts,
+        } => finish(
+            "diagnose",
+            diagnose_command(
+                &model,
+                &data,
+                &out,
+                initial.as_ref(),
+                &preset,
+                DiagnoseOptions {
+                    fit_duration,
+                    screw_ratio,
+                    current_noise,
+                    motor_encoder_counts: encoder_counts.first().copied().unwrap_or(0),
+                    joint_encoder_counts: encoder_counts.get(1).copied().unwrap_or(0),
+                    progress: true,
+                    ..DiagnoseOptions::default()
+                },
             ),
         ),
         Command::Bench {

@@ -98,7 +98,7 @@ impl Default for DiagnoseOptions {
             backlash_widths: vec![2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3],
             backlash_smoothing: 1e-5,
             current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
-            candidate_iterations: 20,
+            candidate_iterations: 40,
             profile_windows: 16,
             screening_stride: 2,
             seed: 11,
@@ -418,10 +418,11 @@ fn profile(
         "stribeck_friction" => 3,
         _ => usize::MAX,
     };
+    // Both signs: the regression's direction is a hint (biased accelerations), not a fact.
     let amplitudes: &[f64] = if shaped_only {
         &[1.0]
     } else {
-        &[0.1, 0.3, 1.0, 3.0]
+        &[0.03, 0.1, 0.3, 1.0, 3.0, -0.03, -0.1, -0.3, -1.0, -3.0]
     };
     let mut best: Option<(f64, screening::Screened)> = None;
     for trial in trials.into_iter().take(keep) {
