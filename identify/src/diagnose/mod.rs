@@ -98,7 +98,7 @@ impl Default for DiagnoseOptions {
             backlash_widths: vec![2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3],
             backlash_smoothing: 1e-5,
             current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
-            candidate_iterations: 40,
+            candidate_iterations: 30,
             profile_windows: 16,
             screening_stride: 2,
             seed: 11,
@@ -218,7 +218,8 @@ pub fn diagnose(
         &options.fit,
     )?;
     let weights = nominal_fit.report.signal_weights;
-    // Candidates start from the fitted model: no warm-up pass on shorter windows.
+    // Candidates start from the fitted model and a profiled effect: one pass on the full
+    // windows (no warm-up on shorter ones), which halves the cost of each refit.
     let fit_options = FitOptions {
         weights: Some(weights),
         warm_up_window: 0.0,
@@ -306,6 +307,7 @@ pub fn diagnose(
                 &fit_log,
                 &fit_options,
                 &heldout_of,
+                &nominal_fit.model,
                 options,
             );
             match scored {
@@ -334,7 +336,7 @@ pub fn diagnose(
                         "step {step}: {name}: {}",
                         score.rejection.clone().unwrap_or_default()
                     ));
-                    candidates.push(score);
+                    candidates.push(*score);
                 }
             }
         }
@@ -466,8 +468,9 @@ fn score(
     fit_log: &BenchLog,
     fit_options: &FitOptions,
     heldout_of: &dyn Fn(&ScrewCableSea, usize) -> Option<Evaluation>,
+    nominal: &ScrewCableSea,
     options: &DiagnoseOptions,
-) -> Result<Scored, CandidateScore> {
+) -> Result<Scored, Box<CandidateScore>> {
     let mut score = CandidateScore {
         step,
         name,
@@ -484,12 +487,12 @@ fn score(
         Ok(f) => f,
         Err(e) => {
             score.rejection = Some(format!("refit failed: {e}"));
-            return Err(score);
+            return Err(Box::new(score));
         }
     };
     let Some(heldout) = heldout_of(&candidate.model, candidate.report.substeps) else {
         score.rejection = Some("diverges on the held-out windows".into());
-        return Err(score);
+        return Err(Box::new(score));
     };
     // ΔBIC with the effective N of the candidate's residuals (REFERENCE §5 caveat).
     let n = 2.0 * candidate.report.training.samples as f64;
@@ -502,7 +505,8 @@ fn score(
     score.heldout_improvement =
         1.0 - (heldout.weighted_rss / current_heldout.weighted_rss.max(f64::MIN_POSITIVE)).sqrt();
     score.parameters = report::effect_parameters(name, &candidate.model);
-    score.rejection = if !(score.criterion_gain > options.bic_threshold) {
+    let strong = score.criterion_gain > options.bic_threshold;
+    score.rejection = if !strong {
         Some(format!(
             "ΔBIC {:.1} ≤ {}",
             score.criterion_gain, options.bic_threshold
@@ -514,7 +518,7 @@ fn score(
             100.0 * options.heldout_improvement
         ))
     } else {
-        report::implausible(name, &candidate)
+        report::implausible(name, &candidate, nominal)
     };
     Ok(Scored {
         fit: candidate,
@@ -547,9 +551,9 @@ fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
     if !(options.current_noise.is_finite() && options.current_noise >= 0.0) {
         return bad("current_noise", options.current_noise, "must be finite and ≥ 0 A");
     }
-    if options.stribeck_velocities.iter().any(|&v| !(v > 0.0))
-        || options.backlash_widths.iter().any(|&v| !(v >= 0.0))
-        || options.current_time_constants.iter().any(|&v| !(v > 0.0))
+    if options.stribeck_velocities.iter().any(|&v| v.is_nan() || v <= 0.0)
+        || options.backlash_widths.iter().any(|&v| v.is_nan() || v < 0.0)
+        || options.current_time_constants.iter().any(|&v| v.is_nan() || v <= 0.0)
         || options.harmonics.contains(&0)
         || options.cogging_cycles.contains(&0)
     {

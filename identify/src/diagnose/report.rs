@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use serde::Serialize;
-use sinew_actuators::ScrewCableSea;
+use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
 
 use crate::fit::{Evaluation, Fit, Signals};
 
@@ -178,8 +178,22 @@ pub(crate) fn found_effect(
 /// Why the refitted effect is not physically plausible or not determined (`None`: fine): its
 /// amplitude's confidence interval (±2 standard errors) must exclude 0, and its size must be
 /// within physical bounds (REFERENCE §4's typical sizes, widened).
-pub(crate) fn implausible(name: &str, fit: &Fit) -> Option<String> {
+///
+/// The eq. (1) parameters must also stay within a factor 2 of the nominal fit's: a refit that
+/// moves them further compensates the effect by a degenerate direction (e.g. the whole motor
+/// equation scaled up, which makes θm a position source), not by physics.
+pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Option<String> {
     let model = &fit.model;
+    for p in ScrewCableParameter::ALL.into_iter().filter(|p| p.effect().is_none()) {
+        if let (Some(now), Some(before)) = (model.parameter(p), nominal.parameter(p)) {
+            let ratio = (now / before).abs();
+            if before != 0.0 && !(0.5..=2.0).contains(&ratio) {
+                return Some(format!(
+                    "`{p}` moved ×{ratio:.2} from the nominal fit (degenerate refit)"
+                ));
+            }
+        }
+    }
     let p = &model.parameters;
     let estimates: Vec<_> = fit
         .report
@@ -199,7 +213,8 @@ pub(crate) fn implausible(name: &str, fit: &Fit) -> Option<String> {
             .iter()
             .map(|e| e.standard_error)
             .fold(0.0f64, f64::max);
-        (!(size > 2.0 * error)).then(|| {
+        let distinct = size > 2.0 * error;
+        (!distinct).then(|| {
             format!("amplitude {size:.3e} not distinct from 0 (standard error {error:.3e})")
         })
     };

@@ -142,13 +142,16 @@ pub(crate) struct Screened {
     pub shape: String,
 }
 
+/// Builds the start model from a trial's coefficients.
+pub(crate) type Build = Box<dyn Fn(&[f64]) -> Option<ScrewCableSea>>;
+
 /// One trial of an effect: its shape in words and the effect set at unit amplitude(s) — one
 /// model per linear coefficient — with a map from coefficients (in units of the unit
 /// amplitude) to the start model.
 pub(crate) struct Trial {
     pub shape: String,
     columns: Vec<ScrewCableSea>,
-    pub build: Box<dyn Fn(&[f64]) -> Option<ScrewCableSea>>,
+    pub build: Build,
     /// The regression's coefficients (their direction is used, not their size: the smoothed
     /// accelerations are biased near the load mode).
     pub coefficients: Vec<f64>,
