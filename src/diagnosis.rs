@@ -219,16 +219,26 @@ pub fn diagnose_to_dir(
 /// The verdict in words.
 pub fn verdict_text(verdict: Verdict) -> &'static str {
     match verdict {
-        Verdict::EffectsFound => "effects_found: the added effects bring the held-out error to the noise floor",
-        Verdict::NoMissingEffect => "no_missing_effect: the nominal model's held-out error sits at the noise floor",
-        Verdict::Unexplained => "unexplained: a structured residual remains that no candidate of the library explains",
+        Verdict::EffectsFound => {
+            "effects_found: the added effects bring the held-out error to the noise floor"
+        }
+        Verdict::NoMissingEffect => {
+            "no_missing_effect: the nominal model's held-out error sits at the noise floor"
+        }
+        Verdict::Unexplained => {
+            "unexplained: a structured residual remains that no candidate of the library explains"
+        }
     }
 }
 
 fn markdown_text(diagnosis: &Diagnosis, log: &BenchLog, figures: &[PathBuf]) -> String {
     let r = &diagnosis.report;
     let mut md = String::new();
-    let _ = writeln!(md, "# Discrepancy diagnosis of `{}`\n", log.source.display());
+    let _ = writeln!(
+        md,
+        "# Discrepancy diagnosis of `{}`\n",
+        log.source.display()
+    );
     let _ = writeln!(md, "**Verdict:** {}\n", verdict_text(r.verdict));
     let _ = writeln!(
         md,
@@ -262,7 +272,10 @@ fn markdown_text(diagnosis: &Diagnosis, log: &BenchLog, figures: &[PathBuf]) -> 
         r.localisation.equation_rms_before[1],
         r.localisation.equation_rms_after[1]
     );
-    let _ = writeln!(md, "| condition | bin | samples | q RMSE before | q RMSE after |\n|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| condition | bin | samples | q RMSE before | q RMSE after |\n|---|---|---|---|---|"
+    );
     for c in &r.localisation.conditions {
         let _ = writeln!(
             md,
@@ -283,7 +296,9 @@ fn markdown_text(diagnosis: &Diagnosis, log: &BenchLog, figures: &[PathBuf]) -> 
             if c.accepted {
                 "added".to_string()
             } else {
-                c.rejection.clone().unwrap_or_else(|| "passed, not best".into())
+                c.rejection
+                    .clone()
+                    .unwrap_or_else(|| "passed, not best".into())
             }
         );
     }

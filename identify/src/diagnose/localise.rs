@@ -116,7 +116,11 @@ pub(crate) fn localise(
     };
     let label = |condition: &str, bin: usize| -> String {
         let range = |edges: &[f64], unit: &str| {
-            let lo = if bin == 0 { f64::NEG_INFINITY } else { edges[bin - 1] };
+            let lo = if bin == 0 {
+                f64::NEG_INFINITY
+            } else {
+                edges[bin - 1]
+            };
             let hi = edges.get(bin).copied().unwrap_or(f64::INFINITY);
             format!("[{lo:.3}, {hi:.3}) {unit}")
         };
@@ -137,8 +141,7 @@ pub(crate) fn localise(
         for bin in 0..bins {
             let mut sums = [[0.0f64; 2]; 2];
             let mut count = 0;
-            for k in (0..log.len()).filter(|&k| !before[k][0].is_nan() && !after[k][0].is_nan())
-            {
+            for k in (0..log.len()).filter(|&k| !before[k][0].is_nan() && !after[k][0].is_nan()) {
                 if bin_of(condition, k) == bin {
                     count += 1;
                     for s in 0..2 {
@@ -180,8 +183,7 @@ pub(crate) fn localise(
         "load"
     };
     let excess = |rmse: f64, floor: f64| rmse / floor.max(1e-300);
-    let signal = if excess(nominal_rmse.q, floor.q) >= excess(nominal_rmse.theta_m, floor.theta_m)
-    {
+    let signal = if excess(nominal_rmse.q, floor.q) >= excess(nominal_rmse.theta_m, floor.theta_m) {
         "q"
     } else {
         "theta_m"
@@ -213,7 +215,9 @@ pub(crate) fn localise(
                         )
                     }
                     "cogging_torque" => {
-                        let n = e.cogging_torque.map_or(1.0, |c| c.cycles_per_revolution as f64);
+                        let n = e
+                            .cogging_torque
+                            .map_or(1.0, |c| c.cycles_per_revolution as f64);
                         (
                             "N_c·θm mod 2π (rad)",
                             "motor torque residual (N·m)",
@@ -238,9 +242,7 @@ pub(crate) fn localise(
                         (
                             "|τ_s| = k·|δ| (N·m)",
                             "motor torque residual × sgn(θ̇m) (N·m)",
-                            Box::new(move |i| {
-                                (k * (states[i][0] / r - states[i][2])).abs()
-                            }),
+                            Box::new(move |i| (k * (states[i][0] / r - states[i][2])).abs()),
                             2,
                         )
                     }

@@ -14,7 +14,8 @@ use serde::Serialize;
 use sinew_actuators::{Effects, ScrewCableSea};
 
 use crate::fit::{
-    default_free_parameters, evaluate, fit, stable_substeps, Evaluation, Fit, FitError, FitOptions, Signals,
+    default_free_parameters, evaluate, fit, stable_substeps, Evaluation, Fit, FitError, FitOptions,
+    Signals,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -99,7 +100,7 @@ impl Default for DiagnoseOptions {
             backlash_smoothing: 1e-5,
             current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
             candidate_iterations: 30,
-            profile_windows: 16,
+            profile_windows: 48,
             screening_stride: 2,
             seed: 11,
             progress: false,
@@ -269,7 +270,10 @@ pub fn diagnose(
     let profile_windows = {
         let all = Windows::from_options(&fit_log, &options.fit);
         let training: Vec<_> = all.select(WindowSet::Training).copied().collect();
-        let stride = training.len().div_ceil(options.profile_windows.max(1)).max(1);
+        let stride = training
+            .len()
+            .div_ceil(options.profile_windows.max(1))
+            .max(1);
         Windows {
             windows: training.into_iter().step_by(stride).collect(),
             ..all
@@ -288,7 +292,8 @@ pub fn diagnose(
                 continue;
             }
             let trials = screen(name, &current.model, &fit_log, &points, options);
-            let Some(screened) = profile(name, trials, &fit_log, &profile_windows, weights, options)
+            let Some(screened) =
+                profile(name, trials, &fit_log, &profile_windows, weights, options)
             else {
                 continue;
             };
@@ -307,7 +312,7 @@ pub fn diagnose(
                 &fit_log,
                 &fit_options,
                 &heldout_of,
-                &nominal_fit.model,
+                nominal,
                 options,
             );
             match scored {
@@ -324,9 +329,9 @@ pub fn diagnose(
                     ));
                     candidates.push(scored.score.clone());
                     if scored.score.rejection.is_none()
-                        && best.as_ref().is_none_or(|b| {
-                            scored.score.criterion_gain > b.score.criterion_gain
-                        })
+                        && best
+                            .as_ref()
+                            .is_none_or(|b| scored.score.criterion_gain > b.score.criterion_gain)
                     {
                         best = Some(scored);
                     }
@@ -536,7 +541,11 @@ fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
         })
     };
     if !(options.fit_duration.is_finite() && options.fit_duration > 0.0) {
-        return bad("fit_duration", options.fit_duration, "must be finite and > 0 s");
+        return bad(
+            "fit_duration",
+            options.fit_duration,
+            "must be finite and > 0 s",
+        );
     }
     if !(options.noise_floor_factor.is_finite() && options.noise_floor_factor >= 1.0) {
         return bad(
@@ -549,11 +558,24 @@ fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
         return bad("screw_ratio", options.screw_ratio, "must be finite and > 0");
     }
     if !(options.current_noise.is_finite() && options.current_noise >= 0.0) {
-        return bad("current_noise", options.current_noise, "must be finite and ≥ 0 A");
+        return bad(
+            "current_noise",
+            options.current_noise,
+            "must be finite and ≥ 0 A",
+        );
     }
-    if options.stribeck_velocities.iter().any(|&v| v.is_nan() || v <= 0.0)
-        || options.backlash_widths.iter().any(|&v| v.is_nan() || v < 0.0)
-        || options.current_time_constants.iter().any(|&v| v.is_nan() || v <= 0.0)
+    if options
+        .stribeck_velocities
+        .iter()
+        .any(|&v| v.is_nan() || v <= 0.0)
+        || options
+            .backlash_widths
+            .iter()
+            .any(|&v| v.is_nan() || v < 0.0)
+        || options
+            .current_time_constants
+            .iter()
+            .any(|&v| v.is_nan() || v <= 0.0)
         || options.harmonics.contains(&0)
         || options.cogging_cycles.contains(&0)
     {

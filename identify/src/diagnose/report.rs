@@ -179,17 +179,21 @@ pub(crate) fn found_effect(
 /// amplitude's confidence interval (±2 standard errors) must exclude 0, and its size must be
 /// within physical bounds (REFERENCE §4's typical sizes, widened).
 ///
-/// The eq. (1) parameters must also stay within a factor 2 of the nominal fit's: a refit that
-/// moves them further compensates the effect by a degenerate direction (e.g. the whole motor
+/// The eq. (1) parameters must also stay within a factor 3 of the nominal model's (the user's
+/// values, not the nominal fit's, which may have absorbed the effect): a refit that moves them
+/// further compensates the effect by a degenerate direction (e.g. the whole motor
 /// equation scaled up, which makes θm a position source), not by physics.
 pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Option<String> {
     let model = &fit.model;
-    for p in ScrewCableParameter::ALL.into_iter().filter(|p| p.effect().is_none()) {
+    for p in ScrewCableParameter::ALL
+        .into_iter()
+        .filter(|p| p.effect().is_none())
+    {
         if let (Some(now), Some(before)) = (model.parameter(p), nominal.parameter(p)) {
             let ratio = (now / before).abs();
-            if before != 0.0 && !(0.5..=2.0).contains(&ratio) {
+            if before != 0.0 && !(1.0 / 3.0..=3.0).contains(&ratio) {
                 return Some(format!(
-                    "`{p}` moved ×{ratio:.2} from the nominal fit (degenerate refit)"
+                    "`{p}` moved ×{ratio:.2} from the nominal model (degenerate refit)"
                 ));
             }
         }

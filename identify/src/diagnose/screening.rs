@@ -7,8 +7,8 @@
 
 use nalgebra::{DMatrix, DVector, SVector};
 use sinew_actuators::effects::{
-    AsymmetricStiffness, Backlash, CoggingTorque, CurrentLag, HardeningSpring,
-    LoadCoulombFriction, LoadDependentFriction, PositionDependentFriction, StribeckFriction,
+    AsymmetricStiffness, Backlash, CoggingTorque, CurrentLag, HardeningSpring, LoadCoulombFriction,
+    LoadDependentFriction, PositionDependentFriction, StribeckFriction,
 };
 use sinew_actuators::ScrewCableSea;
 use sinew_dynamics::ContinuousDynamics;
@@ -183,9 +183,7 @@ fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<T
                 };
                 let columns = [(friction, 0.0), (0.0, friction)]
                     .iter()
-                    .filter_map(|&(a, b)| {
-                        on(&|e| e.position_dependent_friction = Some(make(a, b)))
-                    })
+                    .filter_map(|&(a, b)| on(&|e| e.position_dependent_friction = Some(make(a, b))))
                     .collect();
                 out.push(Trial {
                     coefficients: Vec::new(),
@@ -246,9 +244,7 @@ fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<T
                     .into_iter()
                     .collect(),
                 build: Box::new(move |s| {
-                    on(&|e| {
-                        e.load_dependent_friction = Some(make((s[0] * unit).clamp(1e-4, 0.9)))
-                    })
+                    on(&|e| e.load_dependent_friction = Some(make((s[0] * unit).clamp(1e-4, 0.9))))
                 }),
             });
         }
@@ -272,8 +268,7 @@ fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<T
                         // a·sin x + b·cos x = A·sin(x + ψ), A = √(a² + b²), ψ = atan2(b, a).
                         let amplitude = s[0].hypot(s[1]) * friction;
                         on(&|e| {
-                            e.cogging_torque =
-                                Some(make(amplitude.max(1e-5), s[1].atan2(s[0])))
+                            e.cogging_torque = Some(make(amplitude.max(1e-5), s[1].atan2(s[0])))
                         })
                     }),
                 });
@@ -338,9 +333,7 @@ fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<T
                     coefficients: Vec::new(),
                     explained: 0.0,
                     shape: format!("τ_c = {time_constant:.1e} s"),
-                    columns: on(&|e| e.current_lag = Some(make()))
-                        .into_iter()
-                        .collect(),
+                    columns: on(&|e| e.current_lag = Some(make())).into_iter().collect(),
                     build: Box::new(move |_| on(&|e| e.current_lag = Some(make()))),
                 });
             }
@@ -373,7 +366,10 @@ pub(crate) fn screen(
             .flat_map(|r| [r[0] * weights[0], r[1] * weights[1]]),
     );
     let total = target.norm_squared();
-    let (p_m, p_l) = (model.parameters.motor_inertia, model.parameters.load_inertia);
+    let (p_m, p_l) = (
+        model.parameters.motor_inertia,
+        model.parameters.load_inertia,
+    );
     let base_acc = points.model_accelerations(model, log);
     let mut out = Vec::new();
     for mut trial in trials(name, model, options) {
@@ -397,8 +393,8 @@ pub(crate) fn screen(
             continue;
         };
         let coefficients = cholesky.solve(&a.tr_mul(&target));
-        trial.explained = (total - (&target - &a * &coefficients).norm_squared())
-            / total.max(f64::MIN_POSITIVE);
+        trial.explained =
+            (total - (&target - &a * &coefficients).norm_squared()) / total.max(f64::MIN_POSITIVE);
         trial.coefficients = coefficients.iter().copied().collect();
         out.push(trial);
     }
