@@ -227,7 +227,8 @@ pub struct Fit {
 /// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
 /// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
 /// viscous slope c·C_f (c the sign sharpness) that with J_M ≈ 1e-5 kg·m² is ~7000 s⁻¹ for
-/// the paper preset; the load mode √(k/J_L); the current lag 1/τ_c.
+/// the paper preset; the load mode √(k/J_L) (with the tangent stiffness of a hardening
+/// spring); the current lag 1/τ_c.
 pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize {
     let p = &model.parameters;
     let e = &model.effects;
@@ -243,9 +244,16 @@ pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize 
         dry += f.coefficient * 10.0 / p.reduction.abs();
     }
     let motor_rate = (p.motor_damping + p.sign_sharpness * dry) / p.motor_inertia;
+    // The hardening spring's tangent stiffness at the largest deflection the current limit
+    // can hold, i_max·R·μK_T / k.
+    let largest_deflection =
+        p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
     let stiffness = p.stiffness
         + e.asymmetric_stiffness
-            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs());
+            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs())
+        + e.hardening_spring.map_or(0.0, |h| {
+            3.0 * h.cubic_stiffness * largest_deflection.powi(2)
+        });
     let coupled =
         stiffness * (1.0 / p.load_inertia + 1.0 / (p.reduction.powi(2) * p.motor_inertia));
     let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
@@ -360,14 +368,22 @@ fn levenberg_marquardt(
 /// μ and K_T appear only as their product: if both are free, the fit warns, holds μ at its
 /// start value and fits K_T, and the report gives μ·K_T (`motor_torque_gain`).
 ///
-/// ```no_run
-/// use sinew_actuators::ScrewCableSea;
-/// use sinew_identify::{default_free_parameters, fit, BenchLog, FitOptions};
+/// ```
+/// use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
+/// use sinew_identify::{fit, simulate_bench, BenchConfig, FitOptions};
 ///
-/// let log = BenchLog::from_csv_file("bench.csv").unwrap();
-/// let start = ScrewCableSea::paper();
-/// let result = fit(&start, &log, &default_free_parameters(&start), &FitOptions::default()).unwrap();
-/// println!("{}", result.model.to_toml());
+/// // A 1 s synthetic bench log (a file: `BenchLog::from_csv_file("bench.csv")`).
+/// let truth = ScrewCableSea::paper();
+/// let log = simulate_bench(&truth, &BenchConfig { duration: 1.0, ..Default::default() }).unwrap();
+/// // Start the stiffness and the load inertia 10 % off and fit them.
+/// let mut start = truth;
+/// start.parameters.stiffness *= 1.1;
+/// start.parameters.load_inertia *= 0.9;
+/// let free = [ScrewCableParameter::Stiffness, ScrewCableParameter::LoadInertia];
+/// let result = fit(&start, &log, &free, &FitOptions::default()).unwrap();
+/// assert!((result.model.parameters.stiffness / 588.0 - 1.0).abs() < 0.01);
+/// assert!(result.report.heldout.samples > 0);
+/// println!("{}", result.model.to_toml()); // a loadable parameter file
 /// ```
 pub fn fit(
     initial: &ScrewCableSea,
