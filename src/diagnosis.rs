@@ -280,7 +280,11 @@ fn markdown_text(diagnosis: &Diagnosis, log: &BenchLog, figures: &[PathBuf]) -> 
         let _ = writeln!(
             md,
             "| {} | {} | {} | {:.3e} | {:.3e} |",
-            c.condition, c.bin, c.samples, c.rmse_before.q, c.rmse_after.q
+            c.condition,
+            c.bin.replace('|', "\\|"),
+            c.samples,
+            c.rmse_before.q,
+            c.rmse_after.q
         );
     }
     let _ = writeln!(md, "\n## Candidates\n\n| step | effect | shape | ΔBIC | held-out gain | verdict |\n|---|---|---|---|---|---|");
