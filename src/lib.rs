@@ -45,6 +45,7 @@
 
 pub mod analysis;
 pub mod benchmarks;
+pub mod diagnosis;
 pub mod identification;
 pub mod report;
 
