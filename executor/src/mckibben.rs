@@ -230,8 +230,8 @@ impl McKibbenNoise {
         }
     }
 
-    /// The same with a disturbance torque state of intensity 10 (N·m)²/s: it follows a
-    /// torque error in about 0.1 s on the default sensors.
+    /// The same with a disturbance torque state of intensity 10 (N·m)²/s (on the default
+    /// sensors an unmodelled 1.5 N·m is found to within 0.1 N·m in 0.3 s).
     pub fn with_disturbance(mut self) -> Self {
         self.disturbance_rate_intensity = 10.0;
         self
@@ -310,7 +310,7 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
     }
 
     /// Prior covariance of [θ, θ̇, d]: d starts known to be 0 without a disturbance state, and
-    /// within a few N·m with one.
+    /// with a 1 N·m standard deviation with one.
     fn joint_prior(noise: &McKibbenNoise, angle: f64, velocity: f64) -> Matrix3<f64> {
         let disturbance = if noise.disturbance_rate_intensity > 0.0 {
             1.0
