@@ -70,13 +70,17 @@ struct Args {
 }
 
 impl Args {
-    /// The torque step (N·m), defaulted in `main`.
-    fn step(&self) -> f64 {
-        self.step.unwrap_or(5.0)
+    fn mckibben(&self) -> bool {
+        matches!(self.actuator, Actuator::Mckibben)
     }
-    /// The simulated time (s), defaulted in `main`.
+    /// The torque step (N·m): `--step`, or the actuator's default.
+    fn step(&self) -> f64 {
+        self.step.unwrap_or(if self.mckibben() { 2.0 } else { 5.0 })
+    }
+    /// The simulated time (s): `--duration`, or the actuator's default.
     fn duration(&self) -> f64 {
-        self.duration.unwrap_or(0.5)
+        self.duration
+            .unwrap_or(if self.mckibben() { 1.0 } else { 0.5 })
     }
 }
 
@@ -342,10 +346,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args = Args::parse();
-    let mckibben = matches!(args.actuator, Actuator::Mckibben);
-    args.step = args.step.or(Some(if mckibben { 2.0 } else { 5.0 }));
-    args.duration = args.duration.or(Some(if mckibben { 1.0 } else { 0.5 }));
+    let args = Args::parse();
     let results = match args.actuator {
         Actuator::ScrewCable => {
             let nominal = ScrewCableSea::paper();

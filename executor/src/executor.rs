@@ -337,13 +337,12 @@ where
             predicted_state(&self.mpc, t)
         };
         self.mpc_started = true;
-        if let (Some(set), Some(torque), true) = (
+        feed_disturbance(
+            &mut self.mpc,
             self.disturbance_input,
             self.estimator.disturbance_torque(),
-            terms.feedforward && terms.feedback,
-        ) {
-            set(self.mpc.problem_mut().dynamics_mut(), torque);
-        }
+            terms,
+        );
         if self.mpc.update(t, &start).is_err() {
             stats.mpc_errors += 1;
         }
@@ -388,6 +387,22 @@ pub(crate) fn board_command<B: Backend<NU, NX>, const NU: usize, const NX: usize
         mode: CommandMode::NoPolicy,
         clamped: false,
     })
+}
+
+/// Writes the estimated disturbance torque (N·m) into the MPC's model with `set`, in the full
+/// scheme only (with one term the MPC plans from its own prediction).
+pub(crate) fn feed_disturbance<D, C, const NX: usize, const NU: usize>(
+    mpc: &mut Mpc<D, C, NX, NU>,
+    set: Option<fn(&mut D, f64)>,
+    torque: Option<f64>,
+    terms: PolicyTerms,
+) where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    if let (Some(set), Some(torque), true) = (set, torque, terms.feedforward && terms.feedback) {
+        set(mpc.problem_mut().dynamics_mut(), torque);
+    }
 }
 
 /// The held MPC trajectory at time t (linear between knots, held at the ends).

@@ -10,7 +10,7 @@ use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use crate::executor::{board_command, predicted_state, publishable};
+use crate::executor::{board_command, feed_disturbance, predicted_state, publishable};
 use crate::handoff::TripleBuffer;
 use crate::{
     Backend, CommandMode, Executor, ExecutorError, Policy, RunStats, Sample, StateEstimator,
@@ -113,13 +113,7 @@ where
                         predicted_state(mpc, t)
                     };
                     started = true;
-                    if let (Some(set), Some(torque), true) = (
-                        disturbance_input,
-                        disturbance,
-                        terms.feedforward && terms.feedback,
-                    ) {
-                        set(mpc.problem_mut().dynamics_mut(), torque);
-                    }
+                    feed_disturbance(mpc, disturbance_input, disturbance, terms);
                     if mpc.update(t, &start).is_err() {
                         stats.run.mpc_errors += 1;
                     }
