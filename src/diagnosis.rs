@@ -82,11 +82,8 @@ pub fn diagnose_to_dir(
     report::write_json(&report_path, &diagnosis.report)?;
 
     let windows = Windows::from_options(log, &options.fit);
-    let nominal_substeps = sinew_identify::stable_substeps(
-        &diagnosis.nominal,
-        log.sample_period(),
-        options.fit.substeps,
-    );
+    let nominal_substeps =
+        sinew_identify::stable_substeps_for_log(&diagnosis.nominal, log, options.fit.substeps);
     let before = predict(
         &diagnosis.nominal,
         log,

@@ -16,9 +16,9 @@ use crate::windows::{WindowSet, WindowTrace, Windows};
 /// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
 const CORRELATION_LIMIT: f64 = 0.95;
 
-/// Settings of [`fit`]. Each window starts from the measured angles; its initial velocities
-/// (and, with `current_lag`, its initial current) are estimated with the model (variable
-/// projection: eliminated by an inner Gauss–Newton solve, their effect projected out of the
+/// Settings of [`fit`]. Each window starts from the measured angles (and, with `current_lag`,
+/// the current loop's response to the logged commands before it); its initial velocities are
+/// estimated with the model (variable projection: eliminated by an inner Gauss–Newton solve, their effect projected out of the
 /// Jacobian), so noisy smoothed velocities neither bias the fit nor need a settling time.
 /// Short windows (a few load-mode periods) keep the output-error cost nearly convex around an
 /// oscillatory mode; 0.04 s suits the paper's bench (load mode ≈ 130 Hz).
@@ -227,9 +227,42 @@ pub struct Fit {
 /// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
 /// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
 /// viscous slope c·C_f (c the sign sharpness) that with J_M ≈ 1e-5 kg·m² is ~7000 s⁻¹ for
-/// the paper preset; the load mode √(k/J_L) (with the tangent stiffness of a hardening
+/// the paper preset, steepened by a Stribeck bump; the load mode √(k/J_L) (with the tangent stiffness of a hardening
 /// spring); the current lag 1/τ_c.
 pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize {
+    let p = &model.parameters;
+    // The largest deflection the current limit can hold, i_max·R·μK_T / k.
+    let largest_deflection =
+        p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
+    substeps_at_deflection(model, dt, minimum, largest_deflection)
+}
+
+/// [`stable_substeps`] for simulating `log`: a hardening spring's tangent stiffness is taken
+/// at 1.5 × the largest spring deflection θm/R − q of the log (rad) instead of the one the
+/// current limit could hold, which a bench log rarely comes near.
+pub fn stable_substeps_for_log(model: &ScrewCableSea, log: &BenchLog, minimum: usize) -> usize {
+    let p = &model.parameters;
+    let measured = log
+        .theta_m
+        .iter()
+        .zip(&log.q)
+        .map(|(m, q)| (m / p.reduction - q).abs())
+        .fold(0.0, f64::max);
+    let held = p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
+    substeps_at_deflection(
+        model,
+        log.sample_period(),
+        minimum,
+        (1.5 * measured).min(held),
+    )
+}
+
+fn substeps_at_deflection(
+    model: &ScrewCableSea,
+    dt: f64,
+    minimum: usize,
+    largest_deflection: f64,
+) -> usize {
     let p = &model.parameters;
     let e = &model.effects;
     let mut dry = p.coulomb_friction;
@@ -243,11 +276,12 @@ pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize 
         // At the paper's ~10 N·m spring torques.
         dry += f.coefficient * 10.0 / p.reduction.abs();
     }
-    let motor_rate = (p.motor_damping + p.sign_sharpness * dry) / p.motor_inertia;
-    // The hardening spring's tangent stiffness at the largest deflection the current limit
-    // can hold, i_max·R·μK_T / k.
-    let largest_deflection =
-        p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
+    // The Stribeck bump's steepest slope, (F_s − F_c)·√(2/e)/v_s.
+    let stribeck_slope = e
+        .stribeck_friction
+        .map_or(0.0, |f| 0.86 * f.stiction_excess / f.stribeck_velocity);
+    let motor_rate = (p.motor_damping + p.sign_sharpness * dry + stribeck_slope) / p.motor_inertia;
+    // The hardening spring's tangent stiffness at the largest deflection.
     let stiffness = p.stiffness
         + e.asymmetric_stiffness
             .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs())
@@ -294,6 +328,7 @@ struct Pass {
 fn levenberg_marquardt(
     problem: &Problem<'_>,
     mut phi: DVector<f64>,
+    bounds: &[(f64, f64)],
     options: &FitOptions,
 ) -> Result<Pass, FitError> {
     let p = phi.len();
@@ -304,7 +339,11 @@ fn levenberg_marquardt(
     let mut cost = 0.5 * r.norm_squared();
     let mut a = jacobian.tr_mul(&jacobian);
     let mut g = jacobian.tr_mul(&r);
-    let mut lambda = 1e-3 * a.diagonal().max();
+    // With Marquardt's scaling the damping λ·diag(JᵀJ) is relative, so λ is dimensionless:
+    // REFERENCE §5's 1e-3·max diag(JᵀJ) is the start for D = I, and with D = diag(JᵀJ) it
+    // damps the first steps by that scale (≈ 1e3–1e6 here) until a dozen successes bring
+    // it down, and stalls fits that start near a minimum of some of their parameters.
+    let mut lambda = 1e-3;
     let mut nu = 2.0;
     for iteration in 1..=options.max_iterations {
         let scaling = DVector::from_fn(p, |i, _| a[(i, i)].max(1e-12 * a.diagonal().max()));
@@ -317,7 +356,11 @@ fn levenberg_marquardt(
             nu *= 2.0;
             continue;
         };
-        let step = -cholesky.solve(&g);
+        let mut step = -cholesky.solve(&g);
+        // Projected onto the box (a no-op without bounds).
+        for i in 0..p {
+            step[i] = (phi[i] + step[i]).clamp(bounds[i].0, bounds[i].1) - phi[i];
+        }
         if step.norm() <= options.tolerance * (phi.norm() + options.tolerance) {
             return Ok(Pass {
                 phi,
@@ -326,13 +369,16 @@ fn levenberg_marquardt(
             });
         }
         let candidate = &phi + &step;
-        let predicted = 0.5 * step.dot(&(step.component_mul(&scaling) * lambda - &g));
+        // The Gauss–Newton model's decrease L(0) − L(h) = −gᵀh − ½hᵀAh (for the unprojected
+        // step it equals Nielsen's ½hᵀ(λDh − g)).
+        let predicted = -step.dot(&g) - 0.5 * step.dot(&(&a * &step));
         let trial = problem.residuals(&candidate, WindowSet::Training, None);
         let new_cost = trial
             .as_ref()
             .map_or(f64::INFINITY, |r| 0.5 * r.norm_squared());
         let gain = (cost - new_cost) / predicted;
-        if gain > 0.0 && new_cost.is_finite() {
+        // A projected step need not be a descent direction: accept only real decreases.
+        if predicted > 0.0 && gain > 0.0 && new_cost < cost {
             let decrease = cost - new_cost;
             phi = candidate;
             r = problem
@@ -391,6 +437,35 @@ pub fn fit(
     free: &[ScrewCableParameter],
     options: &FitOptions,
 ) -> Result<Fit, FitError> {
+    fit_on_windows(
+        initial,
+        log,
+        &Windows::from_options(log, options),
+        free,
+        options,
+        None,
+    )
+}
+
+/// Box bounds for a fit: every free eq. (1) parameter (not an effect's) within `factor` of
+/// its value in `reference`, so that a refit cannot wander into a degenerate corner (e.g. a
+/// motor inertia ×1e5 that turns θm into a position source).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Bounds {
+    pub(crate) reference: ScrewCableSea,
+    pub(crate) factor: f64,
+}
+
+/// [`fit`] on given windows of `log` (e.g. a subset of its training windows), optionally
+/// bounded.
+pub(crate) fn fit_on_windows(
+    initial: &ScrewCableSea,
+    log: &BenchLog,
+    windows: &Windows,
+    free: &[ScrewCableParameter],
+    options: &FitOptions,
+    bounds: Option<&Bounds>,
+) -> Result<Fit, FitError> {
     check_options(options)?;
     let mut warnings = Vec::new();
     let mut free: Vec<ScrewCableParameter> = free.to_vec();
@@ -426,8 +501,25 @@ pub fn fit(
         phi[j] = transform.to_phi(value);
         transforms.push(transform);
     }
+    let box_bounds: Vec<(f64, f64)> = free
+        .iter()
+        .zip(&transforms)
+        .map(|(&p, t)| match (bounds, t) {
+            (Some(b), Transform::Log) if p.effect().is_none() => {
+                let centre = b.reference.parameter(p).unwrap_or(0.0);
+                if centre > 0.0 {
+                    (t.to_phi(centre / b.factor), t.to_phi(centre * b.factor))
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                }
+            }
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        })
+        .collect();
+    for (value, &(lo, hi)) in phi.iter_mut().zip(&box_bounds) {
+        *value = value.clamp(lo, hi);
+    }
 
-    let windows = Windows::from_options(log, options);
     if windows.select(WindowSet::Training).next().is_none() {
         return Err(FitError::TooShort {
             file: log.source.display().to_string(),
@@ -440,8 +532,8 @@ pub fn fit(
         free: free.clone(),
         transforms,
         log,
-        windows: &windows,
-        substeps: stable_substeps(initial, log.sample_period(), options.substeps),
+        windows,
+        substeps: stable_substeps_for_log(initial, log, options.substeps),
         weights: Signals {
             theta_m: 1.0,
             q: 1.0,
@@ -481,9 +573,9 @@ pub fn fit(
             windows: &warm_up_windows,
             ..problem.clone()
         };
-        levenberg_marquardt(&warm_up, phi, options)?
+        levenberg_marquardt(&warm_up, phi, &box_bounds, options)?
     } else {
-        levenberg_marquardt(&problem, phi, options)?
+        levenberg_marquardt(&problem, phi, &box_bounds, options)?
     };
     let r = problem
         .residuals(&first.phi, WindowSet::Training, None)
@@ -491,7 +583,7 @@ pub fn fit(
     if options.weights.is_none() {
         problem.weights = rms_weights(&r, problem.weights);
     }
-    let second = levenberg_marquardt(&problem, first.phi, options)?;
+    let second = levenberg_marquardt(&problem, first.phi, &box_bounds, options)?;
     if !second.converged {
         warnings.push(format!(
             "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",

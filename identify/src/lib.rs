@@ -34,8 +34,8 @@ pub use diagnose::{
 };
 pub use excitation::{prbs_period, Excitation};
 pub use fit::{
-    default_free_parameters, evaluate, fit, predict, stable_substeps, Evaluation, Fit, FitError,
-    FitOptions, FitReport, MotorTorqueGain, ParameterEstimate, Signals,
+    default_free_parameters, evaluate, fit, predict, stable_substeps, stable_substeps_for_log,
+    Evaluation, Fit, FitError, FitOptions, FitReport, MotorTorqueGain, ParameterEstimate, Signals,
 };
 pub use log::{BenchLog, LogError, MIN_SAMPLES};
 pub use noise::Gaussian;

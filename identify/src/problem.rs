@@ -82,7 +82,7 @@ impl Problem<'_> {
     }
 
     /// Weighted residuals [(θm_sim − θm)/σ_θ, (q_sim − q)/σ_q, …] of a set of windows, with
-    /// each window's initial velocities (and current, 5-state form) re-estimated for the
+    /// each window's initial velocities re-estimated for the
     /// model (see [`FitOptions`]), and the Jacobian d r/d φ of these projected residuals if
     /// asked. None when the model diverges or is out of range.
     pub(crate) fn residuals(
@@ -164,7 +164,7 @@ impl Problem<'_> {
         Some((r_w, Some(jt - &jz * coefficients)))
     }
 
-    /// The initial velocities (and current) of a window that best explain it for `model`, by
+    /// The initial velocities of a window that best explain it for `model`, by
     /// Gauss–Newton from the smoothed measurement (the positions stay as measured): returns the
     /// window's residuals, their Jacobian in those states and the initial state.
     #[allow(clippy::type_complexity)]
@@ -175,7 +175,8 @@ impl Problem<'_> {
         window: &Window,
     ) -> Option<(DVector<f64>, DMatrix<f64>, SVector<f64, NX>)> {
         type Z = DualSVec64<3>;
-        let free_states: &[usize] = if NX == 5 { &[1, 3, 4] } else { &[1, 3] };
+        // The velocities; the 5-state form's current follows from the command history.
+        let free_states: &[usize] = &[1, 3];
         let m = free_states.len();
         let rows = self.window_rows(window);
         let lifted: [Z; PARAMETER_COUNT] = std::array::from_fn(|i| Z::from_re(values[i]));
@@ -399,7 +400,9 @@ pub(crate) fn lag1_autocorrelation(r: &DVector<f64>) -> f64 {
 mod tests {
     use super::*;
     use crate::{simulate_bench, stable_substeps, BenchConfig};
-    use sinew_actuators::effects::{CurrentLag, HardeningSpring, StribeckFriction};
+    use sinew_actuators::effects::{
+        Backlash, CurrentLag, HardeningSpring, PositionDependentFriction, StribeckFriction,
+    };
     use sinew_actuators::Effects;
 
     /// The AD Jacobian of the window residuals equals central finite differences: exactly
@@ -494,6 +497,25 @@ mod tests {
         };
         let model = ScrewCableSea::paper().with_effects(effects).unwrap();
         assert!(model.available_parameters().len() > CHUNK);
+        check_jacobian_with(model, false, 2e-5);
+    }
+
+    #[test]
+    fn ad_jacobian_matches_finite_differences_with_backlash_and_ripple() {
+        let effects = Effects {
+            backlash: Some(Backlash {
+                half_width: 2e-4,
+                smoothing: 1e-5,
+            }),
+            position_dependent_friction: Some(PositionDependentFriction {
+                harmonic: 2,
+                sin_amplitude: 0.02,
+                cos_amplitude: -0.01,
+                screw_ratio: 1.0,
+            }),
+            ..Effects::default()
+        };
+        let model = ScrewCableSea::paper().with_effects(effects).unwrap();
         check_jacobian_with(model, false, 2e-5);
     }
 }

@@ -3,7 +3,7 @@
 
 use nalgebra::SVector;
 use serde::Serialize;
-use sinew_actuators::{ScrewCableSea, PARAMETER_COUNT};
+use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::Scalar;
 
 use crate::log::BenchLog;
@@ -203,6 +203,36 @@ pub(crate) fn measured_state<const NX: usize>(
     x
 }
 
+/// Command history (s) that sets a window's initial current (5-state form).
+const LAG_HISTORY: f64 = 0.2;
+
+/// The motor current (A) at sample `k0` of the 5-state form: the current loop's response
+/// (exact for a command held over each sample) to the logged commands of the 0.2 s before
+/// it, so the current is set by the command history rather than being one more free state
+/// per window (which would let a slow lag absorb any window-start mismatch). In the
+/// parameters' scalar, so the fit's sensitivities include τ_c's effect on it.
+fn lagged_command<S: Scalar>(
+    model: &ScrewCableSea,
+    values: &[S; PARAMETER_COUNT],
+    log: &BenchLog,
+    k0: usize,
+) -> S {
+    if model.effects.current_lag.is_none() {
+        return S::from(log.current[k0]);
+    }
+    let dt = log.sample_period();
+    // A history of fixed length (≥ 10 τ_c up to τ_c = 20 ms): one that followed τ_c would make
+    // the residuals jump whenever it gained a sample.
+    let history = ((LAG_HISTORY / dt).ceil() as usize).min(k0);
+    let tau = values[ScrewCableParameter::CurrentTimeConstant as usize];
+    let decay = (-(tau.recip() * dt)).exp();
+    let mut current = S::from(log.current[k0 - history]);
+    for &command in &log.current[k0 - history..k0] {
+        current = decay * current + (S::from(1.0) - decay) * command;
+    }
+    current
+}
+
 /// Simulates one window from the state `x` at its start with the logged current and τ_ext
 /// held over each sample, calling `visit(k, θm, q)` with the simulated motor and joint angles
 /// at every sample k after the start. Returns false if the state became non-finite.
@@ -218,6 +248,9 @@ pub(crate) fn simulate_window<S: Scalar, const NX: usize>(
 ) -> bool {
     let k0 = window.start;
     let h = log.sample_period() / substeps as f64;
+    if NX == 5 {
+        x[4] = lagged_command(model, values, log, k0);
+    }
     let mut plant = *model;
     for k in k0..k0 + window.length {
         plant.external_torque = log.external_torque(k);

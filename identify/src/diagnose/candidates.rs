@@ -6,8 +6,11 @@ use std::collections::BTreeMap;
 
 use sinew_actuators::ScrewCableSea;
 
+use sinew_actuators::ScrewCableParameter;
+
 use crate::fit::{
-    default_free_parameters, evaluate, fit, stable_substeps, Evaluation, Fit, FitOptions, Signals,
+    default_free_parameters, evaluate, fit_on_windows, stable_substeps_for_log, Bounds, Evaluation,
+    Fit, FitOptions,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -15,54 +18,105 @@ use crate::windows::{WindowSet, Windows};
 use super::report::{self, CandidateScore};
 use super::{screening, DiagnoseOptions, Scored};
 
-/// Picks an effect's start values by output error on a few windows: the best shapes of the
-/// equation-error screening, each at a few amplitudes along the regression's direction.
+/// The eq. (1) parameters an effect trades off against: a nominal fit absorbs part of a
+/// missing effect into them (a Stribeck bump into C_f, a current lag into J_M and d_M), so
+/// the effect's start values are profiled with them refitted.
+fn partners(name: &str) -> &'static [ScrewCableParameter] {
+    use ScrewCableParameter as P;
+    match name {
+        "position_dependent_friction" | "stribeck_friction" | "load_dependent_friction" => {
+            &[P::CoulombFriction, P::MotorDamping]
+        }
+        "load_coulomb_friction" => &[P::LoadDamping],
+        "cogging_torque" => &[],
+        "asymmetric_stiffness" | "hardening_spring" | "backlash" => &[P::Stiffness],
+        "current_lag" => &[P::MotorInertia, P::MotorDamping, P::TorqueConstant],
+        _ => &[],
+    }
+}
+
+/// A candidate whose start needs more than this many times the nominal RK4 steps per sample
+/// is rejected without a refit.
+const MAX_SUBSTEP_RATIO: usize = 8;
+
+/// Bounds around the nominal model (the nominal fit has the same, so every start is inside
+/// them and each refit only lowers the cost).
+pub(super) fn bounds(nominal: &ScrewCableSea) -> Bounds {
+    Bounds {
+        reference: *nominal,
+        factor: super::BOUND_FACTOR,
+    }
+}
+
+/// Shape parameters: held at each trial's grid value while the trial is profiled.
+fn is_shape(parameter: ScrewCableParameter) -> bool {
+    use ScrewCableParameter as P;
+    matches!(
+        parameter,
+        P::StribeckVelocity | P::BacklashHalfWidth | P::CurrentTimeConstant
+    )
+}
+
+/// Picks an effect's shape and start values by profiling (REFERENCE §5, "grid plus refit"):
+/// each of the best shapes of the equation-error screening, started at a small amplitude in
+/// the regression's direction, gets a short fit of its amplitudes and its
+/// [partners](partners) on a few training windows; the shape with the lowest cost wins.
 pub(super) fn profile(
     name: &str,
     trials: Vec<screening::Trial>,
     log: &BenchLog,
     windows: &Windows,
-    weights: Signals,
-    options: &DiagnoseOptions,
+    fit_options: &FitOptions,
+    iterations: usize,
+    nominal: &ScrewCableSea,
 ) -> Option<screening::Screened> {
-    let shaped_only = matches!(name, "backlash" | "current_lag");
     let keep = match name {
-        "position_dependent_friction" | "cogging_torque" => 2,
-        "stribeck_friction" => 3,
+        "position_dependent_friction" | "cogging_torque" | "stribeck_friction" => 3,
         _ => usize::MAX,
     };
-    // Both signs: the regression's direction is a hint (biased accelerations), not a fact.
-    let amplitudes: &[f64] = if shaped_only {
-        &[1.0]
-    } else {
-        &[0.03, 0.1, 0.3, 1.0, 3.0, -0.03, -0.1, -0.3, -1.0, -3.0]
+    let options = FitOptions {
+        max_iterations: iterations,
+        ..*fit_options
     };
     let mut best: Option<(f64, screening::Screened)> = None;
     for trial in trials.into_iter().take(keep) {
         let norm = trial.coefficients.iter().map(|c| c * c).sum::<f64>().sqrt();
-        for &amplitude in amplitudes {
-            let coefficients: Vec<f64> = trial
-                .coefficients
-                .iter()
-                .map(|c| amplitude * if norm > 0.0 { c / norm } else { 1.0 })
-                .collect();
-            let Some(model) = (trial.build)(&coefficients) else {
-                continue;
-            };
-            let substeps = stable_substeps(&model, log.sample_period(), options.fit.substeps);
-            let Some(e) = evaluate(&model, log, windows, WindowSet::All, weights, substeps) else {
-                continue;
-            };
-            if best.as_ref().is_none_or(|(rss, _)| e.weighted_rss < *rss) {
-                best = Some((
-                    e.weighted_rss,
-                    screening::Screened {
-                        model,
-                        explained: trial.explained,
-                        shape: trial.shape.clone(),
-                    },
-                ));
-            }
+        // A third of the unit amplitude along the regression's direction: its size is not
+        // trusted (smoothed accelerations are biased near the load mode), its sign is a hint.
+        let coefficients: Vec<f64> = trial
+            .coefficients
+            .iter()
+            .map(|c| 0.3 * if norm > 0.0 { c / norm } else { 1.0 })
+            .collect();
+        let Some(start) = (trial.build)(&coefficients) else {
+            continue;
+        };
+        let mut free: Vec<_> = start
+            .available_parameters()
+            .into_iter()
+            .filter(|p| p.effect() == Some(name) && !is_shape(*p))
+            .collect();
+        free.extend_from_slice(partners(name));
+        let Ok(profiled) = fit_on_windows(
+            &start,
+            log,
+            windows,
+            &free,
+            &options,
+            Some(&bounds(nominal)),
+        ) else {
+            continue;
+        };
+        let cost = profiled.report.training.weighted_rss;
+        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+            best = Some((
+                cost,
+                screening::Screened {
+                    model: profiled.model,
+                    explained: trial.explained,
+                    shape: trial.shape.clone(),
+                },
+            ));
         }
     }
     best.map(|(_, s)| s)
@@ -94,24 +148,63 @@ pub(super) fn score(
         accepted: false,
     };
     let free = default_free_parameters(&screened.model);
-    let candidate = match fit(&screened.model, fit_log, &free, fit_options) {
+    // An effect that needs a far finer integration grid than the nominal model has left the
+    // log's range (e.g. a cubic stiffness that dwarfs k at the log's deflections).
+    let needed = stable_substeps_for_log(&screened.model, fit_log, fit_options.substeps);
+    if needed > MAX_SUBSTEP_RATIO * fit_options.substeps {
+        score.rejection = Some(format!(
+            "needs {needed} RK4 steps per sample (nominal {}): far outside the log's range",
+            fit_options.substeps
+        ));
+        return Err(Box::new(score));
+    }
+    let windows = Windows::from_options(fit_log, fit_options);
+    let candidate = match fit_on_windows(
+        &screened.model,
+        fit_log,
+        &windows,
+        &free,
+        fit_options,
+        Some(&bounds(nominal)),
+    ) {
         Ok(f) => f,
         Err(e) => {
             score.rejection = Some(format!("refit failed: {e}"));
             return Err(Box::new(score));
         }
     };
-    let Some(heldout) = heldout_of(&candidate.model, candidate.report.substeps) else {
+    let substeps = candidate.report.substeps;
+    let Some(heldout) = heldout_of(&candidate.model, substeps) else {
         score.rejection = Some("diverges on the held-out windows".into());
         return Err(Box::new(score));
+    };
+    // Both models on the same integration grid: a finer one for the candidate (a stiff
+    // effect) would otherwise count its smaller integration error as evidence.
+    let (current_training, current_heldout) = if substeps == current.report.substeps {
+        (current.report.training.weighted_rss, *current_heldout)
+    } else {
+        let weights = fit_options.weights.unwrap_or(current.report.signal_weights);
+        match (
+            evaluate(
+                &current.model,
+                fit_log,
+                &windows,
+                WindowSet::Training,
+                weights,
+                substeps,
+            ),
+            heldout_of(&current.model, substeps),
+        ) {
+            (Some(t), Some(h)) => (t.weighted_rss, h),
+            _ => (current.report.training.weighted_rss, *current_heldout),
+        }
     };
     // ΔBIC with the effective N of the candidate's residuals (REFERENCE §5 caveat).
     let n = 2.0 * candidate.report.training.samples as f64;
     let rho = candidate.report.residual_autocorrelation.clamp(0.0, 0.999);
     let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(2.0);
     let extra = candidate.report.parameter_count as f64 - current.report.parameter_count as f64;
-    score.criterion_gain = n_eff
-        * (current.report.training.weighted_rss / candidate.report.training.weighted_rss).ln()
+    score.criterion_gain = n_eff * (current_training / candidate.report.training.weighted_rss).ln()
         - extra * n_eff.ln();
     score.heldout_improvement =
         1.0 - (heldout.weighted_rss / current_heldout.weighted_rss.max(f64::MIN_POSITIVE)).sqrt();
@@ -134,6 +227,7 @@ pub(super) fn score(
     Ok(Scored {
         fit: candidate,
         heldout,
+        heldout_before: current_heldout,
         score,
     })
 }

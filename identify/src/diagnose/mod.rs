@@ -15,7 +15,8 @@ use serde::Serialize;
 use sinew_actuators::{Effects, ScrewCableSea};
 
 use crate::fit::{
-    default_free_parameters, evaluate, fit, Evaluation, Fit, FitError, FitOptions, Signals,
+    default_free_parameters, evaluate, fit_on_windows, Evaluation, Fit, FitError, FitOptions,
+    Signals,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -24,6 +25,10 @@ pub use localise::{ConditionBin, Localisation, RevealingPlot};
 pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, Verdict};
 
 use screening::{screen, Operating};
+
+/// Every fit of the workflow keeps the eq. (1) parameters within this factor of the nominal
+/// model's values (–); a candidate that ends pinned at the bound is rejected as degenerate.
+pub(crate) const BOUND_FACTOR: f64 = 3.0;
 
 /// Settings of [`diagnose`].
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -63,8 +68,10 @@ pub struct DiagnoseOptions {
     pub backlash_smoothing: f64,
     /// Current-loop time constants tried (s).
     pub current_time_constants: Vec<f64>,
-    /// Training windows used to profile each candidate's start values by output error.
+    /// Training windows used to profile each candidate's shape and start values.
     pub profile_windows: usize,
+    /// Levenberg–Marquardt iteration limit of each profile fit (one per shape tried).
+    pub profile_iterations: usize,
     /// Levenberg–Marquardt iteration limit of each candidate's refit.
     pub candidate_iterations: usize,
     /// Every `screening_stride`-th sample enters the equation-error screening.
@@ -101,6 +108,7 @@ impl Default for DiagnoseOptions {
             current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
             candidate_iterations: 30,
             profile_windows: 48,
+            profile_iterations: 10,
             screening_stride: 2,
             seed: 11,
             progress: false,
@@ -175,6 +183,8 @@ pub(crate) fn parameter_map(model: &ScrewCableSea) -> BTreeMap<String, f64> {
 pub(crate) struct Scored {
     pub(crate) fit: Fit,
     pub(crate) heldout: Evaluation,
+    /// The current model's held-out errors on the candidate's integration grid.
+    pub(crate) heldout_before: Evaluation,
     pub(crate) score: CandidateScore,
 }
 
@@ -195,9 +205,13 @@ pub fn diagnose(
     options: &DiagnoseOptions,
 ) -> Result<Diagnosis, DiagnoseError> {
     check(options)?;
+    let started = std::time::Instant::now();
     let progress = |text: String| {
         if options.progress {
-            eprintln!("diagnose: {text}");
+            eprintln!(
+                "diagnose [{:6.1} s]: {text}",
+                started.elapsed().as_secs_f64()
+            );
         }
     };
     let fit_log = head(log, options.fit_duration);
@@ -212,17 +226,25 @@ pub fn diagnose(
         fit_log.t.last().unwrap_or(&0.0) - fit_log.t[0],
         log.t.last().unwrap_or(&0.0) - log.t[0]
     ));
-    let nominal_fit = fit(
+    // Bounded: an unmodelled effect can pull an unbounded fit into a degenerate corner (a
+    // motor-side friction ripple drove J_M up ×1e5, making θm ballistic).
+    let nominal_fit = fit_on_windows(
         nominal,
         &fit_log,
+        &Windows::from_options(&fit_log, &options.fit),
         &default_free_parameters(nominal),
         &options.fit,
+        Some(&candidates::bounds(nominal)),
     )?;
     let weights = nominal_fit.report.signal_weights;
     // Candidates start from the fitted model and a profiled effect: one pass on the full
     // windows (no warm-up on shorter ones), which halves the cost of each refit.
+    let nominal_substeps = nominal_fit.report.substeps;
+    // Every candidate on at least the nominal fit's integration grid (a stiffer effect may
+    // need a finer one; `candidates::score` compares on the candidate's).
     let fit_options = FitOptions {
         weights: Some(weights),
+        substeps: nominal_substeps,
         warm_up_window: 0.0,
         max_iterations: options.candidate_iterations,
         ..options.fit
@@ -237,7 +259,6 @@ pub fn diagnose(
             substeps,
         )
     };
-    let nominal_substeps = nominal_fit.report.substeps;
     let nominal_heldout =
         heldout_of(&nominal_fit.model, nominal_substeps).ok_or(FitError::Diverged { t: 0.0 })?;
     let floor = floor::noise_floor(
@@ -292,9 +313,15 @@ pub fn diagnose(
                 continue;
             }
             let trials = screen(name, &current.model, &fit_log, &points, options);
-            let Some(screened) =
-                candidates::profile(name, trials, &fit_log, &profile_windows, weights, options)
-            else {
+            let Some(screened) = candidates::profile(
+                name,
+                trials,
+                &fit_log,
+                &profile_windows,
+                &fit_options,
+                options.profile_iterations,
+                nominal,
+            ) else {
                 continue;
             };
             progress(format!(
@@ -355,7 +382,7 @@ pub fn diagnose(
         effects.push(report::found_effect(
             &best.score,
             &best.fit,
-            &current_heldout,
+            &best.heldout_before,
             &best.heldout,
         ));
         current = best.fit;

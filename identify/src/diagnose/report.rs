@@ -191,7 +191,10 @@ pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Opt
     {
         if let (Some(now), Some(before)) = (model.parameter(p), nominal.parameter(p)) {
             let ratio = (now / before).abs();
-            if before != 0.0 && !(1.0 / 3.0..=3.0).contains(&ratio) {
+            // Refits are bounded at ×BOUND_FACTOR of the current model: one pinned near the
+            // bound (or beyond it from the nominal) left the plausible range.
+            let limit = 0.98 * super::BOUND_FACTOR;
+            if before != 0.0 && !(1.0 / limit..=limit).contains(&ratio) {
                 return Some(format!(
                     "`{p}` moved ×{ratio:.2} from the nominal model (degenerate refit)"
                 ));
