@@ -35,6 +35,31 @@ fn partners(name: &str) -> &'static [ScrewCableParameter] {
     }
 }
 
+/// `with_effect` moved back to the nested point: eq. (1) parameters as in `current`, the
+/// effect's amplitudes at 1 % (shape parameters and phases kept).
+fn nested(name: &str, with_effect: &ScrewCableSea, current: &ScrewCableSea) -> ScrewCableSea {
+    let mut model = *with_effect;
+    for p in with_effect.available_parameters() {
+        let Some(value) = with_effect.parameter(p) else {
+            continue;
+        };
+        let target = match p.effect() {
+            None => current.parameter(p),
+            Some(effect)
+                if effect == name && !is_shape(p) && p != ScrewCableParameter::CoggingPhase =>
+            {
+                Some(0.01 * value)
+            }
+            Some(_) => None,
+        };
+        if let Some(target) = target {
+            // A value the model refuses leaves the profiled one: still a valid start.
+            let _ = model.set_parameter(p, target);
+        }
+    }
+    model
+}
+
 /// A candidate whose start needs more than this many times the nominal RK4 steps per sample
 /// is rejected without a refit.
 const MAX_SUBSTEP_RATIO: usize = 8;
@@ -159,8 +184,31 @@ pub(super) fn score(
         return Err(Box::new(score));
     }
     let windows = Windows::from_options(fit_log, fit_options);
+    // The profile saw a few windows; on all of them its start may be worse than the current
+    // model (a shape that fits those windows and diverges on others). Then the refit starts
+    // from the nested point instead — the current model plus the effect at 1 % of the
+    // profiled amplitude — so that it ends no worse than the model it would extend.
+    let start = {
+        let rss = |model: &ScrewCableSea| {
+            let substeps = stable_substeps_for_log(model, fit_log, fit_options.substeps);
+            evaluate(
+                model,
+                fit_log,
+                &windows,
+                WindowSet::Training,
+                fit_options.weights.unwrap_or(current.report.signal_weights),
+                substeps,
+            )
+            .map_or(f64::INFINITY, |e| e.weighted_rss)
+        };
+        if rss(&screened.model) <= rss(&current.model) {
+            screened.model
+        } else {
+            nested(name, &screened.model, &current.model)
+        }
+    };
     let candidate = match fit_on_windows(
-        &screened.model,
+        &start,
         fit_log,
         &windows,
         &free,
