@@ -304,12 +304,13 @@ pub fn diagnose(
     let mut current_heldout = nominal_heldout;
     let mut effects = Vec::new();
     let mut candidates = Vec::new();
+    let mut removed: Vec<&'static str> = Vec::new();
     let mut step = 0;
     while effects.len() < options.max_effects && !at_floor(&current_heldout) {
         step += 1;
         let mut best: Option<Scored> = None;
         for name in Effects::NAMES {
-            if current.model.effects.enabled().contains(&name) {
+            if current.model.effects.enabled().contains(&name) || removed.contains(&name) {
                 continue;
             }
             let trials = screen(name, &current.model, &fit_log, &points, options);
@@ -387,6 +388,37 @@ pub fn diagnose(
         ));
         current = best.fit;
         current_heldout = best.heldout;
+        // Backward check (stepwise selection): an effect added earlier may have stood in for
+        // the one just added; one that no longer pays given the others is removed.
+        let mut i = 0;
+        while effects.len() >= 2 && i + 1 < effects.len() {
+            let name = effects[i].name;
+            match still_pays(
+                name,
+                &current,
+                &current_heldout,
+                &fit_log,
+                &fit_options,
+                &heldout_of,
+                nominal,
+            ) {
+                Some((gain, heldout_gain, without, without_heldout))
+                    if gain <= options.bic_threshold
+                        || heldout_gain < options.heldout_improvement =>
+                {
+                    progress(format!(
+                        "step {step}: {name} no longer pays given the others (ΔBIC {gain:.1}, \
+                         held-out gain {:.1} %): removed",
+                        100.0 * heldout_gain
+                    ));
+                    effects.remove(i);
+                    removed.push(name);
+                    current = without;
+                    current_heldout = without_heldout;
+                }
+                _ => i += 1,
+            }
+        }
     }
 
     let verdict = if at_floor(&current_heldout) {
@@ -421,6 +453,7 @@ pub fn diagnose(
         nominal_parameters: parameter_map(&nominal_fit.model),
         final_parameters: parameter_map(&current.model),
         candidates,
+        removed,
         localisation,
         fit_samples: fit_log.len(),
         log_samples: log.len(),
@@ -434,6 +467,65 @@ pub fn diagnose(
         substeps: current.report.substeps,
         revealing,
     })
+}
+
+/// Whether effect `name` of `current` still pays given its other effects: the model without
+/// it refitted, and the ΔBIC and held-out gain of `current` over that (on the same RK4 grid).
+/// None when the reduced model cannot be fitted.
+#[allow(clippy::too_many_arguments)]
+fn still_pays(
+    name: &'static str,
+    current: &Fit,
+    current_heldout: &Evaluation,
+    fit_log: &BenchLog,
+    fit_options: &FitOptions,
+    heldout_of: &dyn Fn(&ScrewCableSea, usize) -> Option<Evaluation>,
+    nominal: &ScrewCableSea,
+) -> Option<(f64, f64, Fit, Evaluation)> {
+    let mut effects = current.model.effects;
+    switch_off(&mut effects, name);
+    let start = current.model.with_effects(effects).ok()?;
+    let reduced_options = FitOptions {
+        substeps: current.report.substeps,
+        ..*fit_options
+    };
+    let without = fit_on_windows(
+        &start,
+        fit_log,
+        &Windows::from_options(fit_log, &reduced_options),
+        &default_free_parameters(&start),
+        &reduced_options,
+        Some(&candidates::bounds(nominal)),
+    )
+    .ok()?;
+    let without_heldout = heldout_of(&without.model, current.report.substeps)?;
+    let n = 2.0 * current.report.training.samples as f64;
+    let rho = current.report.residual_autocorrelation.clamp(0.0, 0.999);
+    let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(2.0);
+    let extra = current.report.parameter_count as f64 - without.report.parameter_count as f64;
+    let gain = n_eff
+        * (without.report.training.weighted_rss / current.report.training.weighted_rss).ln()
+        - extra * n_eff.ln();
+    let heldout_gain = 1.0
+        - (current_heldout.weighted_rss / without_heldout.weighted_rss.max(f64::MIN_POSITIVE))
+            .sqrt();
+    Some((gain, heldout_gain, without, without_heldout))
+}
+
+/// Switches effect `name` off.
+fn switch_off(effects: &mut Effects, name: &str) {
+    match name {
+        "position_dependent_friction" => effects.position_dependent_friction = None,
+        "stribeck_friction" => effects.stribeck_friction = None,
+        "load_coulomb_friction" => effects.load_coulomb_friction = None,
+        "load_dependent_friction" => effects.load_dependent_friction = None,
+        "cogging_torque" => effects.cogging_torque = None,
+        "asymmetric_stiffness" => effects.asymmetric_stiffness = None,
+        "hardening_spring" => effects.hardening_spring = None,
+        "backlash" => effects.backlash = None,
+        "current_lag" => effects.current_lag = None,
+        _ => {}
+    }
 }
 
 fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {

@@ -99,6 +99,9 @@ pub struct Report {
     pub final_parameters: BTreeMap<String, f64>,
     /// Every candidate scored, step by step.
     pub candidates: Vec<CandidateScore>,
+    /// Effects added and later removed because they no longer paid once another effect was
+    /// in the model (backward check of the stepwise selection).
+    pub removed: Vec<&'static str>,
     /// Where the nominal model and the log disagree.
     pub localisation: Localisation,
     /// Samples the fits used.
