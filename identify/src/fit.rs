@@ -238,7 +238,7 @@ pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize 
 }
 
 /// [`stable_substeps`] for simulating `log`: a hardening spring's tangent stiffness is taken
-/// at 1.5 × the largest spring deflection θm/R − q of the log (rad) instead of the one the
+/// at 3 × the largest spring deflection θm/R − q of the log (rad) instead of the one the
 /// current limit could hold, which a bench log rarely comes near.
 pub fn stable_substeps_for_log(model: &ScrewCableSea, log: &BenchLog, minimum: usize) -> usize {
     let p = &model.parameters;
@@ -253,7 +253,7 @@ pub fn stable_substeps_for_log(model: &ScrewCableSea, log: &BenchLog, minimum: u
         model,
         log.sample_period(),
         minimum,
-        (1.5 * measured).min(held),
+        (3.0 * measured).min(held),
     )
 }
 
@@ -533,7 +533,7 @@ pub(crate) fn fit_on_windows(
         transforms,
         log,
         windows,
-        substeps: stable_substeps_for_log(initial, log, options.substeps),
+        substeps: stable_substeps(initial, log.sample_period(), options.substeps),
         weights: Signals {
             theta_m: 1.0,
             q: 1.0,
