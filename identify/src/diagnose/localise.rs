@@ -20,7 +20,7 @@ use super::DiagnoseOptions;
 pub struct ConditionBin {
     /// The condition: `direction`, `position`, `deflection_sign` or `speed`.
     pub condition: &'static str,
-    /// The bin, in words (e.g. `θ̇m < 0`, `q in [-0.10, 0.02) rad`).
+    /// The bin, in words (e.g. `θ̇m < 0`, `q in [-0.100, 0.020) rad`, `q < -0.100 rad`).
     pub bin: String,
     /// Samples in the bin.
     pub samples: usize,
@@ -115,20 +115,20 @@ pub(crate) fn localise(
         }
     };
     let label = |condition: &str, bin: usize| -> String {
-        let range = |edges: &[f64], unit: &str| {
-            let lo = if bin == 0 {
-                f64::NEG_INFINITY
-            } else {
-                edges[bin - 1]
+        // Open-ended outer bins read as one-sided bounds (`q < 0.015 rad`), the inner ones as
+        // half-open intervals.
+        let range =
+            |name: &str, edges: &[f64], unit: &str| match (bin.checked_sub(1), edges.get(bin)) {
+                (None, Some(hi)) => format!("{name} < {hi:.3} {unit}"),
+                (Some(lo), None) => format!("{name} ≥ {:.3} {unit}", edges[lo]),
+                (Some(lo), Some(hi)) => format!("{name} in [{:.3}, {hi:.3}) {unit}", edges[lo]),
+                (None, None) => format!("all {name}"),
             };
-            let hi = edges.get(bin).copied().unwrap_or(f64::INFINITY);
-            format!("[{lo:.3}, {hi:.3}) {unit}")
-        };
         match condition {
             "direction" => ["θ̇m ≤ 0", "θ̇m > 0"][bin].to_string(),
-            "position" => format!("q in {}", range(&positions, "rad")),
+            "position" => range("q", &positions, "rad"),
             "deflection_sign" => ["δ ≤ 0", "δ > 0"][bin].to_string(),
-            _ => format!("|θ̇m| in {}", range(&speeds, "rad/s")),
+            _ => range("|θ̇m|", &speeds, "rad/s"),
         }
     };
     let mut conditions = Vec::new();
