@@ -239,9 +239,9 @@ fn markdown_text(diagnosis: &Diagnosis, log: &BenchLog, figures: &[PathBuf]) -> 
     let _ = writeln!(md, "**Verdict:** {}\n", verdict_text(r.verdict));
     let _ = writeln!(
         md,
-        "| held-out RMSE | nominal | final | noise floor |\n|---|---|---|---|\n| q (rad) | {:.3e} | {:.3e} | {:.3e} |\n| θm (rad) | {:.3e} | {:.3e} | {:.3e} |\n",
-        r.rmse_before.q, r.rmse_after.q, r.noise_floor.q,
-        r.rmse_before.theta_m, r.rmse_after.theta_m, r.noise_floor.theta_m
+        "| held-out RMSE | nominal | its noise floor | final | its noise floor |\n|---|---|---|---|---|\n| q (rad) | {:.3e} | {:.3e} | {:.3e} | {:.3e} |\n| θm (rad) | {:.3e} | {:.3e} | {:.3e} | {:.3e} |\n",
+        r.rmse_before.q, r.nominal_noise_floor.q, r.rmse_after.q, r.noise_floor.q,
+        r.rmse_before.theta_m, r.nominal_noise_floor.theta_m, r.rmse_after.theta_m, r.noise_floor.theta_m
     );
     let _ = writeln!(md, "## Effects added (in order)\n");
     if r.effects.is_empty() {

@@ -122,12 +122,29 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
     let log = log_of(&truth, seed);
     let d = diagnose(&log, &nominal(), &options()).map_err(|e| e.to_string())?;
     let r = &d.report;
+    // One line per case for `--nocapture` runs of the sweep.
+    eprintln!(
+        "{name}: verdict {:?}, named {:?}, held-out q {:.3e} → {:.3e} (floor {:.3e}), θm {:.3e} → {:.3e} (floor {:.3e})",
+        r.verdict,
+        r.effects.iter().map(|e| e.name).collect::<Vec<_>>(),
+        r.rmse_before.q,
+        r.rmse_after.q,
+        r.noise_floor.q,
+        r.rmse_before.theta_m,
+        r.rmse_after.theta_m,
+        r.noise_floor.theta_m
+    );
     let first = r
         .effects
         .first()
         .ok_or_else(|| format!("{name}: nothing named (verdict {:?})", r.verdict))?;
     if first.name != name {
         return Err(format!("{name}: named {} first", first.name));
+    }
+    // The truth lies in the model class once the effect is in: the final model must reach
+    // its own noise floor.
+    if r.verdict != Verdict::EffectsFound {
+        return Err(format!("{name}: verdict {:?}", r.verdict));
     }
     for (field, &value) in &first.parameters {
         match field.as_str() {
@@ -161,17 +178,15 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
     }
     // The q error halves — or, where the effect barely shows in q (a current lag acts on the
     // motor side), its part above the measured noise floor halves: no model gets below it.
-    let above_floor = |rmse: f64| {
-        (rmse * rmse - r.noise_floor.q * r.noise_floor.q)
-            .max(0.0)
-            .sqrt()
-    };
+    // The lower of the two models' floors: the stricter reading.
+    let floor = r.noise_floor.q.min(r.nominal_noise_floor.q);
+    let above_floor = |rmse: f64| (rmse * rmse - floor * floor).max(0.0).sqrt();
     if r.rmse_after.q > 0.5 * r.rmse_before.q
         && above_floor(r.rmse_after.q) > 0.5 * above_floor(r.rmse_before.q)
     {
         return Err(format!(
             "{name}: held-out q RMSE {:.3e} → {:.3e} (floor {:.3e}): less than halved",
-            r.rmse_before.q, r.rmse_after.q, r.noise_floor.q
+            r.rmse_before.q, r.rmse_after.q, floor
         ));
     }
     Ok(())

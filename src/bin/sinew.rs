@@ -428,7 +428,7 @@ fn diagnose_command(
         );
     }
     text += &format!(
-        "held-out RMSE q {:.3e} → {:.3e} rad (noise floor {:.3e}), θm {:.3e} → {:.3e} rad (noise floor {:.3e})\nwrote {} and {}",
+        "held-out RMSE q {:.3e} → {:.3e} rad (final model's noise floor {:.3e}), θm {:.3e} → {:.3e} rad (noise floor {:.3e})\nwrote {} and {}",
         report.rmse_before.q,
         report.rmse_after.q,
         report.noise_floor.q,

@@ -261,22 +261,25 @@ pub fn diagnose(
     };
     let nominal_heldout =
         heldout_of(&nominal_fit.model, nominal_substeps).ok_or(FitError::Diverged { t: 0.0 })?;
-    let floor = floor::noise_floor(
-        &nominal_fit.model,
-        &fit_log,
-        nominal_substeps,
-        weights,
-        options,
-    )
-    .unwrap_or(Signals {
-        theta_m: 0.0,
-        q: 0.0,
-    });
+    // The floor belongs to a model, not to the log: dry friction at the load, say, makes the
+    // output error more sensitive to each window's estimated initial velocities, so the true
+    // model of such a plant sits well above the floor of the nominal one. Each model is
+    // judged against its own.
+    let floor_of = |model: &ScrewCableSea, substeps: usize| {
+        floor::noise_floor(model, &fit_log, substeps, weights, options).unwrap_or(Signals {
+            theta_m: 0.0,
+            q: 0.0,
+        })
+    };
+    let nominal_floor = floor_of(&nominal_fit.model, nominal_substeps);
     progress(format!(
         "nominal held-out RMSE q {:.2e} rad, θm {:.2e} rad; noise floor q {:.2e}, θm {:.2e}",
-        nominal_heldout.rmse.q, nominal_heldout.rmse.theta_m, floor.q, floor.theta_m
+        nominal_heldout.rmse.q,
+        nominal_heldout.rmse.theta_m,
+        nominal_floor.q,
+        nominal_floor.theta_m
     ));
-    let at_floor = |e: &Evaluation| {
+    let at_floor = |e: &Evaluation, floor: &Signals| {
         e.rmse.q <= options.noise_floor_factor * floor.q
             && e.rmse.theta_m <= options.noise_floor_factor * floor.theta_m
     };
@@ -302,11 +305,12 @@ pub fn diagnose(
     };
     let mut current = nominal_fit.clone();
     let mut current_heldout = nominal_heldout;
+    let mut current_floor = nominal_floor;
     let mut effects = Vec::new();
     let mut candidates = Vec::new();
     let mut removed: Vec<&'static str> = Vec::new();
     let mut step = 0;
-    while effects.len() < options.max_effects && !at_floor(&current_heldout) {
+    while effects.len() < options.max_effects && !at_floor(&current_heldout, &current_floor) {
         step += 1;
         let mut best: Option<Scored> = None;
         for name in Effects::NAMES {
@@ -419,9 +423,18 @@ pub fn diagnose(
                 _ => i += 1,
             }
         }
+        current_floor = floor_of(&current.model, current.report.substeps);
+        progress(format!(
+            "step {step}: held-out RMSE q {:.2e} rad, θm {:.2e} rad; this model's noise floor \
+             q {:.2e}, θm {:.2e}",
+            current_heldout.rmse.q,
+            current_heldout.rmse.theta_m,
+            current_floor.q,
+            current_floor.theta_m
+        ));
     }
 
-    let verdict = if at_floor(&current_heldout) {
+    let verdict = if at_floor(&current_heldout, &current_floor) {
         if effects.is_empty() {
             Verdict::NoMissingEffect
         } else {
@@ -439,7 +452,7 @@ pub fn diagnose(
         &effects,
         weights,
         (nominal_substeps, current.report.substeps),
-        floor,
+        nominal_floor,
         nominal_heldout.rmse,
         options,
     );
@@ -449,7 +462,8 @@ pub fn diagnose(
         effects,
         rmse_before: nominal_heldout.rmse,
         rmse_after: current_heldout.rmse,
-        noise_floor: floor,
+        noise_floor: current_floor,
+        nominal_noise_floor: nominal_floor,
         nominal_parameters: parameter_map(&nominal_fit.model),
         final_parameters: parameter_map(&current.model),
         candidates,

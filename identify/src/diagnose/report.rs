@@ -91,8 +91,13 @@ pub struct Report {
     pub rmse_before: Signals,
     /// Held-out RMSE of the final model (rad).
     pub rmse_after: Signals,
-    /// Held-out RMSE a complete model would leave with these sensors (rad).
+    /// The final model's noise floor: its RMSE on a synthetic log simulated from itself with
+    /// these inputs and sensors (rad) — what `rmse_after` is judged against.
     pub noise_floor: Signals,
+    /// The nominal fit's noise floor (rad), the same for `rmse_before`. A model with dry
+    /// friction or a gap has a higher floor than eq. (1): its output error is more sensitive
+    /// to each window's estimated initial velocities.
+    pub nominal_noise_floor: Signals,
     /// The nominal model's fitted parameters.
     pub nominal_parameters: BTreeMap<String, f64>,
     /// The final model's parameters.
