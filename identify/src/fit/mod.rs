@@ -13,6 +13,12 @@ use crate::log::BenchLog;
 use crate::problem::{evaluation, lag1_autocorrelation, Problem, Transform};
 use crate::windows::{WindowSet, WindowTrace, Windows};
 
+mod lm;
+mod substeps;
+
+use lm::levenberg_marquardt;
+pub use substeps::{stable_substeps, stable_substeps_for_log};
+
 /// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
 const CORRELATION_LIMIT: f64 = 0.95;
 
@@ -223,84 +229,6 @@ pub struct Fit {
     pub report: FitReport,
 }
 
-/// RK4 steps per sample period `dt` (s), at least `minimum`, such that the model's fastest
-/// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
-/// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
-/// viscous slope c·C_f (c the sign sharpness) that with J_M ≈ 1e-5 kg·m² is ~7000 s⁻¹ for
-/// the paper preset, steepened by a Stribeck bump; the load mode √(k/J_L) (with the tangent stiffness of a hardening
-/// spring); the current lag 1/τ_c.
-pub fn stable_substeps(model: &ScrewCableSea, dt: f64, minimum: usize) -> usize {
-    let p = &model.parameters;
-    // The largest deflection the current limit can hold, i_max·R·μK_T / k.
-    let largest_deflection =
-        p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
-    substeps_at_deflection(model, dt, minimum, largest_deflection)
-}
-
-/// [`stable_substeps`] for simulating `log`: a hardening spring's tangent stiffness is taken
-/// at 3 × the largest spring deflection θm/R − q of the log (rad) instead of the one the
-/// current limit could hold, which a bench log rarely comes near.
-pub fn stable_substeps_for_log(model: &ScrewCableSea, log: &BenchLog, minimum: usize) -> usize {
-    let p = &model.parameters;
-    let measured = log
-        .theta_m
-        .iter()
-        .zip(&log.q)
-        .map(|(m, q)| (m / p.reduction - q).abs())
-        .fold(0.0, f64::max);
-    let held = p.current_limit * p.reduction.abs() * p.efficiency * p.torque_constant / p.stiffness;
-    substeps_at_deflection(
-        model,
-        log.sample_period(),
-        minimum,
-        (3.0 * measured).min(held),
-    )
-}
-
-fn substeps_at_deflection(
-    model: &ScrewCableSea,
-    dt: f64,
-    minimum: usize,
-    largest_deflection: f64,
-) -> usize {
-    let p = &model.parameters;
-    let e = &model.effects;
-    let mut dry = p.coulomb_friction;
-    if let Some(f) = &e.position_dependent_friction {
-        dry += f.sin_amplitude.abs() + f.cos_amplitude.abs();
-    }
-    if let Some(f) = &e.stribeck_friction {
-        dry += f.stiction_excess;
-    }
-    if let Some(f) = &e.load_dependent_friction {
-        // At the paper's ~10 N·m spring torques.
-        dry += f.coefficient * 10.0 / p.reduction.abs();
-    }
-    // The Stribeck bump's steepest slope, (F_s − F_c)·√(2/e)/v_s.
-    let stribeck_slope = e
-        .stribeck_friction
-        .map_or(0.0, |f| 0.86 * f.stiction_excess / f.stribeck_velocity);
-    let motor_rate = (p.motor_damping + p.sign_sharpness * dry + stribeck_slope) / p.motor_inertia;
-    // The hardening spring's tangent stiffness at the largest deflection.
-    let stiffness = p.stiffness
-        + e.asymmetric_stiffness
-            .map_or(0.0, |a| 0.5 * a.stiffness_difference.abs())
-        + e.hardening_spring.map_or(0.0, |h| {
-            3.0 * h.cubic_stiffness * largest_deflection.powi(2)
-        });
-    let coupled =
-        stiffness * (1.0 / p.load_inertia + 1.0 / (p.reduction.powi(2) * p.motor_inertia));
-    let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
-    let lag_rate = e.current_lag.map_or(0.0, |l| 1.0 / l.time_constant);
-    let rate = motor_rate.max(load_rate).max(lag_rate);
-    let needed = (dt * rate / 1.4).ceil();
-    if needed.is_finite() {
-        (needed as usize).clamp(minimum.max(1), 10_000)
-    } else {
-        minimum.max(1)
-    }
-}
-
 /// The parameters fitted by default: eq. (1) without R (a design value) and μ (only μ·K_T is
 /// identifiable), plus every parameter of the switched-on effects.
 pub fn default_free_parameters(model: &ScrewCableSea) -> Vec<ScrewCableParameter> {
@@ -314,98 +242,6 @@ pub fn default_free_parameters(model: &ScrewCableSea) -> Vec<ScrewCableParameter
             )
         })
         .collect()
-}
-
-/// Outcome of one Levenberg–Marquardt pass.
-struct Pass {
-    phi: DVector<f64>,
-    iterations: usize,
-    converged: bool,
-}
-
-/// Levenberg–Marquardt with Marquardt's scaling D = diag(JᵀJ) and Nielsen's damping update
-/// (REFERENCE §5).
-fn levenberg_marquardt(
-    problem: &Problem<'_>,
-    mut phi: DVector<f64>,
-    bounds: &[(f64, f64)],
-    options: &FitOptions,
-) -> Result<Pass, FitError> {
-    let p = phi.len();
-    let mut jacobian = DMatrix::zeros(0, 0);
-    let mut r = problem
-        .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
-        .ok_or(FitError::Diverged { t: 0.0 })?;
-    let mut cost = 0.5 * r.norm_squared();
-    let mut a = jacobian.tr_mul(&jacobian);
-    let mut g = jacobian.tr_mul(&r);
-    // With Marquardt's scaling the damping λ·diag(JᵀJ) is relative, so λ is dimensionless:
-    // REFERENCE §5's 1e-3·max diag(JᵀJ) is the start for D = I, and with D = diag(JᵀJ) it
-    // damps the first steps by that scale (≈ 1e3–1e6 here) until a dozen successes bring
-    // it down, and stalls fits that start near a minimum of some of their parameters.
-    let mut lambda = 1e-3;
-    let mut nu = 2.0;
-    for iteration in 1..=options.max_iterations {
-        let scaling = DVector::from_fn(p, |i, _| a[(i, i)].max(1e-12 * a.diagonal().max()));
-        let mut damped = a.clone();
-        for i in 0..p {
-            damped[(i, i)] += lambda * scaling[i];
-        }
-        let Some(cholesky) = damped.cholesky() else {
-            lambda *= nu;
-            nu *= 2.0;
-            continue;
-        };
-        let mut step = -cholesky.solve(&g);
-        // Projected onto the box (a no-op without bounds).
-        for i in 0..p {
-            step[i] = (phi[i] + step[i]).clamp(bounds[i].0, bounds[i].1) - phi[i];
-        }
-        if step.norm() <= options.tolerance * (phi.norm() + options.tolerance) {
-            return Ok(Pass {
-                phi,
-                iterations: iteration,
-                converged: true,
-            });
-        }
-        let candidate = &phi + &step;
-        // The Gauss–Newton model's decrease L(0) − L(h) = −gᵀh − ½hᵀAh (for the unprojected
-        // step it equals Nielsen's ½hᵀ(λDh − g)).
-        let predicted = -step.dot(&g) - 0.5 * step.dot(&(&a * &step));
-        let trial = problem.residuals(&candidate, WindowSet::Training, None);
-        let new_cost = trial
-            .as_ref()
-            .map_or(f64::INFINITY, |r| 0.5 * r.norm_squared());
-        let gain = (cost - new_cost) / predicted;
-        // A projected step need not be a descent direction: accept only real decreases.
-        if predicted > 0.0 && gain > 0.0 && new_cost < cost {
-            let decrease = cost - new_cost;
-            phi = candidate;
-            r = problem
-                .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
-                .ok_or(FitError::Diverged { t: 0.0 })?;
-            cost = 0.5 * r.norm_squared();
-            a = jacobian.tr_mul(&jacobian);
-            g = jacobian.tr_mul(&r);
-            lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * gain - 1.0).powi(3));
-            nu = 2.0;
-            if decrease <= options.tolerance * cost {
-                return Ok(Pass {
-                    phi,
-                    iterations: iteration,
-                    converged: true,
-                });
-            }
-        } else {
-            lambda *= nu;
-            nu *= 2.0;
-        }
-    }
-    Ok(Pass {
-        phi,
-        iterations: options.max_iterations,
-        converged: false,
-    })
 }
 
 /// Fits the `free` parameters of `initial` (its effects and every other parameter kept) to a
@@ -829,4 +665,74 @@ pub fn predict(
         estimate_initial_state: true,
     }
     .traces(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::{simulate_bench, BenchConfig};
+
+    fn bench_log() -> BenchLog {
+        simulate_bench(
+            &ScrewCableSea::paper(),
+            &BenchConfig {
+                duration: 1.0,
+                ..BenchConfig::default()
+            },
+        )
+        .unwrap()
+    }
+
+    const FREE: [ScrewCableParameter; 2] = [
+        ScrewCableParameter::Stiffness,
+        ScrewCableParameter::LoadInertia,
+    ];
+
+    #[test]
+    fn a_box_that_excludes_the_truth_holds_the_estimate_on_its_face() {
+        let truth = ScrewCableSea::paper();
+        let log = bench_log();
+        let options = FitOptions::default();
+        let windows = Windows::from_options(&log, &options);
+        // k's box is [k/3, 0.75 k] around half the truth: the truth lies beyond the face.
+        let mut reference = truth;
+        reference.parameters.stiffness *= 0.5;
+        let bounds = Bounds {
+            reference,
+            factor: 1.5,
+        };
+        let fitted = fit_on_windows(&reference, &log, &windows, &FREE, &options, Some(&bounds))
+            .unwrap()
+            .model;
+        let face = 0.75 * truth.parameters.stiffness;
+        assert!(
+            (fitted.parameters.stiffness / face - 1.0).abs() < 1e-9,
+            "k {} N·m/rad, face {face}",
+            fitted.parameters.stiffness
+        );
+    }
+
+    #[test]
+    fn a_box_around_the_optimum_changes_nothing() {
+        let truth = ScrewCableSea::paper();
+        let log = bench_log();
+        let options = FitOptions::default();
+        let windows = Windows::from_options(&log, &options);
+        let mut start = truth;
+        start.parameters.stiffness *= 1.15;
+        start.parameters.load_inertia *= 0.9;
+        let bounds = Bounds {
+            reference: truth,
+            factor: 3.0,
+        };
+        let bounded = fit_on_windows(&start, &log, &windows, &FREE, &options, Some(&bounds))
+            .unwrap()
+            .model;
+        let free = fit(&start, &log, &FREE, &options).unwrap().model;
+        for p in FREE {
+            let (b, f) = (bounded.parameter(p).unwrap(), free.parameter(p).unwrap());
+            assert!((b / f - 1.0).abs() < 1e-6, "{p:?}: bounded {b}, free {f}");
+            assert!((f / truth.parameter(p).unwrap() - 1.0).abs() < 0.01);
+        }
+    }
 }
