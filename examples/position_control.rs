@@ -317,40 +317,26 @@ where
     ])
 }
 
+/// The SEA `M`'s preset, biased plant and estimator model.
+fn actuated<M: common::TwoMassSea>(bias: &mut Bias) -> Actuated<M> {
+    let nominal = M::preset_model();
+    let design = nominal.design();
+    Actuated {
+        nominal,
+        biased: nominal.biased(bias),
+        linear: nominal.linear(),
+        reduction: design.reduction,
+        stiffness: design.stiffness,
+        current_limit: design.current_limit,
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut bias = Bias(args.seed, args.bias);
     let results = match args.actuator {
-        Actuator::ScrewCable => {
-            let nominal = ScrewCableSea::paper();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0; // the estimator's linear model: friction as noise
-            let p = nominal.parameters;
-            let a = Actuated {
-                nominal,
-                biased: common::biased_screw_cable(&nominal, &mut bias),
-                linear,
-                reduction: p.reduction,
-                stiffness: p.stiffness,
-                current_limit: p.current_limit,
-            };
-            all_runs(&a, &args)?
-        }
-        Actuator::StiffSea => {
-            let nominal = StiffSea::preset();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0;
-            let p = nominal.parameters;
-            let a = Actuated {
-                nominal,
-                biased: common::biased_stiff_sea(&nominal, &mut bias),
-                linear,
-                reduction: p.reduction,
-                stiffness: p.stiffness,
-                current_limit: p.current_limit,
-            };
-            all_runs(&a, &args)?
-        }
+        Actuator::ScrewCable => all_runs(&actuated::<ScrewCableSea>(&mut bias), &args)?,
+        Actuator::StiffSea => all_runs(&actuated::<StiffSea>(&mut bias), &args)?,
         Actuator::Mckibben if matches!(args.backend, BackendChoice::Can(_)) => {
             return Err(
                 "the CAN protocol carries the two-mass actuators only (one current)".into(),

@@ -345,57 +345,32 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
     Ok(out)
 }
 
+/// The SEA `M`'s preset, its plants at each bias level and its estimator model.
+fn actuated<M: common::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<M> {
+    let nominal = M::preset_model();
+    let design = nominal.design();
+    Actuated {
+        nominal,
+        biased: BIAS_LEVELS
+            .iter()
+            .map(|&b| nominal.biased(&mut Bias(seed, b)))
+            .collect(),
+        linear: nominal.linear(),
+        torque_row: nominal.torque_row(),
+        reduction: design.reduction,
+        stiffness: design.stiffness,
+        load_inertia: design.load_inertia,
+        current_limit: design.current_limit,
+        effort_weight,
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let results = match args.actuator {
-        Actuator::ScrewCable => {
-            let nominal = ScrewCableSea::paper();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0;
-            let p = nominal.parameters;
-            let biased = BIAS_LEVELS
-                .iter()
-                .map(|&b| common::biased_screw_cable(&nominal, &mut Bias(args.seed, b)))
-                .collect();
-            runs(
-                &Actuated {
-                    nominal,
-                    biased,
-                    linear,
-                    torque_row: nominal.spring_torque_row(),
-                    reduction: p.reduction,
-                    stiffness: p.stiffness,
-                    load_inertia: p.load_inertia,
-                    current_limit: p.current_limit,
-                    effort_weight: 1e-3,
-                },
-                &args,
-            )?
-        }
-        Actuator::StiffSea => {
-            let nominal = StiffSea::preset();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0;
-            let p = nominal.parameters;
-            let biased = BIAS_LEVELS
-                .iter()
-                .map(|&b| common::biased_stiff_sea(&nominal, &mut Bias(args.seed, b)))
-                .collect();
-            runs(
-                &Actuated {
-                    nominal,
-                    biased,
-                    linear,
-                    torque_row: nominal.spring_torque_row(),
-                    reduction: p.reduction,
-                    stiffness: p.stiffness,
-                    load_inertia: p.load_inertia,
-                    current_limit: p.current_limit,
-                    effort_weight: 1.0,
-                },
-                &args,
-            )?
-        }
+        // The stiff SEA's current weight: see `Actuated::effort_weight`.
+        Actuator::ScrewCable => runs(&actuated::<ScrewCableSea>(args.seed, 1e-3), &args)?,
+        Actuator::StiffSea => runs(&actuated::<StiffSea>(args.seed, 1.0), &args)?,
         Actuator::Mckibben => mckibben_runs(&args)?,
     };
     let (input_name, input_title, input_axis, input_unit) = match args.actuator {

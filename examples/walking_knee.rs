@@ -27,7 +27,7 @@ use clap::{Parser, ValueEnum};
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::TrajectoryReference;
-use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
+use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
@@ -95,18 +95,18 @@ fn knee_trajectory(steps: usize, peak_speed: f64) -> Vec<f64> {
 /// (time (s), true q (rad), current (A), MPC tick mean and p99 (µs)).
 type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64));
 
-fn track<M>(
+fn track<M: common::TwoMassSea>(
     nominal: M,
-    linear: M,
-    reduction: f64,
-    stiffness: f64,
-    current_limit: f64,
     reference: &[f64],
     args: &Args,
-) -> Result<Tracked, Box<dyn std::error::Error>>
-where
-    M: ContinuousDynamics<4, 1> + ExternalTorqueInput + Copy + Send + 'static,
-{
+) -> Result<Tracked, Box<dyn std::error::Error>> {
+    let linear = nominal.linear();
+    let common::Design {
+        reduction,
+        stiffness,
+        current_limit,
+        ..
+    } = nominal.design();
     let samples = reference.iter().map(|&q| SVector::from([q])).collect();
     let task = OutputTracking {
         horizon: HORIZON,
@@ -192,36 +192,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let reference = knee_trajectory(args.steps, args.peak_speed);
     let (time, q, current, (tick_mean, tick_p99)) = match args.actuator {
-        Actuator::ScrewCable => {
-            let nominal = ScrewCableSea::paper();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0;
-            let p = nominal.parameters;
-            track(
-                nominal,
-                linear,
-                p.reduction,
-                p.stiffness,
-                p.current_limit,
-                &reference,
-                &args,
-            )?
-        }
-        Actuator::StiffSea => {
-            let nominal = StiffSea::preset();
-            let mut linear = nominal;
-            linear.parameters.coulomb_friction = 0.0;
-            let p = nominal.parameters;
-            track(
-                nominal,
-                linear,
-                p.reduction,
-                p.stiffness,
-                p.current_limit,
-                &reference,
-                &args,
-            )?
-        }
+        Actuator::ScrewCable => track(ScrewCableSea::paper(), &reference, &args)?,
+        Actuator::StiffSea => track(StiffSea::preset(), &reference, &args)?,
         Actuator::Mckibben => track_mckibben(
             &reference,
             common::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
