@@ -124,7 +124,7 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
     let r = &d.report;
     // One line per case for `--nocapture` runs of the sweep.
     eprintln!(
-        "{name}: verdict {:?}, named {:?}, held-out q {:.3e} → {:.3e} (floor {:.3e}), θm {:.3e} → {:.3e} (floor {:.3e})",
+        "{name}: verdict {:?}, named {:?}, held-out q {:.3e} → {:.3e} (floor {:.3e}), θm {:.3e} → {:.3e} (floor {:.3e}); equation {} {:?} → {:?} N·m",
         r.verdict,
         r.effects.iter().map(|e| e.name).collect::<Vec<_>>(),
         r.rmse_before.q,
@@ -132,7 +132,10 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
         r.noise_floor.q,
         r.rmse_before.theta_m,
         r.rmse_after.theta_m,
-        r.noise_floor.theta_m
+        r.noise_floor.theta_m,
+        r.localisation.equation,
+        r.localisation.equation_rms_before,
+        r.localisation.equation_rms_after
     );
     let first = r
         .effects
@@ -140,6 +143,21 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
         .ok_or_else(|| format!("{name}: nothing named (verdict {:?})", r.verdict))?;
     if first.name != name {
         return Err(format!("{name}: named {} first", first.name));
+    }
+    // Where the effect enters eq. (1): the motor equation for the friction ripples, the
+    // screw's load-dependent friction and the current loop; the load equation (where the
+    // spring torque is largest relative to the rest) for the load's friction and the spring.
+    let equation = match name {
+        "load_coulomb_friction" | "asymmetric_stiffness" | "hardening_spring" | "backlash" => {
+            "load"
+        }
+        _ => "motor",
+    };
+    if r.localisation.equation != equation {
+        return Err(format!(
+            "{name}: localised to the {} equation, enters the {equation} one",
+            r.localisation.equation
+        ));
     }
     // The truth lies in the model class once the effect is in: the final model must reach
     // its own noise floor.

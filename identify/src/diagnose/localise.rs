@@ -38,7 +38,8 @@ pub struct Localisation {
     /// The equation whose torque residual the final model reduced most, relatively: `motor`
     /// (eq. 1a) or `load` (eq. 1b); `none` when neither changed by 5 %.
     pub equation: &'static str,
-    /// RMS equation-error torque residual [motor, load] of the nominal model (N·m).
+    /// RMS equation-error torque residual [motor (N·m at the motor), load (N·m at the joint)]
+    /// of the nominal model, both sides of each equation through the same derivative filter.
     pub equation_rms_before: [f64; 2],
     /// The same for the final model (N·m).
     pub equation_rms_after: [f64; 2],
@@ -167,8 +168,11 @@ pub(crate) fn localise(
     // Equation error on a decimated stretch (at most ~4000 points).
     let stride = (log.len() / 4000).max(1);
     let points = Operating::new(log, 0..log.len(), options.fit.derivative_half_width, stride);
-    let eq_before = points.residuals(nominal, log);
-    let eq_after = points.residuals(final_model, log);
+    // Both sides of each equation through the same filter: the cheaper screening form leaves
+    // ~0.65 N·m of load-mode residual on every model.
+    let half_width = options.fit.derivative_half_width;
+    let eq_before = points.filtered_residuals(nominal, log, half_width);
+    let eq_after = points.filtered_residuals(final_model, log, half_width);
     let rms = |r: &[[f64; 2]], j: usize| {
         (r.iter().map(|v| v[j] * v[j]).sum::<f64>() / r.len().max(1) as f64).sqrt()
     };
