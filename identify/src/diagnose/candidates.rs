@@ -133,11 +133,26 @@ pub(super) fn profile(
             continue;
         };
         let cost = profiled.report.training.weighted_rss;
+        // A short fit that switches the effect off drives its logarithmic amplitudes towards
+        // −∞ (1e-54 N·m seen); below 1e-6 of the start they restart there, so that the refit
+        // can still grow them (a zero start cannot be fitted as a logarithm).
+        let mut model = profiled.model;
+        for &p in free
+            .iter()
+            .filter(|p| p.effect() == Some(name) && !p.is_signed())
+        {
+            if let (Some(initial), Some(value)) = (start.parameter(p), model.parameter(p)) {
+                if initial > 0.0 && value < 1e-6 * initial {
+                    // In range by construction: a positive value below the start's.
+                    let _ = model.set_parameter(p, 1e-6 * initial);
+                }
+            }
+        }
         if best.as_ref().is_none_or(|(c, _)| cost < *c) {
             best = Some((
                 cost,
                 screening::Screened {
-                    model: profiled.model,
+                    model,
                     explained: trial.explained,
                     shape: trial.shape.clone(),
                 },
@@ -185,36 +200,54 @@ pub(super) fn score(
     }
     let windows = Windows::from_options(fit_log, fit_options);
     // The profile saw a few windows; on all of them its start may be worse than the current
-    // model (a shape that fits those windows and diverges on others). Then the refit starts
-    // from the nested point instead — the current model plus the effect at 1 % of the
-    // profiled amplitude — so that it ends no worse than the model it would extend.
-    let start = {
-        let rss = |model: &ScrewCableSea| {
-            let substeps = stable_substeps_for_log(model, fit_log, fit_options.substeps);
-            evaluate(
-                model,
-                fit_log,
-                &windows,
-                WindowSet::Training,
-                fit_options.weights.unwrap_or(current.report.signal_weights),
-                substeps,
-            )
-            .map_or(f64::INFINITY, |e| e.weighted_rss)
-        };
-        if rss(&screened.model) <= rss(&current.model) {
-            screened.model
-        } else {
-            nested(name, &screened.model, &current.model)
+    // model (a shape that fits those windows and diverges on others). Then the refit also
+    // starts from the nested point — the current model plus the effect at 1 % of the
+    // profiled amplitude, so that it ends no worse than the model it would extend — and the
+    // better of the two fits is kept: a worse start is not a worse basin (a Stribeck bump on
+    // top of a nominal fit whose J_M had absorbed it starts far worse than the nominal model
+    // and converges to the truth; from the nested point the same refit stalls at J_M ×1.7).
+    let rss = |model: &ScrewCableSea| {
+        let substeps = stable_substeps_for_log(model, fit_log, fit_options.substeps);
+        evaluate(
+            model,
+            fit_log,
+            &windows,
+            WindowSet::Training,
+            fit_options.weights.unwrap_or(current.report.signal_weights),
+            substeps,
+        )
+        .map_or(f64::INFINITY, |e| e.weighted_rss)
+    };
+    let refit = |start: &ScrewCableSea| {
+        fit_on_windows(
+            start,
+            fit_log,
+            &windows,
+            &free,
+            fit_options,
+            Some(&bounds(nominal)),
+        )
+    };
+    let profiled = refit(&screened.model);
+    let candidate = if rss(&screened.model) <= rss(&current.model) {
+        profiled
+    } else {
+        match (
+            profiled,
+            refit(&nested(name, &screened.model, &current.model)),
+        ) {
+            (Ok(a), Ok(b)) => Ok(
+                if a.report.training.weighted_rss <= b.report.training.weighted_rss {
+                    a
+                } else {
+                    b
+                },
+            ),
+            (Ok(a), Err(_)) => Ok(a),
+            (Err(_), b) => b,
         }
     };
-    let candidate = match fit_on_windows(
-        &start,
-        fit_log,
-        &windows,
-        &free,
-        fit_options,
-        Some(&bounds(nominal)),
-    ) {
+    let candidate = match candidate {
         Ok(f) => f,
         Err(e) => {
             score.rejection = Some(format!("refit failed: {e}"));

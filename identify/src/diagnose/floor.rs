@@ -24,17 +24,18 @@ fn quantise(angle: f64, counts: u32) -> f64 {
 }
 
 /// A log with the inputs of `log` and the angles of `model` simulated open-loop from the
-/// first sample, with the sensor noise of `options`.
+/// first sample, with the sensor noise of `options` drawn from `seed`.
 pub(crate) fn synthetic_log(
     model: &ScrewCableSea,
     log: &BenchLog,
     substeps: usize,
     options: &DiagnoseOptions,
+    seed: u64,
 ) -> Option<BenchLog> {
     if model.state_dimension() == 5 {
-        synthetic::<5>(model, log, substeps, options)
+        synthetic::<5>(model, log, substeps, options, seed)
     } else {
-        synthetic::<4>(model, log, substeps, options)
+        synthetic::<4>(model, log, substeps, options, seed)
     }
 }
 
@@ -43,12 +44,13 @@ fn synthetic<const NX: usize>(
     log: &BenchLog,
     substeps: usize,
     options: &DiagnoseOptions,
+    seed: u64,
 ) -> Option<BenchLog>
 where
     ScrewCableSea: ContinuousDynamics<NX, 1>,
 {
     let h = log.sample_period() / substeps.max(1) as f64;
-    let mut noise = Gaussian::new(options.seed);
+    let mut noise = Gaussian::new(seed);
     let mut plant = *model;
     let mut x = SVector::<f64, NX>::zeros();
     x[0] = log.theta_m[0];
@@ -82,8 +84,11 @@ where
     Some(out)
 }
 
-/// The RMS output error (rad) of `model` on a synthetic log with the inputs of `log`, at the
-/// sensor noise of `options`: what the held-out RMSE of a complete model would be.
+/// The RMS output error (rad) of `model` on the held-out windows of a synthetic log with the
+/// inputs of `log`, at the sensor noise of `options`: what the held-out RMSE of a complete
+/// model would be. The same windows as the real held-out error, not all of them: with a gap
+/// (backlash) a window whose start leaves the side of the gap ambiguous costs the true model
+/// ×2 on its own, and whether the held-out set has one is a property of those windows.
 pub(crate) fn noise_floor(
     model: &ScrewCableSea,
     log: &BenchLog,
@@ -91,15 +96,30 @@ pub(crate) fn noise_floor(
     weights: Signals,
     options: &DiagnoseOptions,
 ) -> Option<Signals> {
-    let synthetic = synthetic_log(model, log, substeps, options)?;
-    let windows = Windows::from_options(&synthetic, &options.fit);
-    evaluate(
-        model,
-        &synthetic,
-        &windows,
-        WindowSet::All,
-        weights,
-        substeps,
-    )
-    .map(|e| e.rmse)
+    // The RMS over a few noise realisations: one alone moves the floor of a model with a gap
+    // by ×2 (an ambiguous window or not).
+    let (mut theta_m, mut q) = (0.0, 0.0);
+    for realisation in 0..REALISATIONS {
+        let synthetic = synthetic_log(model, log, substeps, options, options.seed + realisation)?;
+        let windows = Windows::from_options(&synthetic, &options.fit);
+        let rmse = evaluate(
+            model,
+            &synthetic,
+            &windows,
+            WindowSet::Heldout,
+            weights,
+            substeps,
+        )?
+        .rmse;
+        theta_m += rmse.theta_m * rmse.theta_m;
+        q += rmse.q * rmse.q;
+    }
+    let n = REALISATIONS as f64;
+    Some(Signals {
+        theta_m: (theta_m / n).sqrt(),
+        q: (q / n).sqrt(),
+    })
 }
+
+/// Noise realisations the floor averages.
+const REALISATIONS: u64 = 3;

@@ -76,7 +76,8 @@ pub struct DiagnoseOptions {
     pub candidate_iterations: usize,
     /// Every `screening_stride`-th sample enters the equation-error screening.
     pub screening_stride: usize,
-    /// Seed of the synthetic noise of the noise-floor estimate.
+    /// Seed of the synthetic noise of the noise-floor estimate (its realisations use `seed`,
+    /// `seed + 1`, …).
     pub seed: u64,
     /// Print progress on stderr.
     pub progress: bool,
@@ -266,7 +267,7 @@ pub fn diagnose(
     // model of such a plant sits well above the floor of the nominal one. Each model is
     // judged against its own.
     let floor_of = |model: &ScrewCableSea, substeps: usize| {
-        floor::noise_floor(model, &fit_log, substeps, weights, options).unwrap_or(Signals {
+        floor::noise_floor(model, log, substeps, weights, options).unwrap_or(Signals {
             theta_m: 0.0,
             q: 0.0,
         })
