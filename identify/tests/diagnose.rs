@@ -242,6 +242,24 @@ each_effect! {
     names_current_lag: "current_lag", 108;
 }
 
+/// The same checks on fresh logs (seeds 200–208 and 300–308): the workflow is not tuned to
+/// the seeds above. About 4 min in release, so not in CI:
+/// `cargo test --release -p sinew-identify --test diagnose -- --ignored`.
+#[test]
+#[ignore = "robustness sweep over 18 more logs (~4 min in release)"]
+fn every_effect_is_named_on_fresh_logs() {
+    let failures: Vec<String> = [200u64, 300]
+        .iter()
+        .flat_map(|&base| {
+            Effects::NAMES
+                .iter()
+                .zip(0..)
+                .filter_map(move |(name, i)| check_single(name, base + i).err())
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
 #[test]
 fn null_case_gives_no_missing_effect() {
     let truth = truth_with(&[]);
