@@ -100,7 +100,13 @@ pub(crate) fn noise_floor(
     // by ×2 (an ambiguous window or not).
     let (mut theta_m, mut q) = (0.0, 0.0);
     for realisation in 0..REALISATIONS {
-        let synthetic = synthetic_log(model, log, substeps, options, options.seed + realisation)?;
+        let synthetic = synthetic_log(
+            model,
+            log,
+            substeps,
+            options,
+            options.seed.wrapping_add(realisation),
+        )?;
         let windows = Windows::from_options(&synthetic, &options.fit);
         let rmse = evaluate(
             model,
