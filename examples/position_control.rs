@@ -132,9 +132,7 @@ struct Actuated<M> {
     nominal: M,
     biased: M,
     linear: M,
-    reduction: f64,
-    stiffness: f64,
-    current_limit: f64,
+    design: common::Design,
 }
 
 fn run<M>(
@@ -160,7 +158,12 @@ where
             tracking: 1e4,
             effort: SVector::from([1e-3]),
             terminal_tracking: 1e4,
-            terminal_state: SVector::from([0.0, 1e2 / (a.reduction * a.reduction), 0.0, 1e2]),
+            terminal_state: SVector::from([
+                0.0,
+                1e2 / (a.design.reduction * a.design.reduction),
+                0.0,
+                1e2,
+            ]),
         },
         knot_offset: 0,
     };
@@ -168,7 +171,7 @@ where
         seed: args.seed,
         ..SimConfig::default()
     };
-    let estimator = common::estimator(a.linear, a.reduction, a.stiffness, &sim)?;
+    let estimator = common::estimator(a.linear, a.design.reduction, a.design.stiffness, &sim)?;
     let backend = SimBackend::new(if biased { a.biased } else { a.nominal }, sim);
     let mut trace = Trace {
         time: Vec::new(),
@@ -196,7 +199,7 @@ where
         estimator,
         backend,
         task,
-        a.current_limit,
+        a.design.current_limit,
         terms,
         args.duration,
         |sample, q| {
@@ -320,14 +323,11 @@ where
 /// The SEA `M`'s preset, biased plant and estimator model.
 fn actuated<M: common::TwoMassSea>(bias: &mut Bias) -> Actuated<M> {
     let nominal = M::preset_model();
-    let design = nominal.design();
     Actuated {
         nominal,
         biased: nominal.biased(bias),
         linear: nominal.linear(),
-        reduction: design.reduction,
-        stiffness: design.stiffness,
-        current_limit: design.current_limit,
+        design: nominal.design(),
     }
 }
 

@@ -155,10 +155,7 @@ struct Actuated<M> {
     biased: Vec<M>,
     linear: M,
     torque_row: SVector<f64, 4>,
-    reduction: f64,
-    stiffness: f64,
-    load_inertia: f64,
-    current_limit: f64,
+    design: common::Design,
     /// The MPC's weight on the current (per A²): 1e-3 on the screw-cable SEA; 1 on the stiff
     /// SEA, whose spring gives 50 N·m of torque per motor radian: with 1e-3 its Riccati gains
     /// turn the 12-bit motor encoder's quantisation into current that bangs between the limits
@@ -176,7 +173,7 @@ where
     let environment = |actuator: M| AgainstEnvironment {
         actuator,
         stiffness: args.environment_stiffness,
-        load_inertia: a.load_inertia,
+        load_inertia: a.design.load_inertia,
     };
     let mut out = Vec::new();
     for (level, plant) in BIAS_LEVELS.iter().zip(&a.biased) {
@@ -193,7 +190,12 @@ where
                 tracking: args.torque_weight,
                 effort: SVector::from([args.effort_weight.unwrap_or(a.effort_weight)]),
                 terminal_tracking: args.torque_weight,
-                terminal_state: SVector::from([0.0, 1e-2 / (a.reduction * a.reduction), 0.0, 1e-2]),
+                terminal_state: SVector::from([
+                    0.0,
+                    1e-2 / (a.design.reduction * a.design.reduction),
+                    0.0,
+                    1e-2,
+                ]),
             },
             knot_offset: 0,
         };
@@ -201,7 +203,12 @@ where
             seed: args.seed,
             ..SimConfig::default()
         };
-        let estimator = common::estimator(environment(a.linear), a.reduction, a.stiffness, &sim)?;
+        let estimator = common::estimator(
+            environment(a.linear),
+            a.design.reduction,
+            a.design.stiffness,
+            &sim,
+        )?;
         let backend = SimBackend::new(environment(*plant), sim);
         let mut trace = Trace {
             time: Vec::new(),
@@ -213,7 +220,7 @@ where
             estimator,
             backend,
             task,
-            a.current_limit,
+            a.design.current_limit,
             PolicyTerms::BOTH,
             args.duration(),
             |sample, backend| {
@@ -348,7 +355,6 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
 /// The SEA `M`'s preset, its plants at each bias level and its estimator model.
 fn actuated<M: common::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<M> {
     let nominal = M::preset_model();
-    let design = nominal.design();
     Actuated {
         nominal,
         biased: BIAS_LEVELS
@@ -357,10 +363,7 @@ fn actuated<M: common::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<M>
             .collect(),
         linear: nominal.linear(),
         torque_row: nominal.torque_row(),
-        reduction: design.reduction,
-        stiffness: design.stiffness,
-        load_inertia: design.load_inertia,
-        current_limit: design.current_limit,
+        design: nominal.design(),
         effort_weight,
     }
 }

@@ -628,17 +628,7 @@ pub fn evaluate(
     weights: Signals,
     substeps: usize,
 ) -> Option<Evaluation> {
-    let problem = Problem {
-        base: *model,
-        free: Vec::new(),
-        transforms: Vec::new(),
-        log,
-        windows,
-        substeps: substeps.max(1),
-        weights,
-        estimate_initial_state: true,
-    };
-    problem
+    fixed_problem(model, log, windows, weights, substeps)
         .residuals(&DVector::zeros(0), set, None)
         .map(|r| evaluation(&r, weights))
 }
@@ -654,6 +644,18 @@ pub fn predict(
     weights: Signals,
     substeps: usize,
 ) -> Vec<WindowTrace> {
+    fixed_problem(model, log, windows, weights, substeps).traces(model)
+}
+
+/// `model` with nothing free on `windows`, each window starting from the velocities that best
+/// explain it, as in a fit: what [`evaluate`] and [`predict`] run.
+fn fixed_problem<'a>(
+    model: &ScrewCableSea,
+    log: &'a BenchLog,
+    windows: &'a Windows,
+    weights: Signals,
+    substeps: usize,
+) -> Problem<'a> {
     Problem {
         base: *model,
         free: Vec::new(),
@@ -664,7 +666,6 @@ pub fn predict(
         weights,
         estimate_initial_state: true,
     }
-    .traces(model)
 }
 
 #[cfg(test)]
