@@ -62,6 +62,12 @@ pub use sinew_dynamics as dynamics;
 pub use sinew_executor as executor;
 pub use sinew_identify as identify;
 
+/// The nalgebra Sinew is built on (0.35): use this one (`sinew::nalgebra::DMatrix`, …) or pin
+/// the same minor version, since matrices of two nalgebra versions are different types.
+pub use nalgebra;
+/// The num-dual Sinew differentiates with (0.15), for models that name dual types themselves.
+pub use sinew_dynamics::num_dual;
+
 /// The names most programs need.
 pub mod prelude {
     pub use sinew_actuators::{tasks, Effects, ScrewCableSea};
@@ -70,12 +76,12 @@ pub mod prelude {
         StateLimitBarrier, StepReference, TerminalDerivatives, TrackingCost, TrajectoryReference,
     };
     pub use sinew_ddp::{
-        ControlBounds, Mode, Options, Problem, ProblemError, Solution, SolveError, Solver, Status,
-        WarmStart,
+        ControlBounds, Mode, Mpc, MpcUpdate, Options, Problem, ProblemError, Solution, SolveError,
+        Solver, Status, WarmStart,
     };
     pub use sinew_dynamics::models::{CartPole, LinearDynamics, Pendulum, Unicycle};
     pub use sinew_dynamics::{
-        ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Rk4, SMatrix, SVector, Scalar,
-        SemiImplicitEuler,
+        ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Integrator, Rk4, SMatrix,
+        SVector, Scalar, SemiImplicitEuler,
     };
 }
