@@ -17,8 +17,8 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
+use crate::error::TransportError;
 use crate::protocol::Frame;
-use crate::transport::TransportError;
 
 /// Why a candump line could not be read. Names the line's content.
 #[derive(Debug, PartialEq, thiserror::Error)]

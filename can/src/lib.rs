@@ -16,6 +16,10 @@
 //! - [`node`]: the board, a virtual actuator speaking the protocol ([`node::Node`]).
 //! - [`CanBackend`]: the host side, a [`sinew_executor::Backend`] whose board runs the
 //!   feedback law, for the [`sinew_executor::Executor`].
+//! - [`mit`]: the MIT mini-cheetah protocol of off-the-shelf quasi-direct-drive motors
+//!   (CubeMars AK series): impedance commands, replies, the mode frames (`no_std`); with
+//!   `std` the motor-model table, a simulated MIT motor and its node, and `MitBackend`, the
+//!   host side that turns MPC policies into impedance commands.
 //!
 //! Only the two-mass actuators (x = [θm, θ̇m, q, q̇], one current) fit the frames; the
 //! McKibben pair (two inputs) does not.
@@ -34,6 +38,7 @@
 #![deny(missing_docs)]
 
 pub mod busload;
+pub mod mit;
 pub mod protocol;
 
 #[cfg(feature = "std")]
@@ -42,6 +47,10 @@ mod backend;
 pub mod candump;
 #[cfg(feature = "std")]
 pub mod dbc;
+#[cfg(feature = "std")]
+mod error;
+#[cfg(feature = "std")]
+mod logged;
 #[cfg(feature = "std")]
 pub mod node;
 #[cfg(feature = "socketcan")]
@@ -55,13 +64,15 @@ mod udp;
 
 #[cfg(feature = "std")]
 pub use backend::{BoardEstimate, BoardSample, CanBackend, CanBackendConfig, Clock, HostCounters};
+#[cfg(feature = "std")]
+pub use error::TransportError;
+#[cfg(feature = "std")]
+pub use logged::Logged;
 #[cfg(feature = "socketcan")]
 pub use socketcan::{from_socketcan, to_socketcan, SocketCan};
 #[cfg(feature = "std")]
 pub use spec::{open_transport, TransportSpec};
 #[cfg(feature = "std")]
-pub use transport::{
-    FaultConfig, FaultCounts, Faulty, InProcess, Logged, Transport, TransportError,
-};
+pub use transport::{FaultConfig, FaultCounts, Faulty, InProcess, Transport};
 #[cfg(feature = "std")]
 pub use udp::{from_datagram, to_datagram, UdpTransport};

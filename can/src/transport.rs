@@ -1,38 +1,14 @@
 //! Transports carry [`Frame`]s between the host and a board: one trait (send; receive with a
 //! timeout) over an in-process channel ([`InProcess`], for simulation and tests), UDP
 //! ([`crate::UdpTransport`], between processes) and SocketCAN ([`crate::SocketCan`], Linux,
-//! feature `socketcan`); [`Faulty`] injects loss, delay and reordering into any of them, and
-//! [`Logged`] writes the traffic as a candump log.
+//! feature `socketcan`); [`Faulty`] injects loss, delay and reordering into any of them
+//! ([`crate::Logged`], in its own file, writes the traffic as a candump log).
 
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::time::Duration;
 
-use crate::candump::CandumpWriter;
+pub use crate::error::TransportError;
 use crate::protocol::{Frame, Function};
-
-/// Why a transport failed.
-#[derive(Debug, thiserror::Error)]
-pub enum TransportError {
-    /// An operating-system call failed.
-    #[error("{what}: {source}")]
-    Io {
-        /// What was being done (with the address or interface).
-        what: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The other end of an in-process link is gone.
-    #[error("the other end of the in-process link is closed")]
-    Closed,
-    /// A transport specification (e.g. `udp:ADDR`) could not be parsed.
-    #[error("bad transport `{spec}`: {reason}")]
-    BadSpec {
-        /// The specification.
-        spec: String,
-        /// Why.
-        reason: String,
-    },
-}
 
 /// A link to the bus: send a frame, receive one with a timeout.
 pub trait Transport: Send {
@@ -215,38 +191,5 @@ impl<T: Transport> Transport for Faulty<T> {
 
     fn receive(&mut self, timeout: Duration) -> Result<Option<Frame>, TransportError> {
         self.inner.receive(timeout)
-    }
-}
-
-/// A transport that writes every frame it sends and receives to a candump log.
-pub struct Logged<T> {
-    inner: T,
-    log: CandumpWriter,
-}
-
-impl<T: Transport> Logged<T> {
-    /// Wraps `inner`, logging to `log`.
-    pub fn new(inner: T, log: CandumpWriter) -> Self {
-        Self { inner, log }
-    }
-
-    /// The log (e.g. to flush it).
-    pub fn log_mut(&mut self) -> &mut CandumpWriter {
-        &mut self.log
-    }
-}
-
-impl<T: Transport> Transport for Logged<T> {
-    fn send(&mut self, frame: &Frame) -> Result<(), TransportError> {
-        self.inner.send(frame)?;
-        self.log.write_now(frame)
-    }
-
-    fn receive(&mut self, timeout: Duration) -> Result<Option<Frame>, TransportError> {
-        let frame = self.inner.receive(timeout)?;
-        if let Some(frame) = &frame {
-            self.log.write_now(frame)?;
-        }
-        Ok(frame)
     }
 }
