@@ -53,15 +53,27 @@ pub use codec::{
 };
 
 #[cfg(feature = "std")]
+mod backend;
+#[cfg(feature = "std")]
 mod dbc;
 #[cfg(feature = "std")]
 mod models;
 #[cfg(feature = "std")]
 mod motor;
+#[cfg(feature = "std")]
+mod node;
+#[cfg(feature = "std")]
+mod projection;
 
+#[cfg(feature = "std")]
+pub use backend::{MitBackend, MitBackendConfig, MitHostCounters, HELD_KNOTS};
 #[cfg(feature = "std")]
 pub use dbc::dbc;
 #[cfg(feature = "std")]
 pub use models::{model, models, models_from_str, ModelTableError, MotorModel, SHIPPED_TABLE};
 #[cfg(feature = "std")]
 pub use motor::{MitMotor, MitMotorConfig, MitMotorError, MotorCounters, MotorMode, SafeCommand};
+#[cfg(feature = "std")]
+pub use node::{MitNode, MitNodeError};
+#[cfg(feature = "std")]
+pub use projection::impedance_command;

@@ -145,7 +145,7 @@ pub struct MotorCounters {
 /// motor.receive(&Frame::new(1, &ENTER_MOTOR_MODE).unwrap());
 /// let push = Command { position: 0.0, velocity: 0.0, kp: 0.0, kd: 0.0, torque: 20.0 };
 /// let (bytes, _) = encode_command(&limits, &push);
-/// motor.receive(&Frame::new(1, &bytes).unwrap());
+/// assert!(motor.receive(&Frame::new(1, &bytes).unwrap()).is_some());
 /// motor.advance(2e-4).unwrap();
 /// assert!(motor.true_state()[1] > 0.0); // 20 N·m turn the motor
 /// ```
@@ -273,10 +273,12 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
         Ok(self.plant.read()?.motor_angle / self.config.reduction - self.zero)
     }
 
-    /// Takes one frame from the bus: frames on other ids are not for this motor (`None`);
-    /// on its id, a mode frame or a command is applied and answered with a reply (the state
-    /// now). Commands outside motor mode are ignored (but answered), as by the firmware.
-    pub fn receive(&mut self, frame: &Frame) -> Option<Frame> {
+    /// Takes one frame from the bus: frames on other ids are not for this motor (`None`), nor
+    /// are malformed ones (counted); on its id, a mode frame or a command is applied and
+    /// returned. Commands outside motor mode are ignored, as by the firmware. The caller sends
+    /// the [`MitMotor::reply`] (at once on real hardware; after the command period in
+    /// lock-step simulation).
+    pub fn receive(&mut self, frame: &Frame) -> Option<MitMessage> {
         if frame.id() != u16::from(self.config.motor_id) {
             return None;
         }
@@ -306,7 +308,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
                 }
             }
         }
-        Some(self.reply())
+        Some(message)
     }
 
     /// The reply frame now: p, v and the torque averaged since the previous reply (the
@@ -357,7 +359,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
         while self.time() + 0.5 * h < t {
             let now = self.time();
             if self.mode == MotorMode::Tracking
-                && now - self.last_command_at > self.config.watchdog_s + 1e-12
+                && now - self.last_command_at >= self.config.watchdog_s - 1e-12
             {
                 self.mode = MotorMode::Safe;
                 self.counters.watchdog_trips += 1;
