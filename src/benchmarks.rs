@@ -1,6 +1,8 @@
 //! The benchmark problems of `sinew bench`, defined exactly as in the anchor measurements
 //! (`shared/anchors/results.md`): crocoddyl's unicycle (with and without |u| ≤ 1), crocoddyl's
-//! default `ActionModelLQR(4, 1)`, and the flexible-joint actuator problems B and C.
+//! default `ActionModelLQR(4, 1)`, the flexible-joint actuator problems B and C (B optionally
+//! with a spring-deflection limit), and a constrained point mass whose truth is one sparse QP
+//! (`docs/constraints.md`).
 //!
 //! All costs are summed over knots with no dt factor, x0 as in the anchors, zero initial
 //! controls.
@@ -10,7 +12,8 @@ use std::time::Instant;
 use serde::Serialize;
 use sinew_costs::{Cost, QuadraticCost, TrackingCost};
 use sinew_ddp::{
-    ControlBounds, Mode, Options, Problem, ProblemError, SolveError, Solver, WarmStart,
+    ControlBounds, Knots, LinearRows, Mode, Options, Problem, ProblemError, SolveError, Solver,
+    WarmStart,
 };
 use sinew_dynamics::models::{LinearDynamics, Unicycle};
 use sinew_dynamics::{
@@ -30,16 +33,20 @@ pub enum BenchProblem {
     ActuatorB,
     /// Actuator problem C: problem A's weights with B's numerics, q_ref = 1 rad.
     ActuatorC,
+    /// A double integrator in the plane with state limits on knots 1..T and |u_i| ≤ 2
+    /// ([`point_mass_problem`]).
+    PointMassConstrained,
 }
 
 impl BenchProblem {
     /// Every problem, in CLI order.
-    pub const ALL: [BenchProblem; 5] = [
+    pub const ALL: [BenchProblem; 6] = [
         Self::Unicycle,
         Self::UnicycleBoxed,
         Self::Lqr,
         Self::ActuatorB,
         Self::ActuatorC,
+        Self::PointMassConstrained,
     ];
 
     /// The CLI name.
@@ -50,6 +57,7 @@ impl BenchProblem {
             Self::Lqr => "lqr",
             Self::ActuatorB => "actuator-b",
             Self::ActuatorC => "actuator-c",
+            Self::PointMassConstrained => "point-mass-constrained",
         }
     }
 
@@ -70,7 +78,7 @@ impl BenchProblem {
     /// The horizon the anchors use by default.
     pub fn default_horizon(self) -> usize {
         match self {
-            Self::Unicycle | Self::UnicycleBoxed | Self::Lqr => 100,
+            Self::Unicycle | Self::UnicycleBoxed | Self::Lqr | Self::PointMassConstrained => 100,
             Self::ActuatorB | Self::ActuatorC => 1000,
         }
     }
@@ -101,6 +109,8 @@ pub struct BenchReport {
     pub us_per_iteration: f64,
     /// max |u| over the solution (control units).
     pub max_abs_u: f64,
+    /// Largest violation of the path and terminal constraints (their units; 0 without).
+    pub max_violation: f64,
     /// Solves timed.
     pub repeat: usize,
 }
@@ -288,6 +298,70 @@ pub fn actuator_problem(horizon: usize, problem_c: bool) -> ActuatorProblem {
         .with_bounds(ControlBounds::symmetric(SVector::from([10.0])))
 }
 
+/// Actuator problem B with the spring-deflection limit |θm/R − q| ≤ `limit` (rad) on knots
+/// 1..T (its unconstrained peak deflection is 7.6e-4 rad).
+pub fn actuator_b_deflection_problem(horizon: usize, limit: f64) -> ActuatorProblem {
+    let reduction = FlexibleJoint::anchors(1.0).reduction;
+    actuator_problem(horizon, false).with_constraint(
+        "spring deflection",
+        Knots::States,
+        LinearRows::spring_deflection(0, 2, reduction, limit),
+    )
+}
+
+/// Step of the point mass (s).
+pub const POINT_MASS_DT: f64 = 0.05;
+
+/// The point mass's goal x_g = [px, py, vx, vy] (m, m/s).
+pub const POINT_MASS_GOAL: [f64; 4] = [1.0, 0.5, 0.0, 0.0];
+
+/// The point-mass problem type.
+pub type PointMassProblem =
+    Problem<LinearDynamics<4, 2>, TrackingCost<4, 2, SVector<f64, 4>, SVector<f64, 2>>, 4, 2>;
+
+/// x⁺ = A x + B u of a double integrator in the plane, x = [px, py, vx, vy] (m, m/s), u = [ax, ay]
+/// (m/s²), exact over dt: p⁺ = p + dt·v + ½dt²·a, v⁺ = v + dt·a.
+pub fn point_mass_dynamics(dt: f64) -> LinearDynamics<4, 2> {
+    let mut a = SMatrix::<f64, 4, 4>::identity();
+    a[(0, 2)] = dt;
+    a[(1, 3)] = dt;
+    let mut b = SMatrix::<f64, 4, 2>::zeros();
+    b[(0, 0)] = 0.5 * dt * dt;
+    b[(1, 1)] = 0.5 * dt * dt;
+    b[(2, 0)] = dt;
+    b[(3, 1)] = dt;
+    LinearDynamics::new(a, b, SVector::zeros())
+}
+
+/// The constrained point mass: dt = 0.05 s, x0 = 0, running cost
+/// ½(x − x_g)ᵀdiag(1, 1, 0.1, 0.1)(x − x_g) + ½uᵀ(0.01 I)u, terminal
+/// ½(x − x_g)ᵀdiag(100, 100, 10, 10)(x − x_g), x_g = [1, 0.5, 0, 0]; on knots 1..T
+/// px ≤ 0.6 m, py ≤ 0.3 m, |vx| ≤ 0.4 m/s (one constraint "state limits", rows px, py, vx ≤,
+/// −vx ≤); |u_i| ≤ 2 m/s² (box). The goal lies outside the limits, so px and py end on them.
+pub fn point_mass_problem(horizon: usize) -> PointMassProblem {
+    let goal = SVector::from(POINT_MASS_GOAL);
+    let cost = TrackingCost::new(
+        horizon,
+        SMatrix::from_diagonal(&SVector::from([1.0, 1.0, 0.1, 0.1])),
+        goal,
+        SMatrix::identity() * 0.01,
+        SVector::zeros(),
+    )
+    .with_terminal_weight(SMatrix::from_diagonal(&SVector::from([
+        100.0, 100.0, 10.0, 10.0,
+    ])));
+    let e = |i: usize| SVector::<f64, 4>::from_fn(|j, _| if i == j { 1.0 } else { 0.0 });
+    let z = SVector::<f64, 2>::zeros();
+    let limits = LinearRows::inequalities(&[
+        (e(0), z, f64::NEG_INFINITY, 0.6),
+        (e(1), z, f64::NEG_INFINITY, 0.3),
+        (e(2), z, -0.4, 0.4),
+    ]);
+    Problem::new(point_mass_dynamics(POINT_MASS_DT), cost, horizon)
+        .with_bounds(ControlBounds::symmetric(SVector::from([2.0, 2.0])))
+        .with_constraint("state limits", Knots::States, limits)
+}
+
 /// Times `repeat` cold-start solves (zero controls) of `problem` from `x0` in one process.
 pub fn time_solves<D, C, const NX: usize, const NU: usize>(
     name: &str,
@@ -332,6 +406,7 @@ where
         min_us: times[0],
         us_per_iteration: median / s.iterations.max(1) as f64,
         max_abs_u: s.max_abs_control(),
+        max_violation: s.max_violation,
         repeat: times.len(),
     })
 }
@@ -346,15 +421,17 @@ pub fn run(
         mode: problem.default_mode(),
         ..Options::default()
     };
-    run_with(problem, horizon, repeat, options)
+    run_with(problem, horizon, repeat, options, None)
 }
 
-/// Runs one benchmark problem with the given options.
+/// Runs one benchmark problem with the given options; `deflection_limit` (rad) adds the
+/// spring-deflection limit to actuator B ([`actuator_b_deflection_problem`]).
 pub fn run_with(
     problem: BenchProblem,
     horizon: usize,
     repeat: usize,
     options: Options,
+    deflection_limit: Option<f64>,
 ) -> Result<BenchReport, BenchError> {
     let name = problem.name();
     match problem {
@@ -372,9 +449,23 @@ pub fn run_with(
             options,
             repeat,
         ),
+        BenchProblem::ActuatorB if deflection_limit.is_some() => time_solves(
+            name,
+            actuator_b_deflection_problem(horizon, deflection_limit.unwrap_or(f64::INFINITY)),
+            SVector::zeros(),
+            options,
+            repeat,
+        ),
         BenchProblem::ActuatorB | BenchProblem::ActuatorC => time_solves(
             name,
             actuator_problem(horizon, problem == BenchProblem::ActuatorC),
+            SVector::zeros(),
+            options,
+            repeat,
+        ),
+        BenchProblem::PointMassConstrained => time_solves(
+            name,
+            point_mass_problem(horizon),
             SVector::zeros(),
             options,
             repeat,

@@ -113,11 +113,11 @@ where
             v_xx = (v_xx + v_xx.transpose()) * 0.5;
 
             let u = &self.solution.u[k];
-            gradient_norm += step
+            gradient_norm = step
                 .iter()
                 .zip(u.iter())
                 .map(|(s, u)| s.abs() / (u.abs() + 1.0))
-                .fold(0.0, f64::max);
+                .fold(gradient_norm, f64::max);
             self.feedforward_work[k] = step;
             self.gains_work[k] = gain;
         }
@@ -126,7 +126,7 @@ where
         }
         Ok(BackwardPass::Done {
             expected,
-            gradient_norm: gradient_norm / t as f64,
+            gradient_norm,
         })
     }
 }

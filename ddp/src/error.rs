@@ -63,6 +63,8 @@ pub enum Quantity {
     RunningCostDerivatives,
     /// The terminal-cost gradient or Hessian.
     TerminalCostDerivatives,
+    /// A path or terminal constraint's Jacobian.
+    Constraint,
 }
 
 impl std::fmt::Display for Quantity {
@@ -75,6 +77,7 @@ impl std::fmt::Display for Quantity {
             Self::DynamicsSecondOrder => "second-order dynamics terms",
             Self::RunningCostDerivatives => "running-cost derivatives",
             Self::TerminalCostDerivatives => "terminal-cost derivatives",
+            Self::Constraint => "constraint Jacobian",
         })
     }
 }
@@ -118,5 +121,21 @@ pub enum SolveError {
         quantity: Quantity,
         /// "initial rollout", "derivatives" or "backward pass".
         phase: &'static str,
+    },
+    /// The path or terminal constraints could not be met: the penalty reached its maximum
+    /// and the violation stopped shrinking. The solver's
+    /// [`solution`](crate::Solver::solution) holds the last (least violating) trajectory.
+    #[error("infeasible: constraint `{constraint}` row {row} is violated by {max_violation:e} at knot {knot} after the penalty reached {penalty:e}")]
+    Infeasible {
+        /// The name of the most violated constraint.
+        constraint: String,
+        /// Its row.
+        row: usize,
+        /// The knot.
+        knot: usize,
+        /// The violation (constraint units).
+        max_violation: f64,
+        /// The penalty ρ reached.
+        penalty: f64,
     },
 }

@@ -2,7 +2,9 @@
 //!
 //! Differential dynamic programming for Sinew: iLQR (Gauss–Newton) and full DDP, with control
 //! limits by Tassa's projected-Newton box-QP ([`solve_box_qp`]), general linear control
-//! constraints by clarabel, the iLQG regularisation schedule and a backtracking line search.
+//! constraints by clarabel, nonlinear path and terminal constraints g(x, u) ≤ 0, h(x, u) = 0 by
+//! an augmented Lagrangian ([`Problem::with_constraint`]), the iLQG regularisation schedule and
+//! a backtracking line search.
 //!
 //! ```
 //! use sinew_ddp::{ControlBounds, Options, Problem, Solver, WarmStart};
@@ -20,8 +22,10 @@
 //! ```
 #![deny(missing_docs)]
 
+mod augmented;
 mod backward;
 mod boxqp;
+mod constraint;
 mod error;
 mod linear_qp;
 mod mpc;
@@ -31,9 +35,12 @@ mod solution;
 mod solver;
 
 pub use boxqp::{solve_box_qp, BoxQpOptions, BoxQpSolution, BoxQpStatus};
+pub use constraint::{
+    Constraint, ConstraintFunction, ConstraintKind, Knots, LinearRows, Nonlinear,
+};
 pub use error::{ProblemError, Quantity, SolveError};
 pub use mpc::{Mpc, MpcUpdate};
-pub use options::{Mode, Options, Regularization, RegularizationKind};
-pub use problem::{ControlBounds, LinearConstraint, Problem};
+pub use options::{ConstraintOptions, Mode, Options, Regularization, RegularizationKind};
+pub use problem::{ControlBounds, LinearConstraint, Problem, StageConstraint};
 pub use solution::{IterationLog, Solution, Status};
 pub use solver::{Solver, WarmStart};

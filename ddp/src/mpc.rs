@@ -147,7 +147,7 @@ where
     }
 
     /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot) and
-    /// the cost's references with it.
+    /// the cost's references with it; constraint multipliers move with their knots.
     fn shift(&mut self, knots: usize) {
         if knots == 0 {
             return;
@@ -160,6 +160,7 @@ where
         shift_left(&mut s.x, knots);
         shift_left(&mut s.feedforward, knots);
         shift_left(&mut s.gains, knots);
+        self.solver.shift_constraints(knots);
     }
 
     /// Sets the wall-time budget of each update (`None`: iterations only).

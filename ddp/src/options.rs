@@ -55,6 +55,32 @@ impl Default for Regularization {
     }
 }
 
+/// The augmented-Lagrangian outer loop of path and terminal constraints (`docs/constraints.md`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstraintOptions {
+    /// Converged when the largest violation max(0, g) or |h| is below this (constraint
+    /// units), 1e-8.
+    pub tolerance: f64,
+    /// Penalty ρ of a cold start (1/(constraint unit)² in cost units), 1.
+    pub penalty_initial: f64,
+    /// Factor ρ grows by after an outer iteration that did not reach `tolerance`, 10.
+    pub penalty_factor: f64,
+    /// Largest ρ, 1e10: at this penalty a violation that no longer shrinks means the problem
+    /// is infeasible ([`SolveError::Infeasible`](crate::SolveError::Infeasible)).
+    pub penalty_max: f64,
+}
+
+impl Default for ConstraintOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-8,
+            penalty_initial: 1.0,
+            penalty_factor: 10.0,
+            penalty_max: 1e10,
+        }
+    }
+}
+
 /// Options of [`Solver`](crate::Solver).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
@@ -82,6 +108,8 @@ pub struct Options {
     /// published gains are then the Riccati gains of the returned trajectory. Costs at most one
     /// extra derivative evaluation and backward pass per solve.
     pub exact_policy: bool,
+    /// Augmented-Lagrangian settings for path and terminal constraints.
+    pub constraints: ConstraintOptions,
     /// Stop (status [`TimeBudget`](crate::Status::TimeBudget)) once a solve has run this long;
     /// the trajectory is the last accepted one. `None`: no limit.
     pub time_budget: Option<Duration>,
@@ -100,6 +128,7 @@ impl Default for Options {
             min_reduction_ratio: 0.0,
             box_qp: BoxQpOptions::default(),
             exact_policy: true,
+            constraints: ConstraintOptions::default(),
             time_budget: None,
         }
     }
@@ -165,6 +194,29 @@ impl Options {
                 name: "step_lengths",
                 value: bad,
                 reason: "each step length must be in (0, 1]",
+            });
+        }
+        let c = &self.constraints;
+        nonneg("constraints.tolerance", c.tolerance)?;
+        if !(c.penalty_initial.is_finite() && c.penalty_initial > 0.0) {
+            return Err(ProblemError::InvalidOption {
+                name: "constraints.penalty_initial",
+                value: c.penalty_initial,
+                reason: "must be finite and > 0",
+            });
+        }
+        if c.penalty_factor.is_nan() || c.penalty_factor <= 1.0 {
+            return Err(ProblemError::InvalidOption {
+                name: "constraints.penalty_factor",
+                value: c.penalty_factor,
+                reason: "must be > 1",
+            });
+        }
+        if c.penalty_max.is_nan() || c.penalty_max < c.penalty_initial {
+            return Err(ProblemError::InvalidOption {
+                name: "constraints.penalty_max",
+                value: c.penalty_max,
+                reason: "must be ≥ constraints.penalty_initial",
             });
         }
         if self.max_iterations == 0 {

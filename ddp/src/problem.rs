@@ -1,10 +1,12 @@
 //! The optimal-control problem: dynamics, cost, horizon and control constraints.
 
+use std::sync::Arc;
+
 use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use crate::ProblemError;
+use crate::{Constraint, Knots, ProblemError};
 
 /// Box limits on the controls, the same at every knot: lower ≤ u ≤ upper (control units).
 /// Infinite entries mean "no bound".
@@ -90,9 +92,22 @@ pub struct LinearConstraint<const NU: usize> {
     pub upper: f64,
 }
 
+/// A named path or terminal constraint and the knots it applies at.
+#[derive(Clone, Debug)]
+pub struct StageConstraint<const NX: usize, const NU: usize> {
+    /// Name used in reports and errors (e.g. "spring deflection").
+    pub name: String,
+    /// Where it applies.
+    pub knots: Knots,
+    /// The rows.
+    pub constraint: Arc<dyn Constraint<NX, NU>>,
+}
+
 /// An optimal-control problem: minimise Σ_{k<T} l(k, x_k, u_k) + l_T(x_T) subject to
-/// x_{k+1} = f(x_k, u_k), x_0 given, control bounds and optional general linear constraints
-/// on u (e.g. a total current budget across two motors).
+/// x_{k+1} = f(x_k, u_k), x_0 given, control bounds, optional general linear constraints
+/// on u (e.g. a total current budget across two motors) and optional path and terminal
+/// constraints g(x, u) ≤ 0, h(x, u) = 0 ([`Problem::with_constraint`], solved by an
+/// augmented Lagrangian).
 ///
 /// ```
 /// use sinew_ddp::{ControlBounds, Problem};
@@ -112,6 +127,7 @@ pub struct Problem<D, C, const NX: usize, const NU: usize> {
     pub(crate) horizon: usize,
     pub(crate) bounds: ControlBounds<NU>,
     pub(crate) constraints: Vec<LinearConstraint<NU>>,
+    pub(crate) path_constraints: Vec<StageConstraint<NX, NU>>,
 }
 
 impl<D, C, const NX: usize, const NU: usize> Problem<D, C, NX, NU>
@@ -127,6 +143,7 @@ where
             horizon,
             bounds: ControlBounds::unbounded(),
             constraints: Vec::new(),
+            path_constraints: Vec::new(),
         }
     }
 
@@ -141,6 +158,38 @@ where
         self.constraints
             .push(LinearConstraint { row, lower, upper });
         self
+    }
+
+    /// Adds a path or terminal constraint (inequality or equality rows, by its
+    /// [`kind`](Constraint::kind)) applying at `knots`, named `name` in reports and errors.
+    ///
+    /// ```
+    /// use sinew_ddp::{Knots, LinearRows, Problem};
+    /// use sinew_costs::QuadraticCost;
+    /// use sinew_dynamics::{models::Unicycle, SMatrix};
+    ///
+    /// let cost = QuadraticCost::<3, 2>::new(SMatrix::identity(), SMatrix::identity());
+    /// let problem = Problem::new(Unicycle::default(), cost, 20)
+    ///     .with_constraint("x range", Knots::States, LinearRows::state_range(0, -1.5, 0.5));
+    /// assert_eq!(problem.path_constraints().len(), 1);
+    /// ```
+    pub fn with_constraint(
+        mut self,
+        name: impl Into<String>,
+        knots: Knots,
+        constraint: impl Constraint<NX, NU> + 'static,
+    ) -> Self {
+        self.path_constraints.push(StageConstraint {
+            name: name.into(),
+            knots,
+            constraint: Arc::new(constraint),
+        });
+        self
+    }
+
+    /// The path and terminal constraints.
+    pub fn path_constraints(&self) -> &[StageConstraint<NX, NU>] {
+        &self.path_constraints
     }
 
     /// The horizon T (knots).

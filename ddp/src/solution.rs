@@ -39,7 +39,7 @@ impl Status {
 pub struct IterationLog {
     /// Iteration number, from 1.
     pub iteration: usize,
-    /// Cost after this iteration (cost units).
+    /// Cost after this iteration (cost units; with constraints, the augmented Lagrangian).
     pub cost: f64,
     /// Expected reduction of the accepted step (0 if none was accepted).
     pub expected_reduction: f64,
@@ -49,7 +49,7 @@ pub struct IterationLog {
     pub step_length: f64,
     /// Regularisation λ used by this iteration's backward pass.
     pub regularization: f64,
-    /// mean_k max_i |k_i| / (|u_i| + 1) of this iteration's backward pass.
+    /// max_k max_i |k_i| / (|u_i| + 1) of this iteration's backward pass.
     pub gradient_norm: f64,
     /// Backward passes that failed (non-PD or QP failure) before this one succeeded.
     pub backward_pass_failures: usize,
@@ -71,8 +71,19 @@ pub struct Solution<const NX: usize, const NU: usize> {
     pub feedforward: Vec<SVector<f64, NU>>,
     /// Riccati feedback gains K_0 … K_{T−1} (NU × NX); clamped controls have zero rows.
     pub gains: Vec<SMatrix<f64, NU, NX>>,
-    /// Total cost J of (x, u).
+    /// Total cost J of (x, u), without constraint terms.
     pub cost: f64,
+    /// Largest violation of the path and terminal constraints, max(0, g) or |h| (constraint
+    /// units; 0 without constraints).
+    pub max_violation: f64,
+    /// Rows per knot of the path and terminal constraints (the problem's constraints, in order).
+    pub constraint_rows: usize,
+    /// Constraint values c(x_k, u_k) per knot k = 0 … T, `constraint_rows` per knot (rows that
+    /// do not apply at a knot are 0).
+    pub constraint_values: Vec<f64>,
+    /// Lagrange multipliers of those rows, same layout (≥ 0 for inequalities): the
+    /// stationarity of J + Σ λᵀc holds at a converged solution.
+    pub multipliers: Vec<f64>,
     /// Iterations (backward passes) run.
     pub iterations: usize,
     /// How the solve ended.
@@ -82,13 +93,17 @@ pub struct Solution<const NX: usize, const NU: usize> {
 }
 
 impl<const NX: usize, const NU: usize> Solution<NX, NU> {
-    pub(crate) fn with_capacity(horizon: usize, iterations: usize) -> Self {
+    pub(crate) fn with_capacity(horizon: usize, iterations: usize, rows: usize) -> Self {
         Self {
             x: vec![SVector::zeros(); horizon + 1],
             u: vec![SVector::zeros(); horizon],
             feedforward: vec![SVector::zeros(); horizon],
             gains: vec![SMatrix::zeros(); horizon],
             cost: f64::NAN,
+            max_violation: 0.0,
+            constraint_rows: rows,
+            constraint_values: vec![0.0; (horizon + 1) * rows],
+            multipliers: vec![0.0; (horizon + 1) * rows],
             iterations: 0,
             status: Status::NotSolved,
             log: Vec::with_capacity(iterations + 1),
@@ -98,6 +113,16 @@ impl<const NX: usize, const NU: usize> Solution<NX, NU> {
     /// True when the solve converged.
     pub fn converged(&self) -> bool {
         self.status.converged()
+    }
+
+    /// The multipliers of knot k (one per constraint row).
+    pub fn multipliers_at(&self, k: usize) -> &[f64] {
+        &self.multipliers[k * self.constraint_rows..(k + 1) * self.constraint_rows]
+    }
+
+    /// The constraint values of knot k.
+    pub fn constraint_values_at(&self, k: usize) -> &[f64] {
+        &self.constraint_values[k * self.constraint_rows..(k + 1) * self.constraint_rows]
     }
 
     /// max_k max_i |u_k,i|, in control units.

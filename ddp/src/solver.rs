@@ -7,6 +7,7 @@ use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, CostDerivatives, TerminalDerivatives};
 use sinew_dynamics::{Dynamics, Linearization};
 
+use crate::augmented::{shift_blocks, AugmentedLagrangian};
 use crate::linear_qp::LinearQp;
 use crate::{IterationLog, Options, Problem, ProblemError, Quantity, Solution, SolveError, Status};
 
@@ -63,6 +64,15 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) cost_derivatives: Vec<CostDerivatives<NX, NU>>,
     pub(crate) terminal_derivatives: TerminalDerivatives<NX>,
     pub(crate) linear_qp: Option<LinearQp<NU>>,
+    pub(crate) augmented: Option<AugmentedLagrangian<NX, NU>>,
+    /// J of the current trajectory without constraint terms (solution.cost holds the merit
+    /// J + Σφ while iterating).
+    pub(crate) plain_cost: f64,
+    pub(crate) plain_cost_trial: f64,
+    pub(crate) derivatives_stale: bool,
+    /// True when solution.feedforward/gains come from an unregularised backward pass at the
+    /// current trajectory.
+    pub(crate) policy_fresh: bool,
     pub(crate) lambda: f64,
     pub(crate) lambda_change: f64,
 }
@@ -79,8 +89,11 @@ where
         let t = problem.horizon;
         let linear_qp = (!problem.constraints.is_empty())
             .then(|| LinearQp::new(&problem.bounds, &problem.constraints));
+        let augmented = (!problem.path_constraints.is_empty())
+            .then(|| AugmentedLagrangian::new(&problem.path_constraints, t));
+        let rows = augmented.as_ref().map_or(0, |a| a.rows);
         Ok(Self {
-            solution: Solution::with_capacity(t, options.max_iterations),
+            solution: Solution::with_capacity(t, options.max_iterations, rows),
             x_trial: vec![SVector::zeros(); t + 1],
             u_trial: vec![SVector::zeros(); t],
             feedforward_work: vec![SVector::zeros(); t],
@@ -89,6 +102,11 @@ where
             cost_derivatives: vec![CostDerivatives::default(); t],
             terminal_derivatives: TerminalDerivatives::default(),
             linear_qp,
+            augmented,
+            plain_cost: f64::NAN,
+            plain_cost_trial: f64::NAN,
+            derivatives_stale: true,
+            policy_fresh: false,
             lambda: options.regularization.initial,
             lambda_change: 1.0,
             problem,
@@ -149,32 +167,141 @@ where
         if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(SolveError::NonFiniteInitialState { index, value });
         }
-        self.initial_rollout(x0, warm_start)?;
+        if let Some(al) = &mut self.augmented {
+            // A cold start forgets the multipliers; a warm one keeps them (Mpc shifts them).
+            if !matches!(warm_start, WarmStart::Previous) {
+                al.penalty = self.options.constraints.penalty_initial;
+                self.solution.multipliers.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+        let result = self.solve_from(x0, warm_start, started);
+        // Report J without constraint terms, and the violation, whatever happened.
+        if self.plain_cost.is_finite() {
+            self.solution.cost = self.plain_cost;
+        }
+        if let Some(al) = &self.augmented {
+            let values = &self.solution.constraint_values;
+            self.solution.max_violation =
+                al.max_violation(&self.problem.path_constraints, values).0;
+        }
+        result?;
+        Ok(&self.solution)
+    }
 
+    fn solve_from(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+        started: Instant,
+    ) -> Result<(), SolveError> {
+        self.initial_rollout(x0, warm_start)?;
         let regularization = self.options.regularization;
         self.lambda = regularization.initial;
         self.lambda_change = 1.0;
         self.solution.log.clear();
         self.solution.iterations = 0;
-        self.solution.status = Status::MaxIterations;
-        let mut derivatives_stale = true;
-        // True when solution.feedforward/gains come from an unregularised backward pass at the
-        // current trajectory.
-        let mut policy_fresh = false;
+        self.derivatives_stale = true;
+        self.policy_fresh = false;
 
-        for iteration in 1..=self.options.max_iterations {
+        if self.augmented.is_none() {
+            self.iterate(x0, started)?;
+        } else {
+            self.augmented_lagrangian(x0, started)?;
+        }
+        if self.options.exact_policy && !self.policy_fresh {
+            self.refresh_policy(self.derivatives_stale)?;
+        }
+        Ok(())
+    }
+
+    /// The outer loop: inner DDP solves on J + Σφ, each followed by the multiplier update
+    /// λ ← μ and ρ ← min(φρ, ρ_max), until the violation is below the tolerance.
+    fn augmented_lagrangian(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        started: Instant,
+    ) -> Result<(), SolveError> {
+        let settings = self.options.constraints;
+        let mut previous_violation = f64::INFINITY;
+        loop {
+            self.iterate(x0, started)?;
+            let Some(al) = &mut self.augmented else {
+                return Ok(());
+            };
+            let constraints = &self.problem.path_constraints;
+            let (violation, knot, index, row) =
+                al.max_violation(constraints, &self.solution.constraint_values);
+            let status = self.solution.status;
+            if !(status.converged() || status == Status::MaxIterations) {
+                return Ok(());
+            }
+            if violation <= settings.tolerance {
+                // μ = λ + ρc are the multipliers for which the held trajectory is stationary.
+                al.update_multipliers(
+                    constraints,
+                    &self.solution.constraint_values,
+                    &mut self.solution.multipliers,
+                );
+                return Ok(());
+            }
+            if status.converged()
+                && al.penalty >= settings.penalty_max
+                && violation > 0.5 * previous_violation
+            {
+                return Err(SolveError::Infeasible {
+                    constraint: constraints[index].name.clone(),
+                    row,
+                    knot,
+                    max_violation: violation,
+                    penalty: al.penalty,
+                });
+            }
+            previous_violation = violation;
+            al.update_multipliers(
+                constraints,
+                &self.solution.constraint_values,
+                &mut self.solution.multipliers,
+            );
+            al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
+            // The merit of the held trajectory under the new λ and ρ.
+            let rows = al.rows;
+            let mut merit = self.plain_cost;
+            for k in 0..=self.problem.horizon {
+                let block = k * rows..(k + 1) * rows;
+                merit += al.penalty_of(
+                    constraints,
+                    &self.solution.constraint_values[block.clone()],
+                    &self.solution.multipliers[block],
+                );
+            }
+            self.solution.cost = merit;
+            self.derivatives_stale = true;
+            self.policy_fresh = false;
+            if status == Status::MaxIterations {
+                return Ok(());
+            }
+        }
+    }
+
+    /// DDP iterations on the current trajectory until a stopping test, the iteration limit
+    /// (counted over the whole solve) or the time budget; sets `solution.status`.
+    fn iterate(&mut self, x0: &SVector<f64, NX>, started: Instant) -> Result<(), SolveError> {
+        let regularization = self.options.regularization;
+        self.solution.status = Status::MaxIterations;
+        let first = self.solution.iterations + 1;
+        for iteration in first..=self.options.max_iterations {
             if let Some(budget) = self.options.time_budget {
                 if iteration > 1 && started.elapsed() >= budget {
                     self.solution.status = Status::TimeBudget;
                     break;
                 }
             }
-            if derivatives_stale {
+            if self.derivatives_stale {
                 if let Err(error) = self.compute_derivatives() {
                     self.solution.status = Status::NumericalError;
                     return Err(error);
                 }
-                derivatives_stale = false;
+                self.derivatives_stale = false;
             }
             self.solution.iterations = iteration;
 
@@ -217,17 +344,22 @@ where
             };
             std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
             std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
-            policy_fresh = self.lambda == 0.0;
+            self.policy_fresh = self.lambda == 0.0;
 
-            // Stopping tests on the step itself, trusted only when λ is small.
+            // Stopping tests on the step itself, trusted only when λ is small. Both are
+            // horizon-independent: the largest feedforward over the knots, and the expected
+            // reduction per knot.
             if self.lambda < 1e-5 {
-                if gradient_norm < self.options.tolerance_gradient {
+                // A step that is small against u can still carry a violation that matters
+                // (the penalty grows); with constraints only the expected reduction stops.
+                if self.augmented.is_none() && gradient_norm < self.options.tolerance_gradient {
                     self.decrease_regularization();
                     self.solution.status = Status::ConvergedGradient;
                     self.push_log(entry, started);
                     break;
                 }
-                if -(expected[0] + expected[1]) < self.options.tolerance_expected_reduction {
+                let per_knot = -(expected[0] + expected[1]) / self.problem.horizon as f64;
+                if per_knot < self.options.tolerance_expected_reduction {
                     self.solution.status = Status::ConvergedExpectedReduction;
                     self.push_log(entry, started);
                     break;
@@ -262,15 +394,21 @@ where
                     self.decrease_regularization();
                     std::mem::swap(&mut self.solution.x, &mut self.x_trial);
                     std::mem::swap(&mut self.solution.u, &mut self.u_trial);
+                    if let Some(al) = &mut self.augmented {
+                        std::mem::swap(&mut self.solution.constraint_values, &mut al.values_trial);
+                    }
                     self.solution.cost = trial_cost;
-                    derivatives_stale = true;
-                    policy_fresh = false;
+                    self.plain_cost = self.plain_cost_trial;
+                    self.derivatives_stale = true;
+                    self.policy_fresh = false;
                     entry.cost = trial_cost;
                     entry.step_length = alpha;
                     entry.actual_reduction = actual;
                     entry.expected_reduction = predicted;
                     self.push_log(entry, started);
-                    if actual < self.options.tolerance_cost {
+                    // With constraints a small cost change can still move the violation (a
+                    // large penalty makes the merit flat in the cost): only the step tests stop.
+                    if self.augmented.is_none() && actual < self.options.tolerance_cost {
                         self.solution.status = Status::ConvergedCost;
                         break;
                     }
@@ -285,10 +423,7 @@ where
                 }
             }
         }
-        if self.options.exact_policy && !policy_fresh {
-            self.refresh_policy(derivatives_stale)?;
-        }
-        Ok(&self.solution)
+        Ok(())
     }
 
     /// Recomputes k and K at the returned trajectory without regularisation, so that the
@@ -395,9 +530,15 @@ where
         if !terminal.is_finite() {
             return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
         }
+        let plain = cost + terminal;
+        let penalty = self.trial_penalty();
+        if let Some(al) = &mut self.augmented {
+            std::mem::swap(&mut self.solution.constraint_values, &mut al.values_trial);
+        }
         std::mem::swap(&mut self.solution.x, &mut self.x_trial);
         std::mem::swap(&mut self.solution.u, &mut self.u_trial);
-        self.solution.cost = cost + terminal;
+        self.plain_cost = plain;
+        self.solution.cost = plain + penalty;
         Ok(())
     }
 
@@ -413,6 +554,22 @@ where
             }
             let cd = &mut self.cost_derivatives[k];
             problem.cost.running_derivatives(k, &x[k], &u[k], cd);
+            if let Some(al) = &mut self.augmented {
+                let block = k * al.rows..(k + 1) * al.rows;
+                let finite = al.add_running_derivatives(
+                    &problem.path_constraints,
+                    problem.horizon,
+                    k,
+                    &x[k],
+                    &u[k],
+                    &mut self.solution.constraint_values[block.clone()],
+                    &self.solution.multipliers[block],
+                    cd,
+                );
+                if !finite {
+                    return Err(non_finite(k, Quantity::Constraint, "derivatives"));
+                }
+            }
             if !cd.is_finite() {
                 return Err(non_finite(
                     k,
@@ -425,6 +582,20 @@ where
         problem
             .cost
             .terminal_derivatives(&x[t], &mut self.terminal_derivatives);
+        if let Some(al) = &mut self.augmented {
+            let block = t * al.rows..(t + 1) * al.rows;
+            let finite = al.add_terminal_derivatives(
+                &problem.path_constraints,
+                t,
+                &x[t],
+                &mut self.solution.constraint_values[block.clone()],
+                &self.solution.multipliers[block],
+                &mut self.terminal_derivatives,
+            );
+            if !finite {
+                return Err(non_finite(t, Quantity::Constraint, "derivatives"));
+            }
+        }
         if !self.terminal_derivatives.is_finite() {
             return Err(non_finite(
                 t,
@@ -468,7 +639,59 @@ where
             self.x_trial[k + 1] = next;
         }
         cost += problem.cost.terminal(&self.x_trial[t]);
-        cost.is_finite().then_some(cost)
+        if !cost.is_finite() {
+            return None;
+        }
+        self.plain_cost_trial = cost;
+        let merit = cost + self.trial_penalty();
+        merit.is_finite().then_some(merit)
+    }
+
+    /// Evaluates the path and terminal constraints along the trial trajectory into the
+    /// workspace and returns Σφ under the current multipliers (0 without constraints).
+    fn trial_penalty(&mut self) -> f64 {
+        let Some(al) = &mut self.augmented else {
+            return 0.0;
+        };
+        let constraints = &self.problem.path_constraints;
+        let t = self.problem.horizon;
+        let rows = al.rows;
+        let mut values = std::mem::take(&mut al.values_trial);
+        let mut total = 0.0;
+        for k in 0..=t {
+            let block = k * rows..(k + 1) * rows;
+            let u = if k < t {
+                self.u_trial[k]
+            } else {
+                SVector::zeros()
+            };
+            al.evaluate_knot(
+                constraints,
+                t,
+                k,
+                &self.x_trial[k],
+                &u,
+                &mut values[block.clone()],
+            );
+            total += al.penalty_of(
+                constraints,
+                &values[block.clone()],
+                &self.solution.multipliers[block],
+            );
+        }
+        al.values_trial = values;
+        total
+    }
+
+    /// Moves the constraint values and multipliers `knots` forward like the trajectory
+    /// (receding horizon); rows that do not apply at their new knot get λ = 0.
+    pub(crate) fn shift_constraints(&mut self, knots: usize) {
+        let Some(al) = &self.augmented else { return };
+        let t = self.problem.horizon;
+        let s = &mut self.solution;
+        shift_blocks(&mut s.multipliers, al.rows, t, knots);
+        shift_blocks(&mut s.constraint_values, al.rows, t, knots);
+        al.mask_multipliers(&self.problem.path_constraints, t, &mut s.multipliers);
     }
 }
 

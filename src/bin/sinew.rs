@@ -35,7 +35,7 @@ enum Command {
     /// Time repeated cold-start solves of a benchmark problem (the problems of
     /// shared/anchors/results.md, for side-by-side comparison with crocoddyl).
     Bench {
-        /// unicycle | unicycle-boxed | lqr | actuator-b | actuator-c
+        /// unicycle | unicycle-boxed | lqr | actuator-b | actuator-c | point-mass-constrained
         problem: String,
         /// Horizon T in knots (default: 100 for unicycle and lqr, 1000 for the actuator).
         #[arg(long)]
@@ -50,6 +50,10 @@ enum Command {
         /// whose iLQR convergence is linear, ilqr for the others.
         #[arg(long)]
         mode: Option<String>,
+        /// actuator-b only: the spring-deflection limit |θm/R − q| ≤ D on knots 1..T (rad; the
+        /// unconstrained peak is 7.6e-4 rad).
+        #[arg(long, value_name = "D")]
+        deflection_limit: Option<f64>,
     },
     /// Make a synthetic bench log (CSV: t [s], current [A], theta_m [rad], q [rad], tau_ext
     /// [N·m]): the model under the paper's low-gain PID on q following an excitation, with
@@ -603,6 +607,7 @@ fn main() -> ExitCode {
             repeat,
             json,
             mode,
+            deflection_limit,
         } => {
             let Some(which) = BenchProblem::from_name(&problem) else {
                 let names: Vec<_> = BenchProblem::ALL.iter().map(|p| p.name()).collect();
@@ -622,11 +627,19 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
+            if deflection_limit.is_some() && which != BenchProblem::ActuatorB {
+                eprintln!("sinew bench: --deflection-limit applies to actuator-b only");
+                return ExitCode::from(2);
+            }
+            if let Some(d) = deflection_limit.filter(|d| !(d.is_finite() && *d > 0.0)) {
+                eprintln!("sinew bench: --deflection-limit {d} must be a finite angle > 0 (rad)");
+                return ExitCode::from(2);
+            }
             let options = Options {
                 mode,
                 ..Options::default()
             };
-            match benchmarks::run_with(which, horizon, repeat, options) {
+            match benchmarks::run_with(which, horizon, repeat, options, deflection_limit) {
                 Ok(report) if json => {
                     println!(
                         "{}",
@@ -636,8 +649,8 @@ fn main() -> ExitCode {
                 }
                 Ok(r) => {
                     println!(
-                        "{} T={} ({}): cost {:.10} after {} iterations ({}), median {:.1} µs (min {:.1} µs, {:.2} µs/iteration over {} solves), max |u| {:.4}",
-                        r.problem, r.horizon, r.mode, r.cost, r.iterations, r.status, r.median_us, r.min_us, r.us_per_iteration, r.repeat, r.max_abs_u
+                        "{} T={} ({}): cost {:.10} after {} iterations ({}), median {:.1} µs (min {:.1} µs, {:.2} µs/iteration over {} solves), max |u| {:.4}, max violation {:.1e}",
+                        r.problem, r.horizon, r.mode, r.cost, r.iterations, r.status, r.median_us, r.min_us, r.us_per_iteration, r.repeat, r.max_abs_u, r.max_violation
                     );
                     ExitCode::SUCCESS
                 }
