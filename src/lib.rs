@@ -48,6 +48,7 @@ pub mod benchmarks;
 pub mod diagnosis;
 pub mod identification;
 pub mod report;
+pub mod servo_workflow;
 
 /// The README's code, compiled and run as a doc test so that it stays true.
 #[cfg(doctest)]

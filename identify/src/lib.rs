@@ -12,6 +12,10 @@
 //!   AD Jacobians, standard errors, correlations, identifiability warnings, held-out errors;
 //! - [`diagnose`]: the discrepancy workflow — where model and log disagree, which effect of
 //!   the library is missing, added and refitted while it pays, or `unexplained`;
+//! - [`model`], [`named_log`], [`generic_fit`]: identification of any [`model::Parametric`]
+//!   model from CSV logs with named columns and `# key = value` constants, several logs at
+//!   once, scored on logs the fit did not see; [`servo`]: the `servo-pendulum` model (a
+//!   geared position servo with stick–slip friction) and its discrepancy workflow;
 //! - [`torque`]: online joint-torque estimation from the encoders, from the current, and both
 //!   fused by a Kalman filter.
 #![deny(missing_docs)]
@@ -20,9 +24,13 @@ mod bench;
 mod diagnose;
 mod excitation;
 mod fit;
+pub mod generic_fit;
 mod log;
+pub mod model;
+pub mod named_log;
 mod noise;
 mod problem;
+pub mod servo;
 mod smoothing;
 pub mod torque;
 mod windows;

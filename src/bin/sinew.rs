@@ -17,10 +17,16 @@ use sinew::executor::{
     sim_estimator, ExternalTorqueInput, FeedbackLaw, SafeMode, SimBackend, SimConfig,
 };
 use sinew::identification::{identify_to_dir, parse_free};
+use sinew::identify::model::BuiltinModel;
+use sinew::identify::servo::diagnose::ServoDiagnoseOptions;
+use sinew::identify::servo::SERVO_PENDULUM;
 use sinew::identify::{
     simulate_bench, BenchConfig, BenchLog, DiagnoseOptions, Excitation, FitOptions,
 };
 use sinew::prelude::*;
+use sinew::servo_workflow::{
+    evaluate_to_dir, read_servo_logs, read_servo_params, servo_diagnose_to_dir,
+};
 
 /// Sinew: optimal control of flexible robot actuators.
 #[derive(Parser)]
@@ -129,12 +135,21 @@ enum Command {
     /// effect, adds effects while one pays (ΔBIC > 10 with effective N, held-out gain,
     /// plausibility) and writes report.json, report.md and SVG figures in --out.
     Diagnose {
-        /// The actuator model (screw-cable).
+        /// The actuator model: screw-cable (one bench log) or servo-pendulum (named-column
+        /// logs with `# key = value` headers, several at once).
         #[arg(long, default_value = "screw-cable")]
         model: String,
-        /// The bench log (CSV).
-        #[arg(long)]
-        data: PathBuf,
+        /// The log(s) (CSV); servo-pendulum takes several.
+        #[arg(long, num_args = 1.., required = true)]
+        data: Vec<PathBuf>,
+        /// servo-pendulum: `signal=column` where a log's column names differ from the
+        /// model's (goal_position, torque_enable, position, t), comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        columns: Vec<String>,
+        /// servo-pendulum: cross-validation folds by log of the effect selection (log i is
+        /// held out in fold i mod folds).
+        #[arg(long, default_value_t = 2)]
+        folds: usize,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -156,6 +171,27 @@ enum Command {
         /// Encoder counts per revolution: motor,joint.
         #[arg(long, value_delimiter = ',', default_values_t = [65536u32, 262144])]
         encoder_counts: Vec<u32>,
+    },
+    /// Score a fitted model on logs: simulates each log closed-loop from its first sample
+    /// (inputs goal_position and torque_enable) and writes evaluation.json ({"logs": [{"file",
+    /// "mae_rad", "rmse_rad"}], "mean_mae_rad"}; MAE = mean over samples of |q_sim − q_log|)
+    /// and one measured-vs-simulated q figure per log in --out.
+    Evaluate {
+        /// The model (servo-pendulum).
+        #[arg(long)]
+        model: String,
+        /// Its parameter file (params.toml as `sinew diagnose` writes it).
+        #[arg(long)]
+        params: PathBuf,
+        /// The logs (CSV with named columns and `# key = value` headers).
+        #[arg(long, num_args = 1.., required = true)]
+        data: Vec<PathBuf>,
+        /// `signal=column` where a log's column names differ from the model's.
+        #[arg(long, value_delimiter = ',')]
+        columns: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Run a virtual actuator board: the 5 kHz feedback law, the Kalman filter and a simulated
     /// plant behind the CAN FD protocol (can/README.md), until the host is silent for
@@ -321,7 +357,9 @@ fn node_command(args: &NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
 /// A preset or a parameter file.
 fn load_model(model: &str, preset: &str, file: Option<&PathBuf>) -> Result<ScrewCableSea, String> {
     if model != "screw-cable" {
-        return Err(format!("unknown model `{model}` (expected screw-cable)"));
+        return Err(format!(
+            "unknown model `{model}` (expected screw-cable, or {SERVO_PENDULUM} for diagnose and evaluate)"
+        ));
     }
     match (file, preset) {
         (Some(path), _) => ScrewCableSea::from_toml_file(path).map_err(|e| e.to_string()),
@@ -404,15 +442,80 @@ fn simulate_command(
     ))
 }
 
+fn evaluate_command(
+    model: &str,
+    params: &Path,
+    data: &[PathBuf],
+    columns: &[String],
+    out: &Path,
+) -> Result<String, String> {
+    BuiltinModel::from_name(model).map_err(|e| e.to_string())?;
+    let params = read_servo_params(params).map_err(|e| e.to_string())?;
+    let logs = read_servo_logs(data, columns).map_err(|e| e.to_string())?;
+    let summary = evaluate_to_dir(&params, &logs, out).map_err(|e| e.to_string())?;
+    let mut text = String::new();
+    for l in &summary.logs {
+        text += &format!(
+            "  {:<40} MAE {:7.2} mrad  RMSE {:7.2} mrad\n",
+            l.file,
+            1e3 * l.mae_rad,
+            1e3 * l.rmse_rad
+        );
+    }
+    text += &format!(
+        "mean MAE {:.2} mrad over {} logs; wrote {}",
+        1e3 * summary.mean_mae_rad,
+        summary.logs.len(),
+        out.join("evaluation.json").display()
+    );
+    Ok(text)
+}
+
+fn servo_diagnose_command(
+    data: &[PathBuf],
+    columns: &[String],
+    folds: usize,
+    out: &Path,
+) -> Result<String, String> {
+    let logs = read_servo_logs(data, columns).map_err(|e| e.to_string())?;
+    let options = ServoDiagnoseOptions {
+        folds,
+        ..ServoDiagnoseOptions::default()
+    };
+    let output = servo_diagnose_to_dir(&logs, &options, out).map_err(|e| e.to_string())?;
+    let r = &output.report;
+    let verdict = serde_json::to_value(r.verdict)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default();
+    Ok(format!(
+        "{verdict}: effects [{}]; held-out mean MAE {:.2} → {:.2} mrad ({} logs, {:.2} s)\nwrote {}, {} and {}",
+        r.effects.join(", "),
+        1e3 * r.nominal_heldout_mae_rad,
+        1e3 * r.final_heldout_mae_rad,
+        logs.len(),
+        r.total_seconds,
+        output.params.display(),
+        output.json.display(),
+        output.markdown.display()
+    ))
+}
+
 fn diagnose_command(
     model: &str,
-    data: &Path,
+    data: &[PathBuf],
     out: &Path,
     initial: Option<&PathBuf>,
     preset: &str,
     options: DiagnoseOptions,
 ) -> Result<String, String> {
     let nominal = load_model(model, preset, initial)?;
+    let [data] = data else {
+        return Err(format!(
+            "model `{model}` is diagnosed from one bench log, {} given",
+            data.len()
+        ));
+    };
     let log = BenchLog::from_csv_file(data).map_err(|e| e.to_string())?;
     let output = diagnose_to_dir(&nominal, &log, &options, out, 2.0).map_err(|e| e.to_string())?;
     let report = &output.diagnosis.report;
@@ -568,6 +671,27 @@ fn main() -> ExitCode {
                 holdout_every,
             ),
         ),
+        Command::Evaluate {
+            model,
+            params,
+            data,
+            columns,
+            out,
+        } => finish(
+            "evaluate",
+            evaluate_command(&model, &params, &data, &columns, &out),
+        ),
+        Command::Diagnose {
+            model,
+            data,
+            columns,
+            folds,
+            out,
+            ..
+        } if model == SERVO_PENDULUM => finish(
+            "diagnose",
+            servo_diagnose_command(&data, &columns, folds, &out),
+        ),
         Command::Diagnose {
             model,
             data,
@@ -578,6 +702,7 @@ fn main() -> ExitCode {
             screw_ratio,
             current_noise,
             encoder_counts,
+            ..
         } => finish(
             "diagnose",
             diagnose_command(

@@ -1,0 +1,184 @@
+//! The effects a real geared servo shows beyond Coulomb + viscous friction, one type per
+//! effect implementing [`ServoEffect`]: the balance it enters, its parameters with bounds,
+//! its plausibility rule and its terms, written for any scalar.
+
+mod directional_load_friction;
+mod load_friction;
+mod stribeck;
+mod torque_saturation;
+mod voltage_sag;
+
+pub use directional_load_friction::DirectionalLoadFriction;
+pub use load_friction::LoadFriction;
+pub use stribeck::Stribeck;
+pub use torque_saturation::TorqueSaturation;
+pub use voltage_sag::VoltageSag;
+
+use sinew_dynamics::Scalar;
+
+use crate::model::ParameterInfo;
+
+/// Where an effect enters the servo's equations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Balance {
+    /// The dry-friction budget of the joint's stick–slip law (N·m).
+    FrictionBudget,
+    /// The motor torque at the output (N·m).
+    MotorTorque,
+    /// The motor's supply circuit (V, Ω).
+    Supply,
+}
+
+/// What the terms of an effect see at one step.
+#[derive(Clone, Copy, Debug)]
+pub struct StepContext<S> {
+    /// Joint velocity at the start of the step (rad/s).
+    pub velocity: S,
+    /// Motor torque at the output before friction (N·m).
+    pub motor_torque: S,
+}
+
+/// One effect of the servo library.
+pub trait ServoEffect {
+    /// Its name in reports and `[effects.NAME]` tables.
+    const NAME: &'static str;
+    /// The balance it enters.
+    const ENTERS: Balance;
+    /// Its parameters (names unique across the library), in the order of its `theta` slice.
+    const PARAMETERS: &'static [ParameterInfo];
+    /// Rejects fitted values that make the effect vanish or sit where it cannot be told apart
+    /// from the rest of the model.
+    fn plausible(theta: &[f64]) -> Result<(), String>;
+    /// Added dry-friction budget (N·m, ≥ 0).
+    fn friction_budget<S: Scalar>(_theta: &[S], _c: &StepContext<S>) -> S {
+        S::zero()
+    }
+    /// The motor torque after the effect (N·m).
+    fn motor_torque<S: Scalar>(_theta: &[S], tau: S) -> S {
+        tau
+    }
+    /// Added resistance of the supply seen through the PWM bridge (Ω).
+    fn supply_resistance<S: Scalar>(_theta: &[S]) -> S {
+        S::zero()
+    }
+}
+
+/// The effect library of the servo model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EffectKind {
+    /// [`Stribeck`].
+    Stribeck,
+    /// [`LoadFriction`].
+    LoadFriction,
+    /// [`DirectionalLoadFriction`].
+    DirectionalLoadFriction,
+    /// [`TorqueSaturation`].
+    TorqueSaturation,
+    /// [`VoltageSag`].
+    VoltageSag,
+}
+
+macro_rules! dispatch {
+    ($kind:expr, $t:ident => $body:expr) => {
+        match $kind {
+            EffectKind::Stribeck => {
+                type $t = Stribeck;
+                $body
+            }
+            EffectKind::LoadFriction => {
+                type $t = LoadFriction;
+                $body
+            }
+            EffectKind::DirectionalLoadFriction => {
+                type $t = DirectionalLoadFriction;
+                $body
+            }
+            EffectKind::TorqueSaturation => {
+                type $t = TorqueSaturation;
+                $body
+            }
+            EffectKind::VoltageSag => {
+                type $t = VoltageSag;
+                $body
+            }
+        }
+    };
+}
+
+impl EffectKind {
+    /// Every effect, in the order candidates are tried.
+    pub const ALL: [EffectKind; 5] = [
+        EffectKind::Stribeck,
+        EffectKind::LoadFriction,
+        EffectKind::DirectionalLoadFriction,
+        EffectKind::TorqueSaturation,
+        EffectKind::VoltageSag,
+    ];
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        dispatch!(self, E => E::NAME)
+    }
+
+    /// The effect of a name, if the library has it.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The balance it enters.
+    pub fn enters(self) -> Balance {
+        dispatch!(self, E => E::ENTERS)
+    }
+
+    /// Its parameters.
+    pub fn parameters(self) -> &'static [ParameterInfo] {
+        dispatch!(self, E => E::PARAMETERS)
+    }
+
+    /// Its plausibility rule.
+    pub fn plausible(self, theta: &[f64]) -> Result<(), String> {
+        dispatch!(self, E => E::plausible(theta))
+    }
+
+    /// Effects that describe the same thing and are not combined: the directional form
+    /// replaces the plain load-dependent friction.
+    pub fn excludes(self, other: EffectKind) -> bool {
+        matches!(
+            (self, other),
+            (
+                EffectKind::LoadFriction,
+                EffectKind::DirectionalLoadFriction
+            ) | (
+                EffectKind::DirectionalLoadFriction,
+                EffectKind::LoadFriction
+            )
+        )
+    }
+
+    pub(crate) fn friction_budget<S: Scalar>(self, theta: &[S], c: &StepContext<S>) -> S {
+        dispatch!(self, E => E::friction_budget(theta, c))
+    }
+
+    pub(crate) fn motor_torque<S: Scalar>(self, theta: &[S], tau: S) -> S {
+        dispatch!(self, E => E::motor_torque(theta, tau))
+    }
+
+    pub(crate) fn supply_resistance<S: Scalar>(self, theta: &[S]) -> S {
+        dispatch!(self, E => E::supply_resistance(theta))
+    }
+}
+
+/// `value` is clear of its bounds by 1 % of their width.
+pub(crate) fn inside(info: &ParameterInfo, value: f64) -> Result<(), String> {
+    let margin = 0.01 * (info.upper - info.lower);
+    if value <= info.lower + margin || value >= info.upper - margin {
+        Err(format!(
+            "{} = {value:.4e} {} sits on its bound [{}, {}]",
+            info.name, info.unit, info.lower, info.upper
+        ))
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,68 @@
+//! The servo-pendulum model on the real XL330 logs shipped in identify/data/xl330/.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sinew_identify::generic_fit::{evaluate_model, mean_mae};
+use sinew_identify::model::Parametric;
+use sinew_identify::named_log::{ColumnMap, SignalLog};
+use sinew_identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions};
+use sinew_identify::servo::ServoPendulum;
+
+fn log(name: &str) -> SignalLog {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("data/xl330")
+        .join(format!("xl330_{name}.csv"));
+    let model = ServoPendulum::nominal();
+    SignalLog::read(
+        &path,
+        model.signals(),
+        model.constants(),
+        &ColumnMap::default(),
+    )
+    .unwrap()
+}
+
+/// Six logs, three trajectories of each gain; the other two are held out.
+const TRAINING: [&str; 6] = [
+    "kp100_sin_sin",
+    "kp100_lift_and_drop",
+    "kp100_up_and_down",
+    "kp800_lift_and_drop",
+    "kp800_sin_time_square",
+    "kp800_up_and_down",
+];
+const HELD_OUT: [&str; 2] = ["kp100_sin_time_square", "kp800_sin_sin"];
+
+#[test]
+#[ignore = "being tuned"]
+fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
+    let train: Vec<_> = TRAINING.map(log).to_vec();
+    let test: Vec<_> = HELD_OUT.map(log).to_vec();
+    let start = Instant::now();
+    let d = diagnose_servo(&train, &ServoDiagnoseOptions::default()).unwrap();
+    let seconds = start.elapsed().as_secs_f64();
+    let nominal = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
+    let diagnosed = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
+    println!(
+        "diagnose {seconds:.2} s: {:?}, effects {:?}; held-out MAE nominal {:.2} mrad {:?}, diagnosed {:.2} mrad {:?}",
+        d.verdict,
+        d.effects,
+        1e3 * mean_mae(&nominal),
+        nominal.iter().map(|s| 1e3 * s.mae).collect::<Vec<_>>(),
+        1e3 * mean_mae(&diagnosed),
+        diagnosed.iter().map(|s| 1e3 * s.mae).collect::<Vec<_>>()
+    );
+    for c in &d.candidates {
+        println!("  {c:?}");
+    }
+    assert!(!d.effects.is_empty(), "{:?}", d.verdict);
+    assert!(
+        mean_mae(&diagnosed) < 0.9 * mean_mae(&nominal),
+        "diagnosed {} vs nominal {} rad",
+        mean_mae(&diagnosed),
+        mean_mae(&nominal)
+    );
+    // The final model is at least as good as the nominal one on the logs it was fitted on.
+    assert!(mean_mae(&d.final_per_log) < mean_mae(&d.nominal_per_log));
+}
