@@ -19,6 +19,12 @@
 //! estimator and its own (unbiased preset) plant; one run `can_ff_fb`, q from the board's joint
 //! encoder. Start a fresh node for each run.
 //!
+//! With `--actuator stiff-sea --backend mit-udp:HOST:PORT` the plant is an MIT-protocol motor,
+//! e.g. `sinew node --protocol mit --actuator stiff-sea --transport udp:HOST:PORT`: the host
+//! runs the MPC and the Kalman filter and sends each policy's stiff-joint projection as
+//! impedance commands at 5 kHz (docs/mit_protocol.md); one run `mit_ff_fb`, q from the motor's
+//! output encoder.
+//!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
 
 mod common;
@@ -72,7 +78,8 @@ struct Args {
     /// model (less offset on a biased plant, more overshoot).
     #[arg(long)]
     offset_free: bool,
-    /// The plant: sim, can-udp:HOST:PORT or can:IFACE (a board behind the CAN FD protocol).
+    /// The plant: sim, can-udp:HOST:PORT or can:IFACE (a board behind the CAN FD protocol),
+    /// mit-udp:HOST:PORT or mit:IFACE (an MIT-protocol motor; --actuator stiff-sea).
     #[arg(long, default_value = "sim")]
     backend: BackendChoice,
     /// With a CAN backend: lockstep (the host drives the board's clock) or realtime.
@@ -192,23 +199,37 @@ where
     can.faults.reorder_fraction = args.can_reorder;
     can.faults.delay_frames = args.can_delay;
     can.faults.seed = args.seed;
-    let stats = common::run_two_rate_on(
-        &args.backend,
-        &can,
-        a.nominal,
-        estimator,
-        backend,
-        task,
-        a.design.current_limit,
-        terms,
-        args.duration,
-        |sample, q| {
-            trace.time.push(sample.time);
-            trace.q.push(q);
-            trace.q_hat.push(sample.estimate[2]);
-            trace.current.push(sample.current);
-        },
-    )?;
+    let record = |sample: &sinew::executor::Sample, q: f64| {
+        trace.time.push(sample.time);
+        trace.q.push(q);
+        trace.q_hat.push(sample.estimate[2]);
+        trace.current.push(sample.current);
+    };
+    let stats = match &args.backend {
+        BackendChoice::Mit(spec) => common::mit::run_two_rate_mit(
+            spec,
+            can.clock,
+            a.nominal,
+            a.linear,
+            a.design,
+            task,
+            terms,
+            args.duration,
+            record,
+        )?,
+        _ => common::run_two_rate_on(
+            &args.backend,
+            &can,
+            a.nominal,
+            estimator,
+            backend,
+            task,
+            a.design.current_limit,
+            terms,
+            args.duration,
+            record,
+        )?,
+    };
     let m = common::step_metrics(&trace.time, &trace.q, args.step, STEP_TIME);
     let (mean, p99) = common::tick_times_us(&stats);
     let summary = RunSummary {
@@ -312,6 +333,9 @@ where
         // The board has one plant: one run on it.
         return Ok(vec![run("can_ff_fb", a, false, PolicyTerms::BOTH, args)?]);
     }
+    if let BackendChoice::Mit(_) = args.backend {
+        return Ok(vec![run("mit_ff_fb", a, false, PolicyTerms::BOTH, args)?]);
+    }
     Ok(vec![
         run("ideal_ff_fb", a, false, PolicyTerms::BOTH, args)?,
         run("biased_ff", a, true, feedforward_only, args)?,
@@ -335,6 +359,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut bias = Bias(args.seed, args.bias);
     let results = match args.actuator {
+        Actuator::ScrewCable | Actuator::Mckibben
+            if matches!(args.backend, BackendChoice::Mit(_)) =>
+        {
+            return Err(format!(
+                "the MIT backend drives --actuator stiff-sea (the simulated motor model {})",
+                common::mit::MIT_MODEL
+            )
+            .into());
+        }
         Actuator::ScrewCable => all_runs(&actuated::<ScrewCableSea>(&mut bias), &args)?,
         Actuator::StiffSea => all_runs(&actuated::<StiffSea>(&mut bias), &args)?,
         Actuator::Mckibben if matches!(args.backend, BackendChoice::Can(_)) => {

@@ -19,6 +19,8 @@ use sinew::executor::{
 };
 use sinew::prelude::*;
 
+pub mod mit;
+
 /// MPC knot period (s) and horizon (knots): 0.1 s ahead at 1 kHz.
 pub const MPC_DT: f64 = 1e-3;
 pub const HORIZON: usize = 100;
@@ -107,6 +109,8 @@ pub struct Design {
     pub load_inertia: f64,
     /// Current limit (A).
     pub current_limit: f64,
+    /// Torque constant K_T (N·m/A).
+    pub torque_constant: f64,
 }
 
 macro_rules! two_mass_sea {
@@ -133,6 +137,7 @@ macro_rules! two_mass_sea {
                     stiffness: p.stiffness,
                     load_inertia: p.load_inertia,
                     current_limit: p.current_limit,
+                    torque_constant: p.torque_constant,
                 }
             }
         }
@@ -211,11 +216,14 @@ where
 }
 
 /// Where a two-rate run's plant lives: `sim` (simulated in process), `can-udp:HOST:PORT` or
-/// `can:IFACE` (a board behind the CAN FD protocol, e.g. `sinew node`; the board's own plant).
+/// `can:IFACE` (a board behind the CAN FD protocol, e.g. `sinew node`; the board's own plant),
+/// `mit-udp:HOST:PORT` or `mit:IFACE` (an MIT-protocol motor, e.g.
+/// `sinew node --protocol mit`; see [`mit`]).
 #[derive(Clone, Debug)]
 pub enum BackendChoice {
     Sim,
     Can(TransportSpec),
+    Mit(TransportSpec),
 }
 
 impl std::str::FromStr for BackendChoice {
@@ -225,16 +233,25 @@ impl std::str::FromStr for BackendChoice {
         match s {
             "sim" => Ok(Self::Sim),
             _ => {
-                let spec = match s.split_once(':') {
-                    Some(("can-udp", addr)) => format!("udp:{addr}"),
-                    Some(("can", _)) => s.to_string(),
+                let (spec, mit) = match s.split_once(':') {
+                    Some(("can-udp", addr)) => (format!("udp:{addr}"), false),
+                    Some(("can", _)) => (s.to_string(), false),
+                    Some(("mit-udp", addr)) => (format!("udp:{addr}"), true),
+                    Some(("mit", iface)) => (format!("can:{iface}"), true),
                     _ => {
                         return Err(format!(
-                            "`{s}`: expected sim, can-udp:HOST:PORT or can:IFACE"
+                            "`{s}`: expected sim, can-udp:HOST:PORT, can:IFACE, mit-udp:HOST:PORT or mit:IFACE"
                         ))
                     }
                 };
-                spec.parse().map(Self::Can).map_err(|e| e.to_string())
+                let spec = spec
+                    .parse()
+                    .map_err(|e: sinew::can::TransportError| e.to_string())?;
+                Ok(if mit {
+                    Self::Mit(spec)
+                } else {
+                    Self::Can(spec)
+                })
             }
         }
     }
@@ -296,6 +313,9 @@ where
             duration_s,
             |sample, backend| record(sample, backend.true_state()[2]),
         ),
+        BackendChoice::Mit(_) => {
+            Err("an MIT motor runs through common::mit::run_two_rate_mit (it needs K_T)".into())
+        }
         BackendChoice::Can(spec) => {
             let options = can;
             let config = CanBackendConfig {

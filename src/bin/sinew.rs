@@ -22,6 +22,9 @@ use sinew::identify::{
 };
 use sinew::prelude::*;
 
+#[path = "../cli/mit_node.rs"]
+mod mit_node;
+
 /// Sinew: optimal control of flexible robot actuators.
 #[derive(Parser)]
 #[command(name = "sinew", version, about)]
@@ -159,7 +162,9 @@ enum Command {
     },
     /// Run a virtual actuator board: the 5 kHz feedback law, the Kalman filter and a simulated
     /// plant behind the CAN FD protocol (can/README.md), until the host is silent for
-    /// `--idle-exit` seconds. Prints `listening on ADDR` first, a summary at the end.
+    /// `--idle-exit` seconds. Prints `listening on ADDR` first, a summary at the end. With
+    /// `--protocol mit`: a simulated MIT-protocol motor instead (docs/mit_protocol.md), its
+    /// 20 kHz impedance loop on the plant.
     Node(NodeArgs),
 }
 
@@ -179,8 +184,29 @@ enum NodeClock {
     Realtime,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum NodeProtocol {
+    /// Sinew's CAN FD protocol: the board runs the policy's feedback law and Kalman filter.
+    Sinew,
+    /// The MIT mini-cheetah protocol (CubeMars AK series): impedance commands, 20 kHz loop.
+    Mit,
+}
+
 #[derive(clap::Args)]
 struct NodeArgs {
+    /// The frame protocol.
+    #[arg(long, value_enum, default_value_t = NodeProtocol::Sinew)]
+    protocol: NodeProtocol,
+    /// MIT: the motor model whose ranges the frames use (can/mit_motors.toml).
+    #[arg(long, default_value = "sinew-stiff-sea")]
+    mit_model: String,
+    /// MIT, lock-step: simulated time each command runs the motor for (µs), the host's bus
+    /// period.
+    #[arg(long, default_value_t = 200.0)]
+    period_us: f64,
+    /// MIT: no output-encoder frame (id 0x400 + motor id, q as f32 rad) after each reply.
+    #[arg(long)]
+    no_joint_encoder: bool,
     /// udp:HOST:PORT (listen there; port 0 picks one) or can:IFACE (SocketCAN, needs the
     /// `socketcan` feature).
     #[arg(long)]
@@ -208,6 +234,29 @@ struct NodeArgs {
     out: Option<PathBuf>,
 }
 
+/// The board's end of `--transport` (a UDP socket listening, SocketCAN), logged with
+/// `--log`; prints where it listens.
+fn board_link(args: &NodeArgs) -> Result<Box<dyn Transport>, Box<dyn std::error::Error>> {
+    let spec: TransportSpec = args.transport.parse()?;
+    let link: Box<dyn Transport> = match &spec {
+        TransportSpec::Udp(addr) => {
+            let udp = UdpTransport::listen(addr)?;
+            // Say where: a port 0 request gets a free one.
+            println!("listening on {}", udp.local_addr()?);
+            Box::new(udp)
+        }
+        other => {
+            let link = open_transport(other, true)?;
+            println!("listening on {}", args.transport);
+            link
+        }
+    };
+    Ok(match &args.log {
+        Some(path) => Box::new(Logged::new(link, CandumpWriter::create(path, "can0")?)),
+        None => link,
+    })
+}
+
 /// The board's loop on a `plant` (R (–), k (N·m/rad), current limit (A)).
 fn run_node<M>(
     args: &NodeArgs,
@@ -223,24 +272,7 @@ where
     if !(args.idle_exit.is_finite() && args.idle_exit > 0.0) {
         return Err(format!("--idle-exit {} s must be finite and > 0", args.idle_exit).into());
     }
-    let spec: TransportSpec = args.transport.parse()?;
-    let link: Box<dyn Transport> = match &spec {
-        TransportSpec::Udp(addr) => {
-            let udp = UdpTransport::listen(addr)?;
-            // Say where: a port 0 request gets a free one.
-            println!("listening on {}", udp.local_addr()?);
-            Box::new(udp)
-        }
-        other => {
-            let link = open_transport(other, true)?;
-            println!("listening on {}", args.transport);
-            link
-        }
-    };
-    let mut link: Box<dyn Transport> = match &args.log {
-        Some(path) => Box::new(Logged::new(link, CandumpWriter::create(path, "can0")?)),
-        None => link,
-    };
+    let mut link = board_link(args)?;
     let sim = SimConfig {
         seed: args.seed,
         ..SimConfig::default()
@@ -290,6 +322,28 @@ where
 }
 
 fn node_command(args: &NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if args.protocol == NodeProtocol::Mit {
+        return match args.actuator {
+            NodeActuator::ScrewCable => {
+                let plant = ScrewCableSea::paper();
+                let p = plant.parameters;
+                mit_node::run(
+                    args,
+                    plant,
+                    (p.reduction, p.torque_constant, p.current_limit),
+                )
+            }
+            NodeActuator::StiffSea => {
+                let plant = StiffSea::preset();
+                let p = plant.parameters;
+                mit_node::run(
+                    args,
+                    plant,
+                    (p.reduction, p.torque_constant, p.current_limit),
+                )
+            }
+        };
+    }
     match args.actuator {
         NodeActuator::ScrewCable => {
             let plant = ScrewCableSea::paper();
