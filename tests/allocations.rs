@@ -74,3 +74,38 @@ fn pendulum_full_ddp_with_ad_costs_solves_without_allocating() {
     assert!(iterations > 3);
     assert_eq!(count, 0, "{count} heap allocations during solve");
 }
+
+#[test]
+fn constrained_point_mass_solves_and_runs_as_mpc_without_allocating() {
+    use sinew::benchmarks::point_mass_problem;
+    let mut solver = Solver::new(point_mass_problem(100), Options::default()).unwrap();
+    let (count, (iterations, violation)) = allocations_during(|| {
+        let s = solver.solve(&SVector::zeros(), WarmStart::Zeros).unwrap();
+        (s.iterations, s.max_violation)
+    });
+    assert!(
+        iterations > 10 && violation <= 1e-8,
+        "{iterations} iterations, {violation:e}"
+    );
+    assert_eq!(
+        count, 0,
+        "{count} heap allocations during a constrained solve"
+    );
+
+    // Receding horizon: multipliers shift with the trajectory, updates allocate nothing.
+    let mut mpc =
+        sinew::ddp::Mpc::new(point_mass_problem(100), 0.05, Options::default(), 2).unwrap();
+    mpc.initialize(0.0, &SVector::zeros()).unwrap();
+    let mut x = mpc.solution().x[1];
+    let (count, _) = allocations_during(|| {
+        for step in 1..=20 {
+            mpc.update(0.05 * step as f64, &x).unwrap();
+            x = mpc.solution().x[1];
+        }
+    });
+    assert_eq!(
+        count, 0,
+        "{count} heap allocations in 20 constrained MPC updates"
+    );
+    assert!(mpc.solution().max_violation < 1e-4);
+}

@@ -366,3 +366,26 @@ fn an_infeasible_start_is_a_clear_error_and_keeps_the_last_trajectory() {
     assert!((s.x[1][2] - 0.9).abs() < 1e-3, "vx(1) = {}", s.x[1][2]);
     assert!((s.max_violation - 0.5).abs() < 1e-3);
 }
+
+#[test]
+fn mpc_shifts_the_multipliers_with_the_trajectory() {
+    let mut mpc =
+        sinew::ddp::Mpc::new(point_mass_problem(T), POINT_MASS_DT, Options::default(), 3).unwrap();
+    let before = mpc.initialize(0.0, &SVector::zeros()).unwrap().clone();
+    // One knot later from the predicted state: the early knots keep their multipliers, one
+    // knot earlier (vx ≤ 0.4 binds on knots 5…27 from the start).
+    mpc.update(POINT_MASS_DT, &before.x[1]).unwrap();
+    let after = mpc.solution();
+    let largest = before
+        .multipliers
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 1..20 {
+        let (old, new) = (before.multipliers_at(k + 1)[2], after.multipliers_at(k)[2]);
+        assert!(
+            (old - new).abs() < 1e-3 * largest,
+            "vx multiplier at knot {k}: {new} after the shift, {old} before"
+        );
+    }
+    assert!(after.max_violation < 1e-6, "{:e}", after.max_violation);
+}

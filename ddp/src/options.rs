@@ -65,8 +65,8 @@ pub struct ConstraintOptions {
     pub penalty_initial: f64,
     /// Factor ρ grows by after an outer iteration that did not reach `tolerance`, 10.
     pub penalty_factor: f64,
-    /// Largest ρ, 1e10: at this penalty a violation that no longer shrinks means the problem
-    /// is infeasible ([`SolveError::Infeasible`](crate::SolveError::Infeasible)).
+    /// Largest ρ, 1e12: at this penalty a least violation that stops improving (by 1 % over
+    /// five outer iterations) means the problem is infeasible ([`SolveError::Infeasible`](crate::SolveError::Infeasible)).
     pub penalty_max: f64,
 }
 
@@ -76,7 +76,7 @@ impl Default for ConstraintOptions {
             tolerance: 1e-8,
             penalty_initial: 1.0,
             penalty_factor: 10.0,
-            penalty_max: 1e10,
+            penalty_max: 1e12,
         }
     }
 }
@@ -89,11 +89,16 @@ pub struct Options {
     /// Maximum iterations (backward passes), 500.
     pub max_iterations: usize,
     /// Converged when an accepted step lowers the cost by less than this (cost units), 1e-7.
+    /// Not used with path constraints.
     pub tolerance_cost: f64,
-    /// Converged when mean_k max_i |k_i| / (|u_i| + 1) is below this while λ < 1e-5, 1e-4.
+    /// Converged when max_k max_i |k_i| / (|u_i| + 1), the largest feedforward step over the
+    /// knots relative to the controls, is below this while λ < 1e-5, 1e-4. A maximum, not a
+    /// mean over knots, so that a long horizon does not dilute it. Not used with path
+    /// constraints.
     pub tolerance_gradient: f64,
-    /// Converged when the expected reduction of a full step, −(kᵀQ_u + ½kᵀQ_uu k) summed over
-    /// the horizon, is below this while λ < 1e-5 (crocoddyl's `th_stop`), 1e-9.
+    /// Converged when the expected reduction of a full step per knot,
+    /// −Σ_k (kᵀQ_u + ½kᵀQ_uu k) / T, is below this while λ < 1e-5 (cost units per knot),
+    /// 1e-9: crocoddyl's `th_stop` made independent of the horizon.
     pub tolerance_expected_reduction: f64,
     /// Regularisation schedule.
     pub regularization: Regularization,

@@ -11,6 +11,10 @@ use crate::augmented::{shift_blocks, AugmentedLagrangian};
 use crate::linear_qp::LinearQp;
 use crate::{IterationLog, Options, Problem, ProblemError, Quantity, Solution, SolveError, Status};
 
+/// Outer iterations at the largest penalty without progress before a problem is declared
+/// infeasible.
+const STALLED_OUTER_ITERATIONS: usize = 5;
+
 /// How the controls of a solve are initialised.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum WarmStart<'a, const NU: usize> {
@@ -222,7 +226,8 @@ where
         started: Instant,
     ) -> Result<(), SolveError> {
         let settings = self.options.constraints;
-        let mut previous_violation = f64::INFINITY;
+        let mut least_violation = f64::INFINITY;
+        let mut stalled = 0;
         loop {
             self.iterate(x0, started)?;
             let Some(al) = &mut self.augmented else {
@@ -244,10 +249,15 @@ where
                 );
                 return Ok(());
             }
-            if status.converged()
-                && al.penalty >= settings.penalty_max
-                && violation > 0.5 * previous_violation
-            {
+            // Infeasible: at the largest penalty the least violation seen has not improved by
+            // 1 % for STALLED_OUTER_ITERATIONS outer iterations.
+            if violation < 0.99 * least_violation {
+                least_violation = violation;
+                stalled = 0;
+            } else if al.penalty >= settings.penalty_max {
+                stalled += 1;
+            }
+            if status.converged() && stalled >= STALLED_OUTER_ITERATIONS {
                 return Err(SolveError::Infeasible {
                     constraint: constraints[index].name.clone(),
                     row,
@@ -256,7 +266,6 @@ where
                     penalty: al.penalty,
                 });
             }
-            previous_violation = violation;
             al.update_multipliers(
                 constraints,
                 &self.solution.constraint_values,
