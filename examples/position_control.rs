@@ -90,6 +90,12 @@ struct Args {
     /// With a CAN backend: delay of the host's knot frames, in knot frames (3 per MPC tick).
     #[arg(long, default_value_t = 0)]
     can_delay: usize,
+    /// SEA actuators: the MPC keeps the spring deflection |θm/R − q| within this (rad).
+    #[arg(long, value_name = "RAD")]
+    deflection_limit: Option<f64>,
+    /// SEA actuators: the MPC keeps the motor speed |ωm| within this (rad/s, motor side).
+    #[arg(long, value_name = "RAD_PER_S")]
+    speed_limit: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -116,6 +122,12 @@ struct RunSummary {
     mpc_tick_us_p99: f64,
     safe_commands: u64,
     mpc_errors: usize,
+    /// Largest |θm/R − q| of the plant (rad; SEA actuators in simulation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_spring_deflection_rad: Option<f64>,
+    /// Largest |ωm| of the plant (rad/s; SEA actuators in simulation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_motor_speed_rad_s: Option<f64>,
 }
 
 struct Trace {
@@ -192,7 +204,13 @@ where
     can.faults.reorder_fraction = args.can_reorder;
     can.faults.delay_frames = args.can_delay;
     can.faults.seed = args.seed;
-    let stats = common::run_two_rate_on(
+    let limits = common::StateLimits {
+        reduction: a.design.reduction,
+        deflection_rad: args.deflection_limit,
+        motor_speed_rad_s: args.speed_limit,
+    };
+    let (mut max_deflection, mut max_speed) = (None::<f64>, None::<f64>);
+    let stats = common::run_two_rate_on_limited(
         &args.backend,
         &can,
         a.nominal,
@@ -202,11 +220,17 @@ where
         a.design.current_limit,
         terms,
         args.duration,
-        |sample, q| {
+        limits,
+        |sample, q, truth| {
             trace.time.push(sample.time);
             trace.q.push(q);
             trace.q_hat.push(sample.estimate[2]);
             trace.current.push(sample.current);
+            if let Some(x) = truth {
+                let deflection = (x[0] / a.design.reduction - x[2]).abs();
+                max_deflection = Some(max_deflection.unwrap_or(0.0).max(deflection));
+                max_speed = Some(max_speed.unwrap_or(0.0).max(x[1].abs()));
+            }
         },
     )?;
     let m = common::step_metrics(&trace.time, &trace.q, args.step, STEP_TIME);
@@ -224,6 +248,8 @@ where
         mpc_tick_us_p99: p99,
         safe_commands: stats.safe_commands,
         mpc_errors: stats.mpc_errors,
+        max_spring_deflection_rad: max_deflection,
+        max_motor_speed_rad_s: max_speed,
     };
     Ok((summary, trace))
 }
@@ -289,6 +315,8 @@ fn run_mckibben(
         mpc_tick_us_p99: p99,
         safe_commands: stats.safe_commands,
         mpc_errors: stats.mpc_errors,
+        max_spring_deflection_rad: None,
+        max_motor_speed_rad_s: None,
     };
     Ok((summary, trace))
 }
@@ -389,6 +417,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "  {:13} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
             s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
+        if let (Some(d), Some(w)) = (s.max_spring_deflection_rad, s.max_motor_speed_rad_s) {
+            println!(
+                "  {:13} max spring deflection {d:.3e} rad  max motor speed {w:.1} rad/s",
+                ""
+            );
+        }
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {
                 let mut row = vec![

@@ -61,6 +61,12 @@ struct Args {
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// SEA actuators: the MPC keeps the spring deflection |θm/R − q| within this (rad).
+    #[arg(long, value_name = "RAD")]
+    deflection_limit: Option<f64>,
+    /// SEA actuators: the MPC keeps the motor speed |ωm| within this (rad/s, motor side).
+    #[arg(long, value_name = "RAD_PER_S")]
+    speed_limit: Option<f64>,
 }
 
 /// Knee-flexion keyframes of one stair-ascent cycle (rad): contact, late stance, swing peak.
@@ -93,7 +99,9 @@ fn knee_trajectory(steps: usize, peak_speed: f64) -> Vec<f64> {
 }
 
 /// (time (s), true q (rad), current (A), MPC tick mean and p99 (µs)).
-type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64));
+/// Time, q, command, MPC tick (mean, p99) and, for an SEA, the plant's largest spring
+/// deflection (rad) and motor speed (rad/s).
+type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64), Option<(f64, f64)>);
 
 fn track<M: common::TwoMassSea>(
     nominal: M,
@@ -135,7 +143,13 @@ fn track<M: common::TwoMassSea>(
         SVector::from([q0 * reduction, 0.0, q0, 0.0]),
         SMatrix::identity() * 1e-6,
     )?;
-    let stats = common::run_two_rate(
+    let limits = common::StateLimits {
+        reduction,
+        deflection_rad: args.deflection_limit,
+        motor_speed_rad_s: args.speed_limit,
+    };
+    let mut peaks = (0.0f64, 0.0f64);
+    let stats = common::run_two_rate_limited(
         nominal,
         estimator,
         backend,
@@ -143,13 +157,17 @@ fn track<M: common::TwoMassSea>(
         current_limit,
         PolicyTerms::BOTH,
         duration,
+        limits,
         |sample, backend| {
+            let x = backend.true_state();
             time.push(sample.time);
-            q.push(backend.true_state()[2]);
+            q.push(x[2]);
             current.push(sample.current);
+            peaks.0 = peaks.0.max((x[0] / reduction - x[2]).abs());
+            peaks.1 = peaks.1.max(x[1].abs());
         },
     )?;
-    Ok((time, q, current, common::tick_times_us(&stats)))
+    Ok((time, q, current, common::tick_times_us(&stats), Some(peaks)))
 }
 
 /// The McKibben knee: the reference shifted by `offset` (rad) and sampled at the MPC knots;
@@ -185,13 +203,13 @@ fn track_mckibben(
             current.push(sample.command[0]);
         },
     )?;
-    Ok((time, q, current, common::tick_times_us(&stats)))
+    Ok((time, q, current, common::tick_times_us(&stats), None))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let reference = knee_trajectory(args.steps, args.peak_speed);
-    let (time, q, current, (tick_mean, tick_p99)) = match args.actuator {
+    let (time, q, current, (tick_mean, tick_p99), peaks) = match args.actuator {
         Actuator::ScrewCable => track(ScrewCableSea::paper(), &reference, &args)?,
         Actuator::StiffSea => track(StiffSea::preset(), &reference, &args)?,
         Actuator::Mckibben => track_mckibben(
@@ -219,6 +237,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak {command_name} {:.2} {command_unit}, MPC tick {:.0} µs (p99 {:.0})",
         args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, command_scale * current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), tick_mean, tick_p99
     );
+    if let Some((deflection, speed)) = peaks {
+        println!("  max spring deflection {deflection:.3e} rad, max motor speed {speed:.1} rad/s");
+    }
 
     report::create_dir(&args.out)?;
     let rows: Vec<Vec<f64>> = (0..time.len())
@@ -276,6 +297,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "mean_abs_error_pct_of_range": pct,
             "mpc_tick_us_mean": tick_mean,
             "mpc_tick_us_p99": tick_p99,
+            "max_spring_deflection_rad": peaks.map(|p| p.0),
+            "max_motor_speed_rad_s": peaks.map(|p| p.1),
             "trajectory": "synthesised: min-jerk segments through 60°, 10°, 90° knee flexion (Riener et al. 2002 stair ascent), time-scaled to the peak speed",
         }),
     )?;

@@ -271,7 +271,11 @@ where
                 &self.solution.constraint_values,
                 &mut self.solution.multipliers,
             );
-            al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
+            // An inner solve cut short by the iteration limit (an MPC tick) only moves λ: the
+            // penalty would otherwise grow every tick.
+            if status.converged() {
+                al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
+            }
             // The merit of the held trajectory under the new λ and ρ.
             let rows = al.rows;
             let mut merit = self.plain_cost;

@@ -159,6 +159,55 @@ pub fn estimator<M: ContinuousDynamics<4, 1>>(
     )?)
 }
 
+/// State limits of a two-mass SEA [θm, ωm, q, q̇] that the MPC enforces as path constraints on
+/// knots 1..T (augmented-Lagrangian DDP, `docs/constraints.md`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StateLimits {
+    /// Reduction ratio R of the deflection θm/R − q (–).
+    pub reduction: f64,
+    /// |θm/R − q| ≤ this (rad).
+    pub deflection_rad: Option<f64>,
+    /// |ωm| ≤ this (rad/s, motor side).
+    pub motor_speed_rad_s: Option<f64>,
+}
+
+impl StateLimits {
+    /// Errors on a limit that is not a finite value > 0, naming the option.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, value) in [
+            ("--deflection-limit", self.deflection_rad),
+            ("--speed-limit", self.motor_speed_rad_s),
+        ] {
+            if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(format!("{name} {v}: must be a finite value > 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds the limits that are set to `problem`.
+    pub fn apply<D: Dynamics<4, 1>, C: Cost<4, 1>>(
+        &self,
+        mut problem: Problem<D, C, 4, 1>,
+    ) -> Problem<D, C, 4, 1> {
+        if let Some(limit) = self.deflection_rad {
+            problem = problem.with_constraint(
+                "spring deflection",
+                Knots::States,
+                LinearRows::spring_deflection(0, 2, self.reduction, limit),
+            );
+        }
+        if let Some(limit) = self.motor_speed_rad_s {
+            problem = problem.with_constraint(
+                "motor speed",
+                Knots::States,
+                LinearRows::state_magnitude(1, limit),
+            );
+        }
+        problem
+    }
+}
+
 /// One two-rate run (its settings are the run's description, hence the argument count): MPC
 /// ([`MPC_ITERATIONS`] iteration per tick on semi-implicit Euler at 1 ms in 4 sub-steps) of `nominal` with
 /// `task`, board feedback at 5 kHz, `backend` as the plant (a [`SimBackend`] with the
@@ -181,13 +230,52 @@ where
     B: Backend<1, 4>,
     E: StateEstimator<4, 1, Measurement = B::Measurement>,
 {
+    run_two_rate_limited(
+        nominal,
+        estimator,
+        backend,
+        task,
+        current_limit,
+        terms,
+        duration_s,
+        StateLimits::default(),
+        record,
+    )
+}
+
+/// [`run_two_rate`] with state `limits` as path constraints of the MPC (knots 1..T): MPC
+/// ([`MPC_ITERATIONS`] iteration per tick on semi-implicit Euler at 1 ms in 4 sub-steps) of `nominal` with
+/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`SimBackend`] with the
+/// [`Estimator`], or a [`CanBackend`] with the [`BoardEstimate`]). `record` sees every 5 kHz
+/// tick.
+#[allow(clippy::too_many_arguments)]
+pub fn run_two_rate_limited<M, C, B, E>(
+    nominal: M,
+    estimator: E,
+    backend: B,
+    task: C,
+    current_limit: f64,
+    terms: PolicyTerms,
+    duration_s: f64,
+    limits: StateLimits,
+    record: impl FnMut(&Sample, &B),
+) -> Result<RunStats, Box<dyn std::error::Error>>
+where
+    M: ContinuousDynamics<4, 1>,
+    C: Cost<4, 1>,
+    B: Backend<1, 4>,
+    E: StateEstimator<4, 1, Measurement = B::Measurement>,
+{
     // 4 sub-steps of 0.25 ms: the smoothed friction at rest is a ~7500 s⁻¹ damper on the
     // motor (C_f·c/J_M, REFERENCE §1) and explicit rules need h·7500 < 2. Semi-implicit Euler
     // predicts the plant within 0.8 mrad over the 0.1 s horizon (RK4 at 4 sub-steps: 1e-5 rad)
     // at half RK4's cost; the closed loop is the same with either.
     let dynamics = Discretized::new(nominal, SemiImplicitEuler, MPC_DT).with_substeps(4);
-    let problem = Problem::new(dynamics, task, HORIZON)
-        .with_bounds(ControlBounds::symmetric(SVector::from([current_limit])));
+    limits.validate()?;
+    let problem = limits.apply(
+        Problem::new(dynamics, task, HORIZON)
+            .with_bounds(ControlBounds::symmetric(SVector::from([current_limit]))),
+    );
     // The paper's scheme: one valid DDP step per tick, published with the gains of that step's
     // backward pass (no extra policy pass at the new trajectory).
     let options = Options {
@@ -285,8 +373,46 @@ where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
     C: Cost<4, 1>,
 {
+    run_two_rate_on_limited(
+        choice,
+        can,
+        nominal,
+        estimator,
+        sim_backend,
+        task,
+        current_limit,
+        terms,
+        duration_s,
+        StateLimits::default(),
+        |sample, q, _| record(sample, q),
+    )
+}
+
+/// [`run_two_rate_on`] with state `limits` (the simulator's true state goes to `record`; a CAN
+/// board gives `None`). [`run_two_rate`] on the chosen backend: the simulator (`sim_backend` with `estimator`), or
+/// the board at the CAN address (node 1) with `can` options, which runs the feedback law and
+/// its own plant. `record` gets every tick and the joint angle q (rad): the simulator's true
+/// one, or the board's joint encoder. Prints the link's counters after a CAN run.
+#[allow(clippy::too_many_arguments)]
+pub fn run_two_rate_on_limited<M, C>(
+    choice: &BackendChoice,
+    can: &CanOptions<'_>,
+    nominal: M,
+    estimator: Estimator,
+    sim_backend: SimBackend<M>,
+    task: C,
+    current_limit: f64,
+    terms: PolicyTerms,
+    duration_s: f64,
+    limits: StateLimits,
+    mut record: impl FnMut(&Sample, f64, Option<SVector<f64, 4>>),
+) -> Result<RunStats, Box<dyn std::error::Error>>
+where
+    M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
+    C: Cost<4, 1>,
+{
     match choice {
-        BackendChoice::Sim => run_two_rate(
+        BackendChoice::Sim => run_two_rate_limited(
             nominal,
             estimator,
             sim_backend,
@@ -294,7 +420,11 @@ where
             current_limit,
             terms,
             duration_s,
-            |sample, backend| record(sample, backend.true_state()[2]),
+            limits,
+            |sample, backend| {
+                let x = backend.true_state();
+                record(sample, x[2], Some(*x))
+            },
         ),
         BackendChoice::Can(spec) => {
             let options = can;
@@ -311,7 +441,7 @@ where
             }
             let mut can = CanBackend::connect(config, Faulty::new(link, options.faults))?;
             // The executor borrows the backend, so that it can report the link afterwards.
-            let result = run_two_rate(
+            let result = run_two_rate_limited(
                 nominal,
                 BoardEstimate,
                 &mut can,
@@ -319,7 +449,11 @@ where
                 current_limit,
                 terms,
                 duration_s,
-                |sample, b| record(sample, b.latest().map_or(f64::NAN, |l| l.joint_angle)),
+                limits,
+                |sample, b| {
+                    let q = b.latest().map_or(f64::NAN, |l| l.joint_angle);
+                    record(sample, q, None)
+                },
             );
             let _ = can.disable();
             if let (Ok(s), Some(c)) = (&result, can.board_counters()) {
