@@ -97,6 +97,12 @@ struct Args {
     /// With a CAN backend: delay of the host's knot frames, in knot frames (3 per MPC tick).
     #[arg(long, default_value_t = 0)]
     can_delay: usize,
+    /// SEA actuators: the MPC keeps the spring deflection |θm/R − q| within this (rad).
+    #[arg(long, value_name = "RAD")]
+    deflection_limit: Option<f64>,
+    /// SEA actuators: the MPC keeps the motor speed |ωm| within this (rad/s, motor side).
+    #[arg(long, value_name = "RAD_PER_S")]
+    speed_limit: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -123,6 +129,12 @@ struct RunSummary {
     mpc_tick_us_p99: f64,
     safe_commands: u64,
     mpc_errors: usize,
+    /// Largest |θm/R − q| of the plant (rad; SEA actuators in simulation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_spring_deflection_rad: Option<f64>,
+    /// Largest |ωm| of the plant (rad/s; SEA actuators in simulation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_motor_speed_rad_s: Option<f64>,
 }
 
 struct Trace {
@@ -199,25 +211,38 @@ where
     can.faults.reorder_fraction = args.can_reorder;
     can.faults.delay_frames = args.can_delay;
     can.faults.seed = args.seed;
-    let record = |sample: &sinew::executor::Sample, q: f64| {
-        trace.time.push(sample.time);
-        trace.q.push(q);
-        trace.q_hat.push(sample.estimate[2]);
-        trace.current.push(sample.current);
+    let limits = common::StateLimits {
+        reduction: a.design.reduction,
+        deflection_rad: args.deflection_limit,
+        motor_speed_rad_s: args.speed_limit,
     };
+    let (mut max_deflection, mut max_speed) = (None::<f64>, None::<f64>);
     let stats = match &args.backend {
-        BackendChoice::Mit(spec) => common::mit::run_two_rate_mit(
-            spec,
-            can.clock,
-            a.nominal,
-            a.linear,
-            a.design,
-            task,
-            terms,
-            args.duration,
-            record,
-        )?,
-        _ => common::run_two_rate_on(
+        BackendChoice::Mit(spec) => {
+            if args.deflection_limit.is_some() || args.speed_limit.is_some() {
+                return Err(
+                    "--deflection-limit / --speed-limit are not available with --backend mit-udp"
+                        .into(),
+                );
+            }
+            common::mit::run_two_rate_mit(
+                spec,
+                can.clock,
+                a.nominal,
+                a.linear,
+                a.design,
+                task,
+                terms,
+                args.duration,
+                |sample: &sinew::executor::Sample, q: f64| {
+                    trace.time.push(sample.time);
+                    trace.q.push(q);
+                    trace.q_hat.push(sample.estimate[2]);
+                    trace.current.push(sample.current);
+                },
+            )?
+        }
+        _ => common::run_two_rate_on_limited(
             &args.backend,
             &can,
             a.nominal,
@@ -227,7 +252,18 @@ where
             a.design.current_limit,
             terms,
             args.duration,
-            record,
+            limits,
+            |sample, q, truth| {
+                trace.time.push(sample.time);
+                trace.q.push(q);
+                trace.q_hat.push(sample.estimate[2]);
+                trace.current.push(sample.current);
+                if let Some(x) = truth {
+                    let deflection = (x[0] / a.design.reduction - x[2]).abs();
+                    max_deflection = Some(max_deflection.unwrap_or(0.0).max(deflection));
+                    max_speed = Some(max_speed.unwrap_or(0.0).max(x[1].abs()));
+                }
+            },
         )?,
     };
     let m = common::step_metrics(&trace.time, &trace.q, args.step, STEP_TIME);
@@ -245,6 +281,8 @@ where
         mpc_tick_us_p99: p99,
         safe_commands: stats.safe_commands,
         mpc_errors: stats.mpc_errors,
+        max_spring_deflection_rad: max_deflection,
+        max_motor_speed_rad_s: max_speed,
     };
     Ok((summary, trace))
 }
@@ -310,6 +348,8 @@ fn run_mckibben(
         mpc_tick_us_p99: p99,
         safe_commands: stats.safe_commands,
         mpc_errors: stats.mpc_errors,
+        max_spring_deflection_rad: None,
+        max_motor_speed_rad_s: None,
     };
     Ok((summary, trace))
 }
@@ -422,6 +462,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "  {:13} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
             s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
+        if let (Some(d), Some(w)) = (s.max_spring_deflection_rad, s.max_motor_speed_rad_s) {
+            println!(
+                "  {:13} max spring deflection {d:.3e} rad  max motor speed {w:.1} rad/s",
+                ""
+            );
+        }
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {
                 let mut row = vec![
