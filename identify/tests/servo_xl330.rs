@@ -35,7 +35,6 @@ const TRAINING: [&str; 6] = [
 const HELD_OUT: [&str; 2] = ["kp100_sin_time_square", "kp800_sin_sin"];
 
 #[test]
-#[ignore = "being tuned"]
 fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
@@ -65,4 +64,33 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
     );
     // The final model is at least as good as the nominal one on the logs it was fitted on.
     assert!(mean_mae(&d.final_per_log) < mean_mae(&d.nominal_per_log));
+}
+
+#[test]
+#[ignore = "a sweep of the workflow's options on the shipped logs (about a minute)"]
+fn sweep() {
+    let train: Vec<_> = TRAINING.map(log).to_vec();
+    let test: Vec<_> = HELD_OUT.map(log).to_vec();
+    for (folds, extra, gain) in [(2, 0, 0.03), (3, 0, 0.03), (2, 2, 0.03), (3, 2, 0.02)] {
+        let options = ServoDiagnoseOptions {
+            folds,
+            extra_starts: extra,
+            min_gain: gain,
+            ..ServoDiagnoseOptions::default()
+        };
+        let start = Instant::now();
+        let d = diagnose_servo(&train, &options).unwrap();
+        let seconds = start.elapsed().as_secs_f64();
+        let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
+        let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
+        println!(
+            "folds {folds} extra {extra} gain {gain}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            d.effects,
+            1e3 * mean_mae(&n),
+            n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),
+            1e3 * mean_mae(&f),
+            f.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),
+            1e3 * mean_mae(&d.final_per_log)
+        );
+    }
 }

@@ -148,7 +148,7 @@ enum Command {
         columns: Vec<String>,
         /// servo-pendulum: cross-validation folds by log of the effect selection (log i is
         /// held out in fold i mod folds).
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 3)]
         folds: usize,
         /// Output folder.
         #[arg(long)]

@@ -8,8 +8,11 @@ mod simulate;
 
 use std::path::PathBuf;
 
-use nalgebra::{DMatrix, DVector};
-use sinew_dynamics::num_dual::Dual64;
+use nalgebra::{Const, DMatrix, DVector, U1};
+use sinew_dynamics::num_dual::DualSVec64;
+
+/// Parameters per dual-number pass of the Jacobian.
+const CHUNK: usize = 4;
 
 use crate::model::{ParameterInfo, Parametric};
 use crate::named_log::SignalLog;
@@ -258,12 +261,16 @@ where
     if let Some(jac) = jacobian {
         let p = theta.len();
         *jac = DMatrix::zeros(rows, p);
-        for c in 0..p {
-            let theta_d: Vec<Dual64> = (0..p)
+        // Chunks of CHUNK parameters per pass: the primal (sin, exp, …) is computed once per
+        // chunk instead of once per parameter.
+        type D = DualSVec64<CHUNK>;
+        for chunk_start in (0..p).step_by(CHUNK) {
+            let chunk_end = (chunk_start + CHUNK).min(p);
+            let theta_d: Vec<D> = (0..p)
                 .map(|i| {
-                    let d = Dual64::from_re(theta[i]);
-                    if i == c {
-                        d.derivative()
+                    let d = D::from_re(theta[i]);
+                    if (chunk_start..chunk_end).contains(&i) {
+                        d.derivative(i - chunk_start)
                     } else {
                         d
                     }
@@ -274,7 +281,10 @@ where
                 simulate_with(model, &theta_d, log, |k, y| {
                     if k > 0 {
                         for j in 0..NY {
-                            jac[(row, c)] = slope[row] * y[j].eps;
+                            let eps = y[j].eps.unwrap_generic(Const::<CHUNK>, U1);
+                            for c in chunk_start..chunk_end {
+                                jac[(row, c)] = slope[row] * eps[c - chunk_start];
+                            }
                             row += 1;
                         }
                     }

@@ -22,6 +22,9 @@ pub struct ServoDiagnoseOptions {
     pub folds: usize,
     /// Relative decrease of the held-out mean MAE an effect must bring to be kept.
     pub min_gain: f64,
+    /// Extra starts of each candidate's fit (its first parameter at 3× and at 0.3× the
+    /// library's start): the output-error cost of a stick–slip model has local minima.
+    pub extra_starts: usize,
 }
 
 impl Default for ServoDiagnoseOptions {
@@ -31,8 +34,9 @@ impl Default for ServoDiagnoseOptions {
                 loss: Loss::PseudoHuber { delta: 0.01 },
                 ..GenericFitOptions::default()
             },
-            folds: 2,
+            folds: 3,
             min_gain: 0.03,
+            extra_starts: 0,
         }
     }
 }
@@ -186,11 +190,52 @@ fn fit_from(
     from: &ServoParams,
     options: &GenericFitOptions,
 ) -> Result<ServoParams, GenericFitError> {
-    let fit = fit_model(model, logs, &extend(from, model), options)?;
-    Ok(ServoParams {
-        model: model.clone(),
-        theta: fit.theta(),
-    })
+    fit_from_starts(model, logs, from, options, 0)
+}
+
+/// The best of fits from `from` with the new effects at the library's start and, for
+/// `extra` more, the last effect's first parameter moved by ×3 and ×0.3 (within bounds).
+fn fit_from_starts(
+    model: &ServoPendulum,
+    logs: &[SignalLog],
+    from: &ServoParams,
+    options: &GenericFitOptions,
+    extra: usize,
+) -> Result<ServoParams, GenericFitError> {
+    let base = extend(from, model);
+    let infos = model.parameters();
+    let last = model
+        .effects()
+        .last()
+        .filter(|e| !from.model.effects().contains(e))
+        .map(|e| infos.len() - e.parameters().len());
+    let mut starts = vec![base.clone()];
+    if let Some(at) = last {
+        for factor in [3.0, 0.3].into_iter().take(extra) {
+            let mut start = base.clone();
+            start[at] = (start[at] * factor).clamp(infos[at].lower, infos[at].upper);
+            starts.push(start);
+        }
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut last_error = None;
+    for start in starts {
+        match fit_model(model, logs, &start, options) {
+            Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
+                best = Some((fit.cost, fit.theta()))
+            }
+            Ok(_) => {}
+            Err(e) => last_error = Some(e),
+        }
+    }
+    match (best, last_error) {
+        (Some((_, theta)), _) => Ok(ServoParams {
+            model: model.clone(),
+            theta,
+        }),
+        (None, Some(e)) => Err(e),
+        (None, None) => Err(GenericFitError::NoLogs),
+    }
 }
 
 struct Folds {
@@ -275,7 +320,15 @@ pub fn diagnose_servo(
                 .train
                 .iter()
                 .zip(&current)
-                .map(|(train, from)| fit_from(&trial_model, train, from, &options.fit))
+                .map(|(train, from)| {
+                    fit_from_starts(
+                        &trial_model,
+                        train,
+                        from,
+                        &options.fit,
+                        options.extra_starts,
+                    )
+                })
                 .collect::<Result<_, _>>()?;
             let score = folds.heldout(&fitted)?;
             let implausible = fitted
