@@ -1,26 +1,36 @@
 //! The drive-side Kalman filter on the linear two-mass model of a series-elastic actuator,
 //! x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], input the motor current (A), measured by
-//! the motor and joint encoders z = [θm, q] (rad).
+//! the motor and joint encoders z = [θm, q] (rad): one instance of the generic
+//! [`KalmanFilter`]; and the checks and errors all filters share.
 
 use core::fmt;
 
-use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector2, Vector4};
+use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};
+
+use crate::measurement::two_mass_encoders;
+use crate::{KalmanFilter, LinearSensor, LinearTransition, MeasurementModel};
 
 /// Which model matrix an [`EstimatorError`] is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelMatrix {
-    /// The state transition A (4 × 4).
+    /// The state transition A (NX × NX).
     Transition,
-    /// The input matrix B (4 × 1).
+    /// The input matrix B (NX × NU).
     Input,
-    /// The process noise covariance Q (4 × 4).
+    /// The process noise covariance Q (NX × NX).
     ProcessNoise,
-    /// The measurement noise covariance R (2 × 2).
+    /// The measurement noise covariance R (NY × NY).
     MeasurementNoise,
-    /// The initial state x₀ (4 × 1).
+    /// The initial state x₀ (NX).
     InitialState,
-    /// The initial covariance P₀ (4 × 4).
+    /// The initial covariance P₀ (NX × NX).
     InitialCovariance,
+    /// The measurement matrix H (NY × NX) of a sensor model.
+    Measurement,
+    /// The white-noise standard deviations of a sensor model's channels.
+    SensorNoise,
+    /// The quantisation steps of a sensor model's channels.
+    SensorResolution,
 }
 
 /// Why an [`Estimator`] could not be built. Each variant names the offending value.
@@ -51,7 +61,7 @@ pub enum EstimatorError {
         /// The diagonal index.
         index: usize,
     },
-    /// R is not positive definite (needs R₀₀ > 0 and det R > 0).
+    /// R is not positive definite (a pivot of its elimination is ≤ 0).
     MeasurementNoiseNotPositiveDefinite,
     /// The sample period (s) of [`Estimator::from_continuous`] is ≤ 0 or not finite.
     InvalidSamplePeriod {
@@ -103,13 +113,14 @@ impl fmt::Display for EstimatorError {
 
 impl core::error::Error for EstimatorError {}
 
-/// A discrete Kalman filter on the linear two-mass actuator model
+/// The two-mass Kalman filter: a [`KalmanFilter`] on the linear two-mass actuator model
 ///
 ///   x_{k+1} = A x_k + B i_k + w_k,   w ~ N(0, Q),
 ///   z_k = H x_k + v_k,   H = [[1, 0, 0, 0], [0, 0, 1, 0]],   v ~ N(0, R),
 ///
 /// with x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], i the motor current (A) and z the
-/// motor and joint encoders (rad). Fixed-size matrices only: no allocation, `no_std`.
+/// motor and joint encoders (rad), plus the spring for the torque estimate and named
+/// accessors. Fixed-size matrices only: no allocation, `no_std`.
 ///
 /// The host computes A, B, Q, R for the drive's sample period (see
 /// [`Estimator::from_continuous`]). The filter starts at x = 0 with P = I (unit variances in
@@ -142,17 +153,13 @@ impl core::error::Error for EstimatorError {}
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimator {
-    a: Matrix4<f64>,
-    b: Vector4<f64>,
-    q: Matrix4<f64>,
-    r: Matrix2<f64>,
-    x: Vector4<f64>,
-    p: Matrix4<f64>,
-    last_current: f64,
+    filter: TwoMassFilter,
     spring: Option<(f64, f64)>,
-    rejected_measurements: u64,
-    rejected_currents: u64,
 }
+
+/// The generic filter the two-mass [`Estimator`] is: a linear model with one current input
+/// and the two encoders.
+pub type TwoMassFilter = KalmanFilter<LinearTransition<4, 1>, LinearSensor<4, 2>, 4, 1, 2>;
 
 impl Estimator {
     /// A filter from the discrete model: transition `a` (–, per sample), input `b` (state units
@@ -167,22 +174,11 @@ impl Estimator {
     ) -> Result<Self, EstimatorError> {
         check_finite(ModelMatrix::Transition, &a)?;
         check_finite(ModelMatrix::Input, &b)?;
-        check_covariance(ModelMatrix::ProcessNoise, &q)?;
-        check_covariance(ModelMatrix::MeasurementNoise, &r)?;
-        if !(r[(0, 0)] > 0.0 && r[(0, 0)] * r[(1, 1)] - r[(0, 1)] * r[(1, 0)] > 0.0) {
-            return Err(EstimatorError::MeasurementNoiseNotPositiveDefinite);
-        }
+        let sensor = LinearSensor::new(two_mass_encoders(), SVector::zeros(), SVector::zeros())?
+            .with_covariance(r)?;
         Ok(Self {
-            a,
-            b,
-            q,
-            r,
-            x: Vector4::zeros(),
-            p: Matrix4::identity(),
-            last_current: 0.0,
+            filter: KalmanFilter::new(LinearTransition { a, b }, sensor, q)?,
             spring: None,
-            rejected_measurements: 0,
-            rejected_currents: 0,
         })
     }
 
@@ -234,11 +230,7 @@ impl Estimator {
     /// Restarts the filter from the estimate `x0` (state units) with covariance `p0` (state
     /// units²; symmetric, non-negative variances). The counters and the last current stay.
     pub fn reset(&mut self, x0: Vector4<f64>, p0: Matrix4<f64>) -> Result<(), EstimatorError> {
-        check_finite(ModelMatrix::InitialState, &x0)?;
-        check_covariance(ModelMatrix::InitialCovariance, &p0)?;
-        self.x = x0;
-        self.p = p0;
-        Ok(())
+        self.filter.reset(x0, p0)
     }
 
     /// One filter step: predicts with `current` (A), the motor current that flowed since the
@@ -249,88 +241,50 @@ impl Estimator {
     /// ([`Estimator::rejected_measurements`]). A non-finite current is replaced by the last
     /// finite one and counted ([`Estimator::rejected_currents`]).
     pub fn update(&mut self, encoders: [f64; 2], current: f64) -> &SVector<f64, 4> {
-        let current = if current.is_finite() {
-            self.last_current = current;
-            current
-        } else {
-            self.rejected_currents += 1;
-            self.last_current
-        };
-        self.predict(current);
-        if !(encoders[0].is_finite() && encoders[1].is_finite() && self.correct(encoders)) {
-            self.rejected_measurements += 1;
-        }
-        &self.x
+        self.filter
+            .update(&SVector::from(encoders), &SVector::from([current]))
     }
 
-    /// x⁻ = A x + B i, P⁻ = A P Aᵀ + Q.
-    fn predict(&mut self, current: f64) {
-        self.x = self.a * self.x + self.b * current;
-        self.p = self.a * self.p * self.a.transpose() + self.q;
-    }
-
-    /// The measurement update in Joseph form; false (and no change) if the innovation
-    /// covariance is not invertible, which a valid R rules out unless P has overflowed.
-    fn correct(&mut self, encoders: [f64; 2]) -> bool {
-        // P Hᵀ: the columns of P for θm and q.
-        let p_ht = SMatrix::<f64, 4, 2>::from_columns(&[self.p.column(0), self.p.column(2)]);
-        // S = H P Hᵀ + R.
-        let s = Matrix2::new(p_ht[(0, 0)], p_ht[(0, 1)], p_ht[(2, 0)], p_ht[(2, 1)]) + self.r;
-        let det = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
-        if !(det.is_finite() && det > 0.0) {
-            return false;
-        }
-        let s_inv = Matrix2::new(s[(1, 1)], -s[(0, 1)], -s[(1, 0)], s[(0, 0)]) / det;
-        // K = P Hᵀ S⁻¹.
-        let gain = p_ht * s_inv;
-        let innovation = Vector2::new(encoders[0] - self.x[0], encoders[1] - self.x[2]);
-        self.x += gain * innovation;
-        // P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ.
-        let mut i_kh = Matrix4::<f64>::identity();
-        for row in 0..4 {
-            i_kh[(row, 0)] -= gain[(row, 0)];
-            i_kh[(row, 2)] -= gain[(row, 1)];
-        }
-        let p: Matrix4<f64> = i_kh * self.p * i_kh.transpose() + gain * self.r * gain.transpose();
-        self.p = (p + p.transpose()) * 0.5;
-        true
+    /// The generic filter this estimator runs.
+    pub fn filter(&self) -> &TwoMassFilter {
+        &self.filter
     }
 
     /// The estimate x̂ = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)].
     pub fn state(&self) -> &SVector<f64, 4> {
-        &self.x
+        self.filter.state()
     }
 
     /// The error covariance P after the last update (state units², e.g. rad², (rad/s)²).
     pub fn covariance(&self) -> &Matrix4<f64> {
-        &self.p
+        self.filter.covariance()
     }
 
     /// Motor angle estimate θm (rad).
     pub fn motor_angle(&self) -> f64 {
-        self.x[0]
+        self.state()[0]
     }
 
     /// Motor velocity estimate θ̇m (rad/s).
     pub fn motor_velocity(&self) -> f64 {
-        self.x[1]
+        self.state()[1]
     }
 
     /// Joint angle estimate q (rad).
     pub fn joint_angle(&self) -> f64 {
-        self.x[2]
+        self.state()[2]
     }
 
     /// Joint velocity estimate q̇ (rad/s).
     pub fn joint_velocity(&self) -> f64 {
-        self.x[3]
+        self.state()[3]
     }
 
     /// Spring deflection δ = θm/R − q (rad, joint side); `None` without
     /// [`Estimator::with_spring`].
     pub fn spring_deflection(&self) -> Option<f64> {
         self.spring
-            .map(|(reduction, _)| self.x[0] / reduction - self.x[2])
+            .map(|(reduction, _)| self.state()[0] / reduction - self.state()[2])
     }
 
     /// Output (spring) torque k·δ at the joint (N·m); `None` without
@@ -347,36 +301,36 @@ impl Estimator {
 
     /// The discrete transition A (–, per sample).
     pub fn transition(&self) -> &Matrix4<f64> {
-        &self.a
+        &self.filter.model().a
     }
 
     /// The discrete input matrix B (state units per A).
     pub fn input(&self) -> &Vector4<f64> {
-        &self.b
+        &self.filter.model().b
     }
 
     /// The discrete process noise covariance Q (state units², per sample).
     pub fn process_noise(&self) -> &Matrix4<f64> {
-        &self.q
+        self.filter.process_noise()
     }
 
     /// The encoder noise covariance R (rad²).
     pub fn measurement_noise(&self) -> &Matrix2<f64> {
-        &self.r
+        self.filter.sensor().covariance()
     }
 
     /// Encoder samples rejected so far because one was not finite (–).
     pub fn rejected_measurements(&self) -> u64 {
-        self.rejected_measurements
+        self.filter.rejected_measurements()
     }
 
     /// Currents replaced so far by the last finite one (–).
     pub fn rejected_currents(&self) -> u64 {
-        self.rejected_currents
+        self.filter.rejected_inputs()
     }
 }
 
-fn check_finite<const R: usize, const C: usize>(
+pub(crate) fn check_finite<const R: usize, const C: usize>(
     matrix: ModelMatrix,
     m: &SMatrix<f64, R, C>,
 ) -> Result<(), EstimatorError> {
@@ -391,7 +345,7 @@ fn check_finite<const R: usize, const C: usize>(
 }
 
 /// Finite, symmetric to 1e-12 relative, non-negative diagonal.
-fn check_covariance<const N: usize>(
+pub(crate) fn check_covariance<const N: usize>(
     matrix: ModelMatrix,
     m: &SMatrix<f64, N, N>,
 ) -> Result<(), EstimatorError> {
@@ -406,6 +360,16 @@ fn check_covariance<const N: usize>(
                 return Err(EstimatorError::NotSymmetric { matrix, row, col });
             }
         }
+    }
+    Ok(())
+}
+
+/// R positive definite: every pivot of its elimination (no pivoting) is > 0.
+pub(crate) fn check_positive_definite<const N: usize>(
+    r: &SMatrix<f64, N, N>,
+) -> Result<(), EstimatorError> {
+    if crate::kalman::spd_inverse(r).is_none() {
+        return Err(EstimatorError::MeasurementNoiseNotPositiveDefinite);
     }
     Ok(())
 }

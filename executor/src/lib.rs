@@ -51,8 +51,12 @@ mod executor;
 mod feedback;
 #[cfg(feature = "std")]
 mod handoff;
+mod kalman;
+#[cfg(feature = "std")]
+mod linearized;
 #[cfg(feature = "std")]
 mod mckibben;
+mod measurement;
 mod policy;
 #[cfg(feature = "std")]
 mod realtime;
@@ -61,17 +65,21 @@ mod sim;
 
 #[cfg(feature = "std")]
 pub use backend::{Backend, BackendError, Measurement, StateEstimator};
-pub use estimator::{Estimator, EstimatorError, ModelMatrix};
+pub use estimator::{Estimator, EstimatorError, ModelMatrix, TwoMassFilter};
 #[cfg(feature = "std")]
 pub use executor::{
     ComputeDelay, Executor, ExecutorConfig, ExecutorError, PolicyTerms, RunStats, Sample,
 };
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
+pub use kalman::{KalmanFilter, LinearTransition, TransitionModel};
+#[cfg(feature = "std")]
+pub use linearized::Linearized;
 #[cfg(feature = "std")]
 pub use mckibben::{
     holding_pressures, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig,
     PneumaticModel, PressureMeasurement,
 };
+pub use measurement::{two_mass_encoders, LinearSensor, MeasurementModel, MIN_VARIANCE};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;
