@@ -1,21 +1,32 @@
 //! Your own actuator in under 50 lines: a DC motor behind a harmonic drive whose flexspline is
-//! the joint's spring, lifting a link against gravity — defined once, controlled by the DDP.
+//! the joint's spring, lifting a link against gravity — defined once, controlled by the DDP,
+//! then deployed two-rate through the same generic executor as the built-in actuators: MPC at
+//! 1 kHz, the feedback law at 5 kHz on the estimate of an extended Kalman filter built from
+//! the model itself (no hand-written estimator), on a simulated plant whose parameters are
+//! off by up to 40 %, with feedforward only, feedback only and both (as `position_control`).
 //!
 //!     cargo run --release --example custom_actuator -- --out out/custom_actuator
 //!
-//! Writes `trajectory.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
+//! Writes `trajectory.csv`, `position.svg`, `current.svg` (the DDP solve), `deployment.csv`,
+//! `deployment.svg` (the two-rate runs) and `summary.json` to `--out`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Parser;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::ddp::Mpc;
+use sinew::executor::{
+    encoder_step, two_mass_encoders, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
+    LinearSensor, ModelFilter, PolicyTerms, RunStats, SafeMode, SimBackend, SimSettings,
+};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
 // ---- the actuator: everything a user writes ------------------------------------------------
 /// x = [θm (rad), ωm (rad/s), q (rad), v (rad/s)], u = [i (A)].
-struct HarmonicDriveJoint {
+#[derive(Clone, Copy, Debug)]
+pub struct HarmonicDriveJoint {
     motor_inertia: f64,   // J_m, kg·m²
     torque_constant: f64, // K_T, N·m/A
     motor_damping: f64,   // b_m, N·m·s/rad
@@ -43,7 +54,178 @@ impl ContinuousDynamics<4, 1> for HarmonicDriveJoint {
 }
 // ---------------------------------------------------------------------------------------------
 
-/// Position step of a harmonic-drive joint with a DDP.
+impl HarmonicDriveJoint {
+    /// The joint of this example.
+    pub fn preset() -> Self {
+        Self {
+            motor_inertia: 3e-5,
+            torque_constant: 0.05,
+            motor_damping: 1e-4,
+            ratio: 100.0,
+            flex_stiffness: 2000.0,
+            link_inertia: 0.05,
+            link_damping: 0.5,
+            gravity_torque: 2.0,
+        }
+    }
+
+    /// The "real" joint the deployment runs on: every identified parameter off, by up to 40 %
+    /// (the ratio is a design value and stays).
+    pub fn biased(&self) -> Self {
+        Self {
+            motor_inertia: self.motor_inertia * 1.3,
+            torque_constant: self.torque_constant * 0.8,
+            motor_damping: self.motor_damping * 1.4,
+            ratio: self.ratio,
+            flex_stiffness: self.flex_stiffness * 0.7,
+            link_inertia: self.link_inertia * 1.4,
+            link_damping: self.link_damping * 0.6,
+            gravity_torque: self.gravity_torque * 1.3,
+        }
+    }
+}
+
+// ---- deploying it: the generic parts, nothing model-specific -------------------------------
+/// Board (feedback and filter) period (s), MPC knot period (s) and horizon (knots).
+pub const FEEDBACK_DT: f64 = 2e-4;
+pub const MPC_DT: f64 = 1e-3;
+pub const HORIZON: usize = 100;
+/// When the reference steps (s).
+pub const STEP_TIME: f64 = 0.05;
+/// Current limit (A).
+pub const CURRENT_LIMIT: f64 = 5.0;
+
+/// The joint's sensors: a 4096-count motor encoder and a 2^14-count joint encoder.
+pub fn sensor() -> LinearSensor<4, 2> {
+    let steps = SVector::from([encoder_step(4096), encoder_step(1 << 14)]);
+    LinearSensor::new(two_mass_encoders(), SVector::zeros(), steps).expect("valid encoders")
+}
+
+/// The board's extended Kalman filter on the nominal model (RK4 at 5 kHz, AD Jacobian),
+/// random accelerations of intensity 10⁴ (rad/s²)²·s on the motor and 10² on the link for
+/// what the model gets wrong.
+pub fn filter(model: HarmonicDriveJoint) -> ModelFilter<HarmonicDriveJoint, 4, 1, 2> {
+    let intensity = SVector::from([0.0, 1e4, 0.0, 1e2]);
+    ModelFilter::for_model(model, FEEDBACK_DT, sensor(), intensity).expect("valid noise")
+}
+
+/// The simulated plant: RK4 at 20 kHz, the sensors above, 10 mA of current noise.
+pub fn plant(model: HarmonicDriveJoint, seed: u64) -> SimBackend<HarmonicDriveJoint, 4, 1, 2> {
+    let settings = SimSettings {
+        input_noise_std: SVector::from([0.01]),
+        seed,
+        ..SimSettings::new(sensor())
+    };
+    SimBackend::new(model, settings)
+}
+
+/// [t (s), q (rad), i (A)] of every 5 kHz tick of a run.
+pub type Trace = Vec<[f64; 3]>;
+
+/// One two-rate run: the MPC plans on `nominal`, the plant is `real`; the reference steps
+/// from 0 to `target` (rad) at [`STEP_TIME`]. Returns the time (s), the true joint angle q
+/// (rad) and the current (A) of every 5 kHz tick, and the run's statistics.
+pub fn deploy(
+    nominal: HarmonicDriveJoint,
+    real: HarmonicDriveJoint,
+    target: f64,
+    terms: PolicyTerms,
+    duration_s: f64,
+    seed: u64,
+) -> Result<(Trace, RunStats), Box<dyn std::error::Error>> {
+    let task = OutputTracking {
+        horizon: HORIZON,
+        output: SVector::from([0.0, 0.0, 1.0, 0.0]),
+        reference: StepReference {
+            before: SVector::from([0.0]),
+            after: SVector::from([target]),
+            step_knot: (STEP_TIME / MPC_DT).round() as usize,
+        },
+        weights: TaskWeights {
+            tracking: 1e4,
+            effort: SVector::from([1e-3]),
+            terminal_tracking: 1e4,
+            terminal_state: SVector::from([0.0, 1e2 / (nominal.ratio * nominal.ratio), 0.0, 1e2]),
+        },
+        knot_offset: 0,
+    };
+    let problem = Problem::new(Discretized::new(nominal, Rk4, MPC_DT), task, HORIZON)
+        .with_bounds(ControlBounds::symmetric(SVector::from([CURRENT_LIMIT])));
+    // The paper's real-time scheme: one DDP step per tick, the gains of its backward pass.
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    let mpc = Mpc::new(problem, MPC_DT, options, 1)?;
+    let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
+        SVector::from([CURRENT_LIMIT]),
+        SafeMode::ZeroCurrent,
+    )?;
+    let config = ExecutorConfig {
+        feedback_rate_hz: 1.0 / FEEDBACK_DT,
+        mpc_rate_hz: 1.0 / MPC_DT,
+        terms,
+        compute_delay: ComputeDelay::Fixed(2e-4),
+        ..ExecutorConfig::default()
+    };
+    let mut executor = Executor::new(mpc, law, filter(nominal), plant(real, seed), config)?;
+    let mut trace = Vec::new();
+    let stats = executor.run_simulated(duration_s, |sample, sim| {
+        trace.push([sample.time, sim.true_state()[2], sample.command[0]]);
+    })?;
+    Ok((trace, stats))
+}
+
+/// Step-response figures after [`STEP_TIME`]: steady-state error (rad, mean |q − target| over
+/// the last 10 %), overshoot (% of the step) and ∫|q − target| dt (rad·s).
+pub fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
+    let after: Vec<&[f64; 3]> = trace.iter().filter(|r| r[0] >= STEP_TIME).collect();
+    let tail = &after[after.len() * 9 / 10..];
+    let steady = tail.iter().map(|r| (r[1] - target).abs()).sum::<f64>() / tail.len() as f64;
+    let peak = after.iter().map(|r| r[1]).fold(f64::NEG_INFINITY, f64::max);
+    let overshoot = 100.0 * ((peak - target) / target).max(0.0);
+    let iae = after
+        .iter()
+        .map(|r| (r[1] - target).abs() * FEEDBACK_DT)
+        .sum();
+    (steady, overshoot, iae)
+}
+
+/// Mean and 99th percentile of the MPC tick compute times (µs).
+pub fn tick_times_us(stats: &RunStats) -> (f64, f64) {
+    let mut ticks: Vec<f64> = stats.mpc_compute_s.iter().map(|s| s * 1e6).collect();
+    ticks.sort_by(f64::total_cmp);
+    let mean = ticks.iter().sum::<f64>() / ticks.len() as f64;
+    (
+        mean,
+        ticks[((ticks.len() as f64 * 0.99) as usize).min(ticks.len() - 1)],
+    )
+}
+
+/// The runs of `position_control`: the nominal plant with both terms, then the biased plant
+/// with feedforward only, feedback only and both.
+pub const RUNS: [(&str, bool, PolicyTerms); 4] = [
+    ("ideal_ff_fb", false, PolicyTerms::BOTH),
+    (
+        "biased_ff",
+        true,
+        PolicyTerms {
+            feedforward: true,
+            feedback: false,
+        },
+    ),
+    (
+        "biased_fb",
+        true,
+        PolicyTerms {
+            feedforward: false,
+            feedback: true,
+        },
+    ),
+    ("biased_ff_fb", true, PolicyTerms::BOTH),
+];
+
+/// Position step of a harmonic-drive joint with a DDP, then deployed two-rate.
 #[derive(Parser)]
 struct Args {
     /// Output folder for CSV, SVG and summary.json.
@@ -52,20 +234,25 @@ struct Args {
     /// Target joint angle (rad).
     #[arg(long, default_value_t = 0.5)]
     target: f64,
+    /// Simulated time of each two-rate run (s).
+    #[arg(long, default_value_t = 1.0)]
+    duration: f64,
+    /// Seed of the simulated sensor and current noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let joint = HarmonicDriveJoint {
-        motor_inertia: 3e-5,
-        torque_constant: 0.05,
-        motor_damping: 1e-4,
-        ratio: 100.0,
-        flex_stiffness: 2000.0,
-        link_inertia: 0.05,
-        link_damping: 0.5,
-        gravity_torque: 2.0,
-    };
+    if !(args.duration.is_finite() && args.duration > 2.0 * STEP_TIME) {
+        return Err(format!(
+            "--duration {} s must be finite and > {} s",
+            args.duration,
+            2.0 * STEP_TIME
+        )
+        .into());
+    }
+    let joint = HarmonicDriveJoint::preset();
     let (dt, horizon, current_limit) = (1e-3, 500, 5.0);
     let task = OutputTracking {
         horizon,
@@ -145,6 +332,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             points: &current,
         }],
     )?;
+    let runs = deployment(&joint, &args)?;
     report::write_json(
         &args.out.join("summary.json"),
         &serde_json::json!({
@@ -156,8 +344,99 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "converged": s.converged(),
             "cost": s.cost,
             "solve_ms": solve_ms,
+            "deployment": {
+                "feedback_rate_hz": 1.0 / FEEDBACK_DT,
+                "mpc_rate_hz": 1.0 / MPC_DT,
+                "horizon_knots": HORIZON,
+                "estimator": "extended Kalman filter on the nominal model (RK4, AD Jacobian)",
+            },
+            "runs": runs,
         }),
     )?;
     println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// The four two-rate runs: prints a line each, writes `deployment.csv` and `deployment.svg`,
+/// returns the `runs` of summary.json.
+fn deployment(
+    joint: &HarmonicDriveJoint,
+    args: &Args,
+) -> Result<Vec<serde_json::Value>, Box<dyn std::error::Error>> {
+    let mut runs = Vec::new();
+    let mut traces = Vec::new();
+    for (name, biased, terms) in RUNS {
+        let real = if biased { joint.biased() } else { *joint };
+        let (trace, stats) = deploy(*joint, real, args.target, terms, args.duration, args.seed)?;
+        let (steady, overshoot, iae) = step_figures(&trace, args.target);
+        let (mean, p99) = tick_times_us(&stats);
+        println!(
+            "  {name:<13} steady-state error {:7.2} mrad, overshoot {overshoot:5.1} %, IAE {iae:.4} rad·s, MPC tick {mean:.0} µs (p99 {p99:.0} µs), {} safe ticks",
+            steady * 1e3,
+            stats.safe_commands
+        );
+        runs.push(serde_json::json!({
+            "name": name,
+            "steady_state_error_rad": steady,
+            "overshoot_pct": overshoot,
+            "integrated_abs_error_rad_s": iae,
+            "mpc_tick_us_mean": mean,
+            "mpc_tick_us_p99": p99,
+            "mpc_errors": stats.mpc_errors,
+            "safe_commands": stats.safe_commands,
+        }));
+        traces.push((name, trace));
+    }
+    write_deployment(&args.out, &traces, args.target)?;
+    Ok(runs)
+}
+
+fn write_deployment(
+    out: &Path,
+    traces: &[(&str, Trace)],
+    target: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut header = vec!["t".to_string()];
+    for (name, _) in traces {
+        header.push(format!("q_{name}"));
+        header.push(format!("current_{name}"));
+    }
+    let rows: Vec<Vec<f64>> = (0..traces[0].1.len())
+        .step_by(5)
+        .map(|k| {
+            let mut row = vec![traces[0].1[k][0]];
+            for (_, trace) in traces {
+                row.extend([trace[k][1], trace[k][2]]);
+            }
+            row
+        })
+        .collect();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    report::write_csv(&out.join("deployment.csv"), &header, &rows)?;
+    let curves: Vec<Vec<(f64, f64)>> = traces
+        .iter()
+        .map(|(_, trace)| trace.iter().step_by(5).map(|r| (r[0], r[1])).collect())
+        .collect();
+    let reference: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r[0], if r[0] >= STEP_TIME { target } else { 0.0 }))
+        .collect();
+    let mut series: Vec<Series> = traces
+        .iter()
+        .zip(&curves)
+        .map(|((name, _), points)| Series { name, points })
+        .collect();
+    series.push(Series {
+        name: "reference",
+        points: &reference,
+    });
+    report::line_plot(
+        &out.join("deployment.svg"),
+        "Harmonic-drive joint: two-rate MPC, biased plant",
+        "t (s)",
+        "q (rad)",
+        XAxis::Linear,
+        &series,
+    )?;
     Ok(())
 }

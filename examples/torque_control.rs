@@ -270,6 +270,20 @@ impl ContinuousDynamics<4, 2> for McKibbenAgainstEnvironment {
     fn is_velocity(&self, index: usize) -> bool {
         self.pair.is_velocity(index)
     }
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 2>,
+        out: &mut Linearization<4, 2>,
+    ) -> bool {
+        if !self.pair.jacobian(x, u, out) {
+            return false;
+        }
+        let rate = self.stiffness / self.pair.link_inertia();
+        out.f[1] -= (x[0] - self.contact_angle) * rate;
+        out.f_x[(1, 0)] -= rate;
+        true
+    }
 }
 
 impl ExternalTorqueInput for McKibbenAgainstEnvironment {

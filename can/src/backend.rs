@@ -335,7 +335,7 @@ impl<T: Transport> CanBackend<T> {
     }
 }
 
-impl<T: Transport> Backend<1, 4> for CanBackend<T> {
+impl<T: Transport> Backend<4, 1> for CanBackend<T> {
     type Measurement = BoardSample;
 
     fn read(&mut self) -> Result<BoardSample, BackendError> {

@@ -1,6 +1,6 @@
 //! The board side: a virtual actuator board that speaks the protocol. It runs the
 //! [`FeedbackLaw`] and the Kalman [`Estimator`] at the feedback rate on a simulated plant (any
-//! [`Backend`] with the two-mass [`Measurement`], e.g. a [`sinew_executor::SimBackend`]),
+//! [`Backend`] with the two-mass [`SensorReading`], e.g. a [`sinew_executor::SimBackend`]),
 //! assembles policies from knot frames, sends state frames, and guards the host with a
 //! watchdog.
 
@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use sinew_executor::{
-    Backend, BackendError, CommandMode, Estimator, FeedbackLaw, Measurement, Policy,
+    Backend, BackendError, CommandMode, Estimator, FeedbackLaw, Policy, SensorReading,
 };
 
 use crate::protocol::{
@@ -156,7 +156,7 @@ fn newer(a: u32, b: u32) -> bool {
     ahead != 0 && ahead < 1 << 31
 }
 
-impl<P: Backend<1, 4, Measurement = Measurement>> Node<P> {
+impl<P: Backend<4, 1, Measurement = SensorReading<2, 1>>> Node<P> {
     /// A disabled board with `law` (its limits must fit ±32.767 A), `estimator` and `plant`.
     pub fn new(
         config: NodeConfig,
@@ -347,15 +347,15 @@ impl<P: Backend<1, 4, Measurement = Measurement>> Node<P> {
         let now = self.time();
         let time_us = protocol::micros(now).ok_or(NodeError::Clock { time: now })?;
         let id = self.config.node;
-        let m = self.plant.read().unwrap_or(Measurement {
+        let m = self.plant.read().unwrap_or(SensorReading {
             time: now,
-            motor_angle: f64::NAN,
-            joint_angle: f64::NAN,
-            current: self.last_command,
+            outputs: SVector::from([f64::NAN, f64::NAN]),
+            applied: SVector::from([self.last_command]),
         });
+        let (motor_angle, joint_angle) = (m.outputs[0], m.outputs[1]);
         let x_hat = *self
             .estimator
-            .update([m.motor_angle, m.joint_angle], self.last_command);
+            .update([motor_angle, joint_angle], self.last_command);
         // The watchdog: no policy for `watchdog_s` → drop it (safe mode) and say so.
         if self.enabled
             && !self.watchdog_tripped
@@ -414,8 +414,8 @@ impl<P: Backend<1, 4, Measurement = Measurement>> Node<P> {
             id,
             &Message::State(StateFrame {
                 time_us,
-                motor_angle: finite(m.motor_angle),
-                joint_angle: finite(m.joint_angle),
+                motor_angle: finite(motor_angle),
+                joint_angle: finite(joint_angle),
                 motor_velocity: finite(x_hat[1]),
                 joint_velocity: finite(x_hat[3]),
                 current_ma: protocol::milliamps(current).unwrap_or(0),

@@ -44,7 +44,7 @@ fn simulated() -> f64 {
         ..ExecutorConfig::default()
     };
     let backend = SimBackend::new(ScrewCableSea::paper(), SimConfig::default());
-    let mut ex: Executor<_, _, _, HORIZON> =
+    let mut ex: Executor<_, _, _, HORIZON, _, 4, 1> =
         Executor::new(mpc(), law(), estimator(), backend, config).unwrap();
     let mut trace = Vec::new();
     ex.run_simulated(DURATION, |s, b| trace.push((s.time, b.true_state()[2])))
@@ -65,7 +65,7 @@ fn over_can<T: Transport>(host_link: T, name: &str, duration: f64) -> CanRun<T> 
         compute_delay: ComputeDelay::Fixed(2e-4),
         ..ExecutorConfig::default()
     };
-    let mut ex: Executor<_, _, _, HORIZON, BoardEstimate> =
+    let mut ex: Executor<_, _, _, HORIZON, BoardEstimate, 4, 1> =
         Executor::new(mpc(), law(), BoardEstimate, backend, config).unwrap();
     let mut trace = Vec::new();
     let result = ex.run_simulated(duration, |s, _| trace.push((s.time, s.estimate[2])));

@@ -37,7 +37,7 @@ fn the_realtime_executor_drives_a_realtime_board_over_udp() {
         ..CanBackendConfig::new("hip", NodeId::new(1).unwrap())
     };
     let can = CanBackend::connect(config, UdpTransport::connect(&addr).unwrap()).unwrap();
-    let mut ex: Executor<_, _, _, { common::HORIZON }, BoardEstimate> = Executor::new(
+    let mut ex: Executor<_, _, _, { common::HORIZON }, BoardEstimate, 4, 1> = Executor::new(
         common::mpc(),
         common::law(),
         BoardEstimate,

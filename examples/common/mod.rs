@@ -12,10 +12,10 @@ use sinew::can::{
 };
 use sinew::ddp::{Mpc, RegularizationKind};
 use sinew::executor::{
-    holding_pressures, sim_estimator, Backend, ComputeDelay, Estimator, Executor, ExecutorConfig,
-    ExternalTorqueInput, FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim,
-    McKibbenSimConfig, PneumaticModel, PolicyTerms, RunStats, SafeMode, Sample, SimBackend,
-    SimConfig, StateEstimator,
+    holding_pressures, mckibben_sim, sim_estimator, Backend, ComputeDelay, Estimator, Executor,
+    ExecutorConfig, ExternalTorqueInput, FeedbackLaw, McKibbenEstimator, McKibbenNoise,
+    McKibbenSim, McKibbenSimConfig, PneumaticModel, PolicyTerms, RunStats, SafeMode, Sample,
+    SimConfig, StateEstimator, TwoMassSim,
 };
 use sinew::prelude::*;
 
@@ -161,7 +161,7 @@ pub fn estimator<M: ContinuousDynamics<4, 1>>(
 
 /// One two-rate run (its settings are the run's description, hence the argument count): MPC
 /// ([`MPC_ITERATIONS`] iteration per tick on semi-implicit Euler at 1 ms in 4 sub-steps) of `nominal` with
-/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`SimBackend`] with the
+/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`TwoMassSim`] with the
 /// [`Estimator`], or a [`CanBackend`] with the [`BoardEstimate`]). `record` sees every 5 kHz
 /// tick.
 #[allow(clippy::too_many_arguments)]
@@ -173,12 +173,12 @@ pub fn run_two_rate<M, C, B, E>(
     current_limit: f64,
     terms: PolicyTerms,
     duration_s: f64,
-    record: impl FnMut(&Sample, &B),
+    record: impl FnMut(&Sample<4, 1>, &B),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
     M: ContinuousDynamics<4, 1>,
     C: Cost<4, 1>,
-    B: Backend<1, 4>,
+    B: Backend<4, 1>,
     E: StateEstimator<4, 1, Measurement = B::Measurement>,
 {
     // 4 sub-steps of 0.25 ms: the smoothed friction at rest is a ~7500 s⁻¹ damper on the
@@ -274,12 +274,12 @@ pub fn run_two_rate_on<M, C>(
     can: &CanOptions<'_>,
     nominal: M,
     estimator: Estimator,
-    sim_backend: SimBackend<M>,
+    sim_backend: TwoMassSim<M>,
     task: C,
     current_limit: f64,
     terms: PolicyTerms,
     duration_s: f64,
-    mut record: impl FnMut(&Sample, f64),
+    mut record: impl FnMut(&Sample<4, 1>, f64),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
@@ -438,7 +438,7 @@ where
     };
     let mut estimator = McKibbenEstimator::new(nominal, 1.0 / 5000.0, noise);
     estimator.reset(x0);
-    let backend = McKibbenSim::new(plant, sim).with_state(x0);
+    let backend = mckibben_sim(plant, sim).with_state(x0);
     let config = ExecutorConfig {
         terms,
         mpc_rate_hz: 1.0 / MCKIBBEN_MPC_DT,

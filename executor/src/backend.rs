@@ -1,29 +1,28 @@
 //! The hardware abstraction of the executor: read sensors, write the command, keep time; and
 //! the state estimator the executor feeds with the sensor samples.
 //!
-//! Design: the sensors differ per actuator (two encoders and a current for the two-mass
-//! actuators, a joint encoder and two pressure sensors for the McKibben pair), so a
-//! [`Backend`] names its sample type ([`Backend::Measurement`]) and a [`StateEstimator`] names
-//! the sample type it reads; the executor pairs the two by that type. [`Measurement`] stays the
-//! sample of the two-mass actuators. All of this is host-side (`std`); the board's `no_std`
-//! [`Policy`](crate::Policy), [`FeedbackLaw`](crate::FeedbackLaw) and
-//! [`Estimator`](crate::Estimator) are unchanged.
+//! Design: a [`Backend`] names its sample type ([`Backend::Measurement`]) and a
+//! [`StateEstimator`] names the sample type it reads; the executor pairs the two by that type.
+//! A simulated or sensor-model backend reads a [`SensorReading`] (the NY channels of its
+//! [`MeasurementModel`](crate::MeasurementModel) and the NU inputs applied), which any
+//! [`KalmanFilter`] on that sensor reads. All of this is host-side (`std`); the board's
+//! `no_std` [`Policy`](crate::Policy), [`FeedbackLaw`](crate::FeedbackLaw) and filter are
+//! unchanged.
 
 use nalgebra::SVector;
 
-use crate::{Command, Estimator, Policy};
+use crate::{Command, Estimator, KalmanFilter, MeasurementModel, Policy, TransitionModel};
 
-/// One sample of a two-mass actuator's sensors.
+/// One sample of an actuator's sensors: NY channels of its sensor model and the NU inputs
+/// that were applied (e.g. the measured motor current).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
+pub struct SensorReading<const NY: usize, const NU: usize> {
     /// Time of the sample (s).
     pub time: f64,
-    /// Motor encoder θm (rad).
-    pub motor_angle: f64,
-    /// Joint encoder q (rad).
-    pub joint_angle: f64,
-    /// Measured motor current (A).
-    pub current: f64,
+    /// The sensor channels y (sensor units: [θm, q] (rad) for the two-mass encoders).
+    pub outputs: SVector<f64, NY>,
+    /// The inputs applied to the plant (input units: A, Pa), noise included.
+    pub applied: SVector<f64, NU>,
 }
 
 /// Why a backend call failed.
@@ -62,16 +61,16 @@ pub enum BackendError {
     },
 }
 
-/// What the executor needs from an actuator with `NU` inputs (1 by default: a motor current)
-/// and `NX` states (4 by default): the simulator, or a bus to real hardware.
+/// What the executor needs from an actuator with `NX` states and `NU` inputs: the simulator,
+/// or a bus to real hardware.
 ///
 /// Two kinds: a backend that takes commands (the default: the executor runs the feedback law
 /// and calls [`Backend::write_command`] at the feedback rate), and one whose board runs the
 /// feedback law itself ([`Backend::runs_feedback`] true, e.g. a CAN actuator): the executor
 /// then hands it every policy the MPC publishes ([`Backend::send_policy`]) and reads back what
 /// the board commanded ([`Backend::board_command`]).
-pub trait Backend<const NU: usize = 1, const NX: usize = 4> {
-    /// The sensor sample ([`Measurement`] for the two-mass actuators).
+pub trait Backend<const NX: usize, const NU: usize> {
+    /// The sensor sample (a [`SensorReading`] for the simulator).
     type Measurement;
     /// Reads the latest sensor sample.
     fn read(&mut self) -> Result<Self::Measurement, BackendError>;
@@ -103,7 +102,7 @@ pub trait Backend<const NU: usize = 1, const NX: usize = 4> {
 
 /// A borrowed backend is a backend: the executor can run on `&mut backend` and leave it to
 /// the caller afterwards (e.g. to read a bus backend's counters).
-impl<B: Backend<NU, NX>, const NU: usize, const NX: usize> Backend<NU, NX> for &mut B {
+impl<B: Backend<NX, NU>, const NX: usize, const NU: usize> Backend<NX, NU> for &mut B {
     type Measurement = B::Measurement;
 
     fn read(&mut self) -> Result<Self::Measurement, BackendError> {
@@ -155,17 +154,36 @@ pub trait StateEstimator<const NX: usize, const NU: usize> {
 /// The two-mass Kalman filter on the motor and joint encoders [θm, q], predicted with the last
 /// current command.
 impl StateEstimator<4, 1> for Estimator {
-    type Measurement = Measurement;
+    type Measurement = SensorReading<2, 1>;
 
     fn update(
         &mut self,
-        measurement: &Measurement,
+        measurement: &SensorReading<2, 1>,
         last_command: &SVector<f64, 1>,
     ) -> SVector<f64, 4> {
         *Estimator::update(
             self,
-            [measurement.motor_angle, measurement.joint_angle],
+            [measurement.outputs[0], measurement.outputs[1]],
             last_command[0],
         )
+    }
+}
+
+/// Any Kalman filter reads the sensor channels of its sensor model, predicted with the last
+/// command.
+impl<T, H, const NX: usize, const NU: usize, const NY: usize> StateEstimator<NX, NU>
+    for KalmanFilter<T, H, NX, NU, NY>
+where
+    T: TransitionModel<NX, NU>,
+    H: MeasurementModel<NX, NY>,
+{
+    type Measurement = SensorReading<NY, NU>;
+
+    fn update(
+        &mut self,
+        measurement: &SensorReading<NY, NU>,
+        last_command: &SVector<f64, NU>,
+    ) -> SVector<f64, NX> {
+        *KalmanFilter::update(self, &measurement.outputs, last_command)
     }
 }

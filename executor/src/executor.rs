@@ -11,8 +11,7 @@ use sinew_ddp::Mpc;
 use sinew_dynamics::Dynamics;
 
 use crate::{
-    Backend, BackendError, Command, CommandMode, Estimator, FeedbackLaw, Policy, PolicyError,
-    StateEstimator,
+    Backend, BackendError, Command, CommandMode, FeedbackLaw, Policy, PolicyError, StateEstimator,
 };
 
 /// Policies that can be in flight at once (sized once: no allocation per tick).
@@ -98,9 +97,9 @@ pub enum ExecutorError {
     },
 }
 
-/// One feedback tick, for logging (NX states, NU inputs; by default the two-mass actuators).
+/// One feedback tick, for logging (NX states, NU inputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample<const NX: usize = 4, const NU: usize = 1> {
+pub struct Sample<const NX: usize, const NU: usize> {
     /// Time (s).
     pub time: f64,
     /// The estimate x̂ (x = [θm, θ̇m, q, q̇] for the two-mass actuators).
@@ -131,21 +130,12 @@ pub struct RunStats {
 }
 
 /// MPC + feedback law + estimator over a [`Backend`], for an actuator with `NX` states and
-/// `NU` inputs; by default the 4-state single-current actuators (x = `[θm, θ̇m, q, q̇]`,
-/// u = `[i]`) with the two-mass Kalman [`Estimator`]. `E` is any [`StateEstimator`] that reads
-/// the backend's [`Backend::Measurement`] (e.g. the McKibben pair's
-/// [`McKibbenEstimator`](crate::McKibbenEstimator) on a
-/// [`McKibbenSim`](crate::McKibbenSim)). `CAP` is the policy capacity in knots (≥ the MPC
-/// horizon to publish it whole).
-pub struct Executor<
-    D,
-    C,
-    B,
-    const CAP: usize,
-    E = Estimator,
-    const NX: usize = 4,
-    const NU: usize = 1,
-> {
+/// `NU` inputs. `E` is any [`StateEstimator`] that reads the backend's
+/// [`Backend::Measurement`]: a [`KalmanFilter`](crate::KalmanFilter) on a
+/// [`SimBackend`](crate::SimBackend) with the same sensor model (the two-mass
+/// [`Estimator`](crate::Estimator) is one), or the McKibben pair's [`McKibbenEstimator`](crate::McKibbenEstimator). `CAP` is
+/// the policy capacity in knots (≥ the MPC horizon to publish it whole).
+pub struct Executor<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize> {
     pub(crate) mpc: Mpc<D, C, NX, NU>,
     pub(crate) law: FeedbackLaw<NX, NU, CAP>,
     pub(crate) estimator: E,
@@ -168,7 +158,7 @@ impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
 where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
-    B: Backend<NU, NX>,
+    B: Backend<NX, NU>,
     E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Assembles an executor; the MPC is initialised on the first tick.
@@ -379,7 +369,7 @@ where
 
 /// The board's command at the last read; before the board reported one, zero in
 /// [`CommandMode::NoPolicy`].
-pub(crate) fn board_command<B: Backend<NU, NX>, const NU: usize, const NX: usize>(
+pub(crate) fn board_command<B: Backend<NX, NU>, const NU: usize, const NX: usize>(
     backend: &B,
 ) -> Command<NU> {
     backend.board_command().unwrap_or(Command {

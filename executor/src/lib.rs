@@ -2,17 +2,22 @@
 //!
 //! Two-rate deployment (DESIGN "Two-rate deployment", REFERENCE §7): the host runs the MPC at
 //! ~1 kHz and publishes a [`Policy`] (knots of u*, x*, K); the motor board evaluates it at
-//! ~5 kHz with a [`FeedbackLaw`], i* = u*(t) + K(t)(x̂ − x*(t)), on the state x̂ of a two-mass
-//! Kalman [`Estimator`] fed by the motor and joint encoders.
+//! ~5 kHz with a [`FeedbackLaw`], i* = u*(t) + K(t)(x̂ − x*(t)), on the state x̂ of a
+//! [`KalmanFilter`] (linear or extended, on any model and any [`MeasurementModel`]; the
+//! two-mass [`Estimator`] on the motor and joint encoders is one).
 //!
 //! This is the board's code: `no_std` (build with `default-features = false`), no allocation,
 //! fixed-size nalgebra matrices, errors as values, and a [`FeedbackLaw::command`] that never
 //! panics and always returns a finite current within the limits. The `std` feature (default)
-//! adds the host-side [`Estimator::from_continuous`] and the host-side executor: [`Executor`]
-//! is generic over the state and input sizes (NX, NU) and a [`StateEstimator`] that reads the
-//! [`Backend`]'s sample type — the two-mass [`Estimator`] on a [`SimBackend`] (4 states, 1
-//! current), or the [`McKibbenEstimator`] on a [`McKibbenSim`] (the antagonistic McKibben
-//! pair: 4 states, 2 pressure references).
+//! adds the host side: [`Estimator::from_continuous`], [`Linearized`] (any discrete
+//! `Dynamics` as an extended Kalman filter's model), the [`SimBackend`] for any
+//! `ContinuousDynamics` read through a [`LinearSensor`] (noise, quantisation) with
+//! disturbances as explicit inputs ([`DisturbanceInputs`]), and the [`Executor`], generic over
+//! the state and input sizes (NX, NU) and a [`StateEstimator`] that reads the [`Backend`]'s
+//! sample type — a [`KalmanFilter`] on a [`SimBackend`] with the same sensor model (the
+//! two-mass [`Estimator`], 4 states and 1 current), or the [`McKibbenEstimator`] (the
+//! generic extended filter on the antagonistic McKibben pair: 4 states, 2 pressure
+//! references) on a [`McKibbenSim`].
 //!
 //! ```
 //! use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};
@@ -64,7 +69,7 @@ mod realtime;
 mod sim;
 
 #[cfg(feature = "std")]
-pub use backend::{Backend, BackendError, Measurement, StateEstimator};
+pub use backend::{Backend, BackendError, SensorReading, StateEstimator};
 pub use estimator::{Estimator, EstimatorError, ModelMatrix, TwoMassFilter};
 #[cfg(feature = "std")]
 pub use executor::{
@@ -73,15 +78,18 @@ pub use executor::{
 pub use feedback::{Command, CommandMode, FeedbackLaw, LimitsError, SafeMode, SequenceError};
 pub use kalman::{KalmanFilter, LinearTransition, TransitionModel};
 #[cfg(feature = "std")]
-pub use linearized::Linearized;
+pub use linearized::{Linearized, ModelFilter};
 #[cfg(feature = "std")]
 pub use mckibben::{
-    holding_pressures, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig,
-    PneumaticModel, PressureMeasurement,
+    holding_pressures, mckibben_sim, JointDisturbance, McKibbenEstimator, McKibbenFilter,
+    McKibbenNoise, McKibbenSim, McKibbenSimConfig, PneumaticModel,
 };
 pub use measurement::{two_mass_encoders, LinearSensor, MeasurementModel, MIN_VARIANCE};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;
 #[cfg(feature = "std")]
-pub use sim::{sim_estimator, ExternalTorqueInput, SimBackend, SimConfig};
+pub use sim::{
+    encoder_step, quantise, sim_estimator, DisturbanceInputs, ExternalTorqueInput, SimBackend,
+    SimConfig, SimSettings, SimSetup, TwoMassSim,
+};

@@ -2,9 +2,9 @@
 //! the derivatives come from the model's `linearize`, analytic or by AD).
 
 use nalgebra::{SMatrix, SVector};
-use sinew_dynamics::{Dynamics, Linearization};
+use sinew_dynamics::{ContinuousDynamics, Discretized, Dynamics, Linearization, Rk4};
 
-use crate::TransitionModel;
+use crate::{EstimatorError, KalmanFilter, LinearSensor, TransitionModel};
 
 /// A discrete model (e.g. `Discretized::new(model, Rk4, dt)` at the filter's sample period) as
 /// a [`TransitionModel`]: x⁺ = f(x, u) and F = ∂f/∂x from [`Dynamics::linearize`].
@@ -42,5 +42,33 @@ impl<D: Dynamics<NX, NU>, const NX: usize, const NU: usize> TransitionModel<NX, 
         self.0.linearize(x, u, &mut lin);
         *jacobian = lin.f_x;
         lin.f
+    }
+}
+
+/// The extended Kalman filter of a continuous model: [`KalmanFilter::for_model`].
+pub type ModelFilter<M, const NX: usize, const NU: usize, const NY: usize> =
+    KalmanFilter<Linearized<Discretized<M, Rk4>>, LinearSensor<NX, NY>, NX, NU, NY>;
+
+impl<M, const NX: usize, const NU: usize, const NY: usize> ModelFilter<M, NX, NU, NY>
+where
+    M: ContinuousDynamics<NX, NU>,
+{
+    /// The board's filter for any continuous `model` sampled every `dt` (s): one RK4 step per
+    /// sample (its Jacobian by the model's analytic `jacobian` or AD), corrected with `sensor`
+    /// (its R), with white process noise of intensity `intensity` per state component (state
+    /// units² per s, e.g. (rad/s²)²·s on a velocity for a random acceleration), sampled as
+    /// Q = diag(intensity)·dt. Starts at x = 0, P = I ([`KalmanFilter::reset`] for a better
+    /// prior).
+    pub fn for_model(
+        model: M,
+        dt: f64,
+        sensor: LinearSensor<NX, NY>,
+        intensity: SVector<f64, NX>,
+    ) -> Result<Self, EstimatorError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EstimatorError::InvalidSamplePeriod { dt });
+        }
+        let q = SMatrix::from_diagonal(&(intensity * dt));
+        KalmanFilter::new(Linearized(Discretized::new(model, Rk4, dt)), sensor, q)
     }
 }

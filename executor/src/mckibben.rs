@@ -1,15 +1,17 @@
-//! The antagonistic McKibben pair on the executor (host side): a simulator backend that
-//! measures the joint angle (quantised encoder) and both muscle pressures (noisy sensors), and
-//! a model-based estimator of x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)] from those samples.
+//! The antagonistic McKibben pair on the executor (host side), as instances of the generic
+//! parts: the [`SimBackend`] with a joint encoder (quantised) and both muscle pressure sensors
+//! (noisy), and the extended [`KalmanFilter`] on the pair's model for
+//! x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)] (plus a joint disturbance torque).
 
 use std::f64::consts::TAU;
 
-use nalgebra::{Matrix2, Matrix3, SVector, Vector3};
+use nalgebra::{Matrix2, SMatrix, SVector};
 use sinew_actuators::McKibbenPair;
-use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
+use sinew_dynamics::{ContinuousDynamics, Discretized, Linearization, Rk4, Scalar};
 
-use crate::backend::{Backend, BackendError, StateEstimator};
-use crate::sim::{gaussian, quantise};
+use crate::backend::{SensorReading, StateEstimator};
+use crate::sim::encoder_step;
+use crate::{KalmanFilter, LinearSensor, Linearized, SimBackend, SimSettings};
 
 /// A model the McKibben simulator and estimator run: pressure-driven dynamics of
 /// x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)], u = [P₁_ref, P₂_ref] (Pa) built on a
@@ -26,18 +28,8 @@ impl PneumaticModel for McKibbenPair {
     }
 }
 
-/// One sample of the McKibben pair's sensors.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PressureMeasurement {
-    /// Time of the sample (s).
-    pub time: f64,
-    /// Joint encoder θ (rad).
-    pub joint_angle: f64,
-    /// Gauge pressure sensors [P₁, P₂] (Pa) of agonist and antagonist.
-    pub pressures: [f64; 2],
-}
-
-/// Settings of [`McKibbenSim`].
+/// Settings of the McKibben pair's simulator ([`mckibben_sim`]): a joint encoder and two
+/// gauge pressure sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct McKibbenSimConfig {
     /// Integration rate of the plant (Hz), 20 kHz by default.
@@ -63,94 +55,48 @@ impl Default for McKibbenSimConfig {
     }
 }
 
-/// A simulated McKibben pair: the "real" plant, integrated with RK4 at
-/// [`McKibbenSimConfig::rate_hz`] from its own (possibly biased) parameters. The pressure
-/// references are applied as commanded after clamping to [0, P_max] of the plant (a regulator
-/// cannot do more); a non-finite reference is refused.
-pub struct McKibbenSim<M = McKibbenPair> {
-    plant: M,
-    config: McKibbenSimConfig,
-    state: SVector<f64, 4>,
-    time: f64,
-    applied: SVector<f64, 2>,
-    rng: u64,
-}
+impl McKibbenSimConfig {
+    /// The sensors y = [θ (rad), P₁ (Pa), P₂ (Pa)] of x = [θ, θ̇, P₁, P₂]: the quantised
+    /// encoder and the two noisy pressure sensors.
+    pub fn sensor(&self) -> LinearSensor<4, 3> {
+        #[rustfmt::skip]
+        let h = SMatrix::<f64, 3, 4>::new(
+            1.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+        );
+        LinearSensor::new(
+            h,
+            SVector::from([0.0, self.pressure_noise_std, self.pressure_noise_std]),
+            SVector::from([encoder_step(self.joint_encoder_counts), 0.0, 0.0]),
+        )
+        .expect("a finite, non-negative pressure noise")
+    }
 
-impl<M: PneumaticModel> McKibbenSim<M> {
-    /// A simulator of `plant` starting at x0 = 0 (hanging, vented), t = 0.
-    pub fn new(plant: M, config: McKibbenSimConfig) -> Self {
-        Self {
-            plant,
-            config,
-            state: SVector::zeros(),
-            time: 0.0,
-            applied: SVector::zeros(),
-            rng: config.seed.max(1),
+    /// The generic simulator settings for `pair`: the pressure references are clamped to
+    /// [0, P_max] of the plant (a regulator cannot do more).
+    pub fn settings(&self, pair: &McKibbenPair) -> SimSettings<4, 2, 3> {
+        let limit = pair.pressure_limit();
+        SimSettings {
+            sensor: self.sensor(),
+            rate_hz: self.rate_hz,
+            input_noise_std: SVector::zeros(),
+            input_limits: Some((SVector::zeros(), SVector::from([limit, limit]))),
+            seed: self.seed,
         }
-    }
-
-    /// Starts from state x0 = [θ, θ̇, P₁, P₂]; the applied references start at [P₁, P₂].
-    pub fn with_state(mut self, x0: SVector<f64, 4>) -> Self {
-        self.state = x0;
-        self.applied = SVector::from([x0[2], x0[3]]);
-        self
-    }
-
-    /// The true plant state (for evaluation; a controller must use [`Backend::read`]).
-    pub fn true_state(&self) -> &SVector<f64, 4> {
-        &self.state
-    }
-
-    /// The pressure references the plant is driven with (Pa).
-    pub fn applied(&self) -> &SVector<f64, 2> {
-        &self.applied
-    }
-
-    /// The plant model.
-    pub fn plant(&self) -> &M {
-        &self.plant
     }
 }
 
-impl<M: PneumaticModel> Backend<2> for McKibbenSim<M> {
-    type Measurement = PressureMeasurement;
+/// The McKibben pair's simulator: a [`SimBackend`] with 4 states, 2 pressure references and
+/// the 3 sensors of [`McKibbenSimConfig::sensor`].
+pub type McKibbenSim<M = McKibbenPair> = SimBackend<M, 4, 2, 3>;
 
-    fn read(&mut self) -> Result<PressureMeasurement, BackendError> {
-        let noise = self.config.pressure_noise_std;
-        let p1 = self.state[2] + noise * gaussian(&mut self.rng);
-        let p2 = self.state[3] + noise * gaussian(&mut self.rng);
-        Ok(PressureMeasurement {
-            time: self.time,
-            joint_angle: quantise(self.state[0], self.config.joint_encoder_counts),
-            pressures: [p1, p2],
-        })
-    }
-
-    fn write_command(&mut self, command: &SVector<f64, 2>) -> Result<(), BackendError> {
-        if let Some(value) = command.iter().find(|v| !v.is_finite()) {
-            return Err(BackendError::BadCommand { value: *value });
-        }
-        let limit = self.plant.pair().pressure_limit();
-        self.applied = command.map(|p| p.clamp(0.0, limit));
-        Ok(())
-    }
-
-    fn advance_to(&mut self, t: f64) -> Result<(), BackendError> {
-        let h = 1.0 / self.config.rate_hz;
-        while self.time + 0.5 * h < t {
-            self.state = Rk4.integrate(&self.plant, &self.state, &self.applied, h);
-            self.time += h;
-            if !self.state.iter().all(|v| v.is_finite()) {
-                return Err(BackendError::PlantDiverged { time: self.time });
-            }
-        }
-        self.time = self.time.max(t);
-        Ok(())
-    }
-
-    fn time(&self) -> f64 {
-        self.time
-    }
+/// A simulated McKibben pair: the "real" plant `plant`, integrated with RK4 from its own
+/// (possibly biased) parameters, with the settings of `config` and the references clamped to
+/// [0, P_max].
+pub fn mckibben_sim<M: PneumaticModel>(plant: M, config: McKibbenSimConfig) -> McKibbenSim<M> {
+    let settings = config.settings(plant.pair());
+    SimBackend::new(plant, settings)
 }
 
 /// The pressures [P₁, P₂] (Pa) that hold the pair of `pair` at rest at `angle` (rad) against
@@ -238,33 +184,68 @@ impl McKibbenNoise {
     }
 }
 
-/// A model-based estimator of the McKibben pair's state x = [θ, θ̇, P₁, P₂] from the joint
-/// encoder and the two pressure sensors, sampled every `dt`:
-///
-/// - each pressure: a scalar Kalman filter on the first-order lag Ṗᵢ = (uᵢ − Pᵢ)/τᵢ of the
-///   model, predicted with the last reference uᵢ (exact exponential step) and corrected with
-///   its sensor; model errors enter as a white pressure rate;
-/// - the joint: a Kalman filter on [θ, θ̇, d], predicted with the model's acceleration at the
-///   estimate plus d/I (Tondu–Lopez torques of the estimated pressures, friction, gravity: an
-///   extended Kalman filter whose Jacobian ∂θ̈/∂θ is taken by a central difference), corrected
-///   with the encoder; model errors enter as a white acceleration, and the disturbance torque d
-///   (N·m) as a random walk ([`McKibbenNoise::disturbance_rate_intensity`]; off by default).
-///
-/// The joint and pressure filters are decoupled (the pressures are measured directly), so the
-/// estimator needs no 4 × 4 covariance. A non-finite sample is skipped (predict only) and
-/// counted.
+/// The McKibben pair's model with a joint disturbance torque d (N·m) as a fifth state, a
+/// random walk the filter estimates: x = [θ, θ̇, P₁, P₂, d], θ̈ gains d/I, ḋ = 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointDisturbance<M>(pub M);
+
+impl<M: PneumaticModel> ContinuousDynamics<5, 2> for JointDisturbance<M> {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 5>, u: &SVector<S, 2>) -> SVector<S, 5> {
+        let pair = SVector::from([x[0], x[1], x[2], x[3]]);
+        let f = self.0.derivative(&pair, u);
+        let inertia = S::from(self.0.pair().link_inertia());
+        SVector::from([f[0], f[1] + x[4] / inertia, f[2], f[3], S::from(0.0)])
+    }
+
+    /// The pair's analytic Jacobian (when it has one) bordered with the d column, so that the
+    /// filter's RK4 step is linearised by the chain rule, without dual numbers.
+    fn jacobian(
+        &self,
+        x: &SVector<f64, 5>,
+        u: &SVector<f64, 2>,
+        out: &mut Linearization<5, 2>,
+    ) -> bool {
+        let mut pair = Linearization::<4, 2>::default();
+        if !self
+            .0
+            .jacobian(&SVector::from([x[0], x[1], x[2], x[3]]), u, &mut pair)
+        {
+            return false;
+        }
+        let inverse_inertia = 1.0 / self.0.pair().link_inertia();
+        out.f = SVector::from([
+            pair.f[0],
+            pair.f[1] + x[4] * inverse_inertia,
+            pair.f[2],
+            pair.f[3],
+            0.0,
+        ]);
+        out.f_x = SMatrix::zeros();
+        out.f_x.fixed_view_mut::<4, 4>(0, 0).copy_from(&pair.f_x);
+        out.f_x[(1, 4)] = inverse_inertia;
+        out.f_u = SMatrix::zeros();
+        out.f_u.fixed_view_mut::<4, 2>(0, 0).copy_from(&pair.f_u);
+        true
+    }
+}
+
+/// The filter of [`McKibbenEstimator`]: the generic extended Kalman filter on the RK4 step of
+/// [`JointDisturbance`], measured by the encoder and both pressure sensors.
+pub type McKibbenFilter<M> =
+    KalmanFilter<Linearized<Discretized<JointDisturbance<M>, Rk4>>, LinearSensor<5, 3>, 5, 2, 3>;
+
+/// The McKibben pair's state estimator x = [θ, θ̇, P₁, P₂] from the joint encoder and the two
+/// pressure sensors, sampled every `dt`: an instance of the generic extended
+/// [`KalmanFilter`] on the pair's own model (Tondu–Lopez torques, friction, gravity and the
+/// pressure lags Ṗᵢ = (uᵢ − Pᵢ)/τᵢ; one RK4 step per sample, its Jacobian by AD), with a
+/// joint disturbance torque d (N·m) as a fifth state ([`JointDisturbance`]). Model errors
+/// enter as a white acceleration, a white pressure rate and, for d, a random walk
+/// ([`McKibbenNoise::disturbance_rate_intensity`]; off by default, and then d stays 0). A
+/// sample with a non-finite channel is skipped (predict only) and counted.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct McKibbenEstimator<M = McKibbenPair> {
-    model: M,
-    dt: f64,
+    filter: McKibbenFilter<M>,
     noise: McKibbenNoise,
-    x: SVector<f64, 4>,
-    /// Joint disturbance torque estimate d (N·m).
-    disturbance: f64,
-    /// Covariance of [θ, θ̇, d].
-    joint_covariance: Matrix3<f64>,
-    pressure_covariance: [f64; 2],
-    rejected_measurements: u64,
 }
 
 impl<M: PneumaticModel> McKibbenEstimator<M> {
@@ -272,154 +253,113 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
     /// starting at x = 0 with vague variances (1 rad², 1 (rad/s)², (P_max)²).
     pub fn new(model: M, dt: f64, noise: McKibbenNoise) -> Self {
         let vague = model.pair().pressure_limit().powi(2);
-        Self {
-            model,
-            dt,
-            noise,
-            x: SVector::zeros(),
-            disturbance: 0.0,
-            joint_covariance: Self::joint_prior(&noise, 1.0, 1.0),
-            pressure_covariance: [vague, vague],
-            rejected_measurements: 0,
-        }
+        #[rustfmt::skip]
+        let h = SMatrix::<f64, 3, 5>::new(
+            1.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 1.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 1.0, 0.0,
+        );
+        let r = SMatrix::from_diagonal(&SVector::from([
+            noise.angle_variance,
+            noise.pressure_variance,
+            noise.pressure_variance,
+        ]));
+        let sensor = LinearSensor::new(h, SVector::zeros(), SVector::zeros())
+            .and_then(|s| s.with_covariance(r))
+            .expect("McKibbenNoise variances are positive");
+        // White acceleration (the double integrator's Q), white pressure rates, d's random walk.
+        let q_a = noise.acceleration_intensity;
+        let mut q = SMatrix::<f64, 5, 5>::zeros();
+        q[(0, 0)] = q_a * dt.powi(3) / 3.0;
+        q[(0, 1)] = q_a * dt * dt / 2.0;
+        q[(1, 0)] = q[(0, 1)];
+        q[(1, 1)] = q_a * dt;
+        q[(2, 2)] = noise.pressure_rate_intensity * dt;
+        q[(3, 3)] = noise.pressure_rate_intensity * dt;
+        q[(4, 4)] = noise.disturbance_rate_intensity * dt;
+        let transition = Linearized(Discretized::new(JointDisturbance(model), Rk4, dt));
+        let mut filter =
+            KalmanFilter::new(transition, sensor, q).expect("McKibbenNoise intensities are ≥ 0");
+        filter
+            .reset(SVector::zeros(), Self::prior(&noise, 1.0, 1.0, vague))
+            .expect("a valid prior");
+        Self { filter, noise }
     }
 
     /// Restarts from `x0` with small variances (encoder variance on θ, 1e-4 (rad/s)² on θ̇,
     /// the sensor variance on the pressures).
     pub fn reset(&mut self, x0: SVector<f64, 4>) {
-        self.x = x0;
-        self.disturbance = 0.0;
-        self.joint_covariance = Self::joint_prior(&self.noise, self.noise.angle_variance, 1e-4);
-        self.pressure_covariance = [self.noise.pressure_variance; 2];
+        let noise = self.noise;
+        let x = SVector::from([x0[0], x0[1], x0[2], x0[3], 0.0]);
+        let prior = Self::prior(&noise, noise.angle_variance, 1e-4, noise.pressure_variance);
+        self.filter.reset(x, prior).expect("a valid prior");
     }
 
-    /// The estimate x̂ = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)].
-    pub fn state(&self) -> &SVector<f64, 4> {
-        &self.x
-    }
-
-    /// The covariance of [θ, θ̇] (rad², rad²/s, (rad/s)²).
-    pub fn joint_covariance(&self) -> Matrix2<f64> {
-        self.joint_covariance.fixed_view::<2, 2>(0, 0).into_owned()
-    }
-
-    /// The joint disturbance torque estimate d (N·m): 0 unless the noise model has a
-    /// disturbance state.
-    pub fn disturbance_torque(&self) -> f64 {
-        self.disturbance
-    }
-
-    /// Prior covariance of [θ, θ̇, d]: d starts known to be 0 without a disturbance state, and
-    /// with a 1 N·m standard deviation with one.
-    fn joint_prior(noise: &McKibbenNoise, angle: f64, velocity: f64) -> Matrix3<f64> {
+    /// Prior covariance of [θ, θ̇, P₁, P₂, d]: d starts known to be 0 without a disturbance
+    /// state, and with a 1 N·m standard deviation with one.
+    fn prior(
+        noise: &McKibbenNoise,
+        angle: f64,
+        velocity: f64,
+        pressure: f64,
+    ) -> SMatrix<f64, 5, 5> {
         let disturbance = if noise.disturbance_rate_intensity > 0.0 {
             1.0
         } else {
             0.0
         };
-        Matrix3::from_diagonal(&Vector3::new(angle, velocity, disturbance))
+        SMatrix::from_diagonal(&SVector::from([
+            angle,
+            velocity,
+            pressure,
+            pressure,
+            disturbance,
+        ]))
+    }
+
+    /// The estimate x̂ = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)].
+    pub fn state(&self) -> SVector<f64, 4> {
+        self.filter.state().fixed_rows::<4>(0).into_owned()
+    }
+
+    /// The covariance of [θ, θ̇] (rad², rad²/s, (rad/s)²).
+    pub fn joint_covariance(&self) -> Matrix2<f64> {
+        self.filter
+            .covariance()
+            .fixed_view::<2, 2>(0, 0)
+            .into_owned()
+    }
+
+    /// The joint disturbance torque estimate d (N·m): 0 unless the noise model has a
+    /// disturbance state.
+    pub fn disturbance_torque(&self) -> f64 {
+        self.filter.state()[4]
+    }
+
+    /// The generic filter this estimator runs.
+    pub fn filter(&self) -> &McKibbenFilter<M> {
+        &self.filter
     }
 
     /// Samples skipped because a value was not finite (–).
     pub fn rejected_measurements(&self) -> u64 {
-        self.rejected_measurements
-    }
-
-    fn acceleration(&self, angle: f64) -> f64 {
-        let x = SVector::from([angle, self.x[1], self.x[2], self.x[3]]);
-        self.model.derivative(&x, &SVector::zeros())[1]
-    }
-
-    /// One step: predict with the references `u` = [P₁_ref, P₂_ref] (Pa) applied since the
-    /// previous sample, correct with `m`. Returns x̂.
-    pub fn step(&mut self, m: &PressureMeasurement, u: &SVector<f64, 2>) -> SVector<f64, 4> {
-        let dt = self.dt;
-        let p = self.model.pair().parameters();
-        let inertia = self.model.pair().link_inertia();
-        // Joint prediction on the model acceleration at the previous estimate, plus d/I.
-        let h = 1e-4;
-        let accel = self.acceleration(self.x[0]) + self.disturbance / inertia;
-        let stiffness =
-            (self.acceleration(self.x[0] + h) - self.acceleration(self.x[0] - h)) / (2.0 * h);
-        let damping = -p.viscous_friction / inertia;
-        #[rustfmt::skip]
-        let f = Matrix3::new(
-            1.0, dt, 0.0,
-            stiffness * dt, 1.0 + damping * dt, dt / inertia,
-            0.0, 0.0, 1.0,
-        );
-        self.x[0] += dt * self.x[1] + 0.5 * dt * dt * accel;
-        self.x[1] += dt * accel;
-        let q = self.noise.acceleration_intensity;
-        let mut q_joint = Matrix3::zeros();
-        q_joint
-            .fixed_view_mut::<2, 2>(0, 0)
-            .copy_from(&(Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q));
-        q_joint[(2, 2)] = self.noise.disturbance_rate_intensity * dt;
-        self.joint_covariance = f * self.joint_covariance * f.transpose() + q_joint;
-        // Pressure prediction: exact step of the lag with the reference held.
-        for (i, tau) in [p.agonist_time_constant, p.antagonist_time_constant]
-            .into_iter()
-            .enumerate()
-        {
-            let decay = (-dt / tau).exp();
-            let reference = if u[i].is_finite() {
-                u[i]
-            } else {
-                self.x[2 + i]
-            };
-            self.x[2 + i] = reference + (self.x[2 + i] - reference) * decay;
-            self.pressure_covariance[i] = decay * decay * self.pressure_covariance[i]
-                + self.noise.pressure_rate_intensity * dt;
-        }
-        // Corrections.
-        let mut rejected = false;
-        if m.joint_angle.is_finite() {
-            let pc = self.joint_covariance;
-            let s = pc[(0, 0)] + self.noise.angle_variance;
-            let gain = pc.column(0) / s;
-            let innovation = m.joint_angle - self.x[0];
-            self.x[0] += gain[0] * innovation;
-            self.x[1] += gain[1] * innovation;
-            self.disturbance += gain[2] * innovation;
-            // Joseph form, H = [1, 0, 0].
-            let mut i_kh = Matrix3::identity();
-            i_kh.set_column(0, &(Vector3::new(1.0, 0.0, 0.0) - gain));
-            let pc =
-                i_kh * pc * i_kh.transpose() + gain * gain.transpose() * self.noise.angle_variance;
-            self.joint_covariance = (pc + pc.transpose()) * 0.5;
-        } else {
-            rejected = true;
-        }
-        for i in 0..2 {
-            if m.pressures[i].is_finite() {
-                let pc = self.pressure_covariance[i];
-                let gain = pc / (pc + self.noise.pressure_variance);
-                self.x[2 + i] += gain * (m.pressures[i] - self.x[2 + i]);
-                self.pressure_covariance[i] = (1.0 - gain) * pc;
-            } else {
-                rejected = true;
-            }
-        }
-        if rejected {
-            self.rejected_measurements += 1;
-        }
-        self.x
+        self.filter.rejected_measurements()
     }
 }
 
 impl<M: PneumaticModel> StateEstimator<4, 2> for McKibbenEstimator<M> {
-    type Measurement = PressureMeasurement;
+    type Measurement = SensorReading<3, 2>;
 
     fn update(
         &mut self,
-        measurement: &PressureMeasurement,
+        measurement: &SensorReading<3, 2>,
         last_command: &SVector<f64, 2>,
     ) -> SVector<f64, 4> {
-        self.step(measurement, last_command)
+        self.filter.update(&measurement.outputs, last_command);
+        self.state()
     }
 
     fn disturbance_torque(&self) -> Option<f64> {
-        (self.noise.disturbance_rate_intensity > 0.0).then_some(self.disturbance)
+        (self.noise.disturbance_rate_intensity > 0.0).then_some(self.filter.state()[4])
     }
 }

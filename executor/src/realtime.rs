@@ -45,7 +45,7 @@ impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
 where
     D: Dynamics<NX, NU> + Send,
     C: Cost<NX, NU> + Send,
-    B: Backend<NU, NX>,
+    B: Backend<NX, NU>,
     E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
     /// Runs `duration_s` seconds against the wall clock: the MPC on a second thread, the

@@ -93,3 +93,32 @@ fn estimator_updates_do_not_allocate() {
     assert!(torque.is_finite());
     assert_eq!(estimator.rejected_measurements(), 1);
 }
+
+#[test]
+fn extended_filter_updates_do_not_allocate() {
+    // The generic extended Kalman filter on the McKibben pair's RK4 step (AD Jacobian), five
+    // states and three sensor channels.
+    use sinew_actuators::McKibbenPair;
+    use sinew_executor::StateEstimator;
+    use sinew_executor::{McKibbenEstimator, McKibbenNoise, McKibbenSimConfig, SensorReading};
+    let pair = McKibbenPair::preset();
+    let noise = McKibbenNoise::for_sim(&McKibbenSimConfig::default()).with_disturbance();
+    let mut estimator = McKibbenEstimator::new(pair, 2e-4, noise);
+    let x0 = SVector::from([1.9, 0.0, 0.2e6, 0.2e6]);
+    estimator.reset(x0);
+    let u = SVector::from([0.2e6, 0.2e6]);
+    let (count, last) = allocations_during(|| {
+        let mut last = SVector::zeros();
+        for k in 0..2_000 {
+            let reading = SensorReading {
+                time: k as f64 * 2e-4,
+                outputs: SVector::from([1.9 + 1e-5 * k as f64, 0.2e6, 0.2e6]),
+                applied: u,
+            };
+            last = black_box(StateEstimator::update(&mut estimator, &reading, &u));
+        }
+        last
+    });
+    assert_eq!(count, 0, "{count} heap allocations");
+    assert!(last.iter().all(|v| v.is_finite()));
+}

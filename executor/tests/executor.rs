@@ -9,7 +9,7 @@ use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
 use sinew_dynamics::{Discretized, Dynamics, ExplicitEuler, Linearization, SemiImplicitEuler};
 use sinew_executor::{
     CommandMode, ComputeDelay, Estimator, Executor, ExecutorConfig, FeedbackLaw, PolicyTerms,
-    SafeMode, SimBackend, SimConfig,
+    SafeMode, SimBackend, SimConfig, TwoMassSim,
 };
 
 #[global_allocator]
@@ -22,8 +22,15 @@ type Task = sinew_actuators::tasks::OutputTracking<4, 1, StepReference<1>>;
 fn executor(
     plant: ScrewCableSea,
     config: ExecutorConfig,
-) -> Executor<Discretized<ScrewCableSea, SemiImplicitEuler>, Task, SimBackend<ScrewCableSea>, HORIZON>
-{
+) -> Executor<
+    Discretized<ScrewCableSea, SemiImplicitEuler>,
+    Task,
+    TwoMassSim<ScrewCableSea>,
+    HORIZON,
+    Estimator,
+    4,
+    1,
+> {
     let nominal = ScrewCableSea::paper();
     let step = StepReference {
         before: SVector::from([0.0]),

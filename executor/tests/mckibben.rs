@@ -7,8 +7,9 @@ use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem, RegularizationKind};
 use sinew_dynamics::{Discretized, Rk4};
 use sinew_executor::{
-    holding_pressures, Backend, CommandMode, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
-    McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, SafeMode, StateEstimator,
+    holding_pressures, mckibben_sim, Backend, CommandMode, ComputeDelay, Executor, ExecutorConfig,
+    FeedbackLaw, McKibbenEstimator, McKibbenNoise, McKibbenSim, McKibbenSimConfig, SafeMode,
+    StateEstimator,
 };
 
 const FEEDBACK_DT: f64 = 2e-4;
@@ -26,7 +27,8 @@ fn start_state(pair: &McKibbenPair) -> SVector<f64, 4> {
 fn holding_pressures_hold_the_link_at_rest() {
     let pair = McKibbenPair::preset();
     let x0 = start_state(&pair);
-    let mut sim = McKibbenSim::new(pair, McKibbenSimConfig::default()).with_state(x0);
+    let mut sim = mckibben_sim(pair, McKibbenSimConfig::default()).with_state(x0);
+    sim.write_command(&SVector::from([x0[2], x0[3]])).unwrap();
     sim.advance_to(1.0).unwrap();
     assert!(
         (sim.true_state()[0] - START).abs() < 1e-6,
@@ -40,7 +42,7 @@ fn estimator_velocity_beats_the_finite_difference_of_the_encoder() {
     let pair = McKibbenPair::preset();
     let config = McKibbenSimConfig::default();
     let x0 = start_state(&pair);
-    let mut sim = McKibbenSim::new(pair, config).with_state(x0);
+    let mut sim = mckibben_sim(pair, config).with_state(x0);
     let mut estimator = McKibbenEstimator::new(pair, FEEDBACK_DT, McKibbenNoise::for_sim(&config));
     estimator.reset(x0);
     let mut last_u = SVector::from([x0[2], x0[3]]);
@@ -57,10 +59,10 @@ fn estimator_velocity_beats_the_finite_difference_of_the_encoder() {
         last_u = u;
         let truth = *sim.true_state();
         if let Some(angle) = previous {
-            let difference: f64 = (m.joint_angle - angle) / FEEDBACK_DT;
+            let difference: f64 = (m.outputs[0] - angle) / FEEDBACK_DT;
             difference_error += (difference - truth[1]).powi(2);
         }
-        previous = Some(m.joint_angle);
+        previous = Some(m.outputs[0]);
         velocity_error += (x_hat[1] - truth[1]).powi(2);
         pressure_error += (x_hat[2] - truth[2]).powi(2) + (x_hat[3] - truth[3]).powi(2);
         sim.write_command(&u).unwrap();
@@ -138,7 +140,7 @@ fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -
     };
     let mut estimator = McKibbenEstimator::new(nominal, FEEDBACK_DT, noise);
     estimator.reset(start_state(&nominal));
-    let backend = McKibbenSim::new(plant, sim_config).with_state(start_state(&plant));
+    let backend = mckibben_sim(plant, sim_config).with_state(start_state(&plant));
     let executor = Executor::new(mpc, law, estimator, backend, config).unwrap();
     if offset_free {
         executor.with_disturbance_input(|dynamics, torque| dynamics.model.external_torque = torque)
@@ -200,10 +202,10 @@ fn estimator_skips_non_finite_samples_and_holding_fails_out_of_reach() {
     let mut estimator = McKibbenEstimator::new(pair, FEEDBACK_DT, McKibbenNoise::for_sim(&config));
     let x0 = start_state(&pair);
     estimator.reset(x0);
-    let m = sinew_executor::PressureMeasurement {
+    let m = sinew_executor::SensorReading {
         time: 0.0,
-        joint_angle: f64::NAN,
-        pressures: [x0[2], f64::INFINITY],
+        outputs: SVector::from([f64::NAN, x0[2], f64::INFINITY]),
+        applied: SVector::zeros(),
     };
     let x = estimator.update(&m, &SVector::from([x0[2], x0[3]]));
     assert!(x.iter().all(|v| v.is_finite()));
@@ -223,7 +225,7 @@ fn the_disturbance_state_converges_to_an_unmodelled_constant_torque() {
     let [p1, p2] = holding_pressures(&nominal, START, MEAN_PRESSURE).unwrap();
     let sim_config = McKibbenSimConfig::default();
     let x0 = SVector::from([START, 0.0, p1, p2]);
-    let mut sim = McKibbenSim::new(plant, sim_config).with_state(x0);
+    let mut sim = mckibben_sim(plant, sim_config).with_state(x0);
     let noise = McKibbenNoise::for_sim(&sim_config).with_disturbance();
     let mut estimator = McKibbenEstimator::new(nominal, FEEDBACK_DT, noise);
     estimator.reset(x0);

@@ -8,7 +8,9 @@ use sinew_can::protocol::NodeId;
 use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
 use sinew_dynamics::{Discretized, Rk4};
-use sinew_executor::{sim_estimator, Estimator, FeedbackLaw, SafeMode, SimBackend, SimConfig};
+use sinew_executor::{
+    sim_estimator, Estimator, FeedbackLaw, SafeMode, SimBackend, SimConfig, TwoMassSim,
+};
 
 pub const HORIZON: usize = 60;
 pub const STEP: f64 = 0.3; // rad
@@ -16,7 +18,7 @@ pub const DURATION: f64 = 0.3; // s
 
 pub type Task = tasks::OutputTracking<4, 1, StepReference<1>>;
 pub type Dyn = Discretized<ScrewCableSea, Rk4>;
-pub type Board = Node<SimBackend<ScrewCableSea>>;
+pub type Board = Node<TwoMassSim<ScrewCableSea>>;
 
 pub fn node_id() -> NodeId {
     NodeId::new(1).unwrap()

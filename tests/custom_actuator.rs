@@ -1,0 +1,83 @@
+//! The user-written model of `examples/custom_actuator.rs` through the generic deployment
+//! parts: its extended Kalman filter, built from the model alone, converges to the simulated
+//! true state, and two-rate MPC with feedforward and feedback beats either term alone on the
+//! biased plant.
+
+#[path = "../examples/custom_actuator.rs"]
+#[allow(dead_code)]
+mod custom;
+
+use custom::{HarmonicDriveJoint, FEEDBACK_DT};
+use sinew::executor::{Backend, PolicyTerms, StateEstimator};
+use sinew::prelude::*;
+
+#[test]
+fn the_filter_built_from_the_model_converges_to_the_true_state() {
+    // The nominal plant under a current multisine, sampled by its quantised encoders with
+    // current noise; the filter starts 0.1 rad and 5 rad/s off on the motor.
+    let joint = HarmonicDriveJoint::preset();
+    let mut sim = custom::plant(joint, 5);
+    let mut filter = custom::filter(joint);
+    filter
+        .reset(SVector::from([0.1, 5.0, 0.0, 0.0]), SMatrix::identity())
+        .unwrap();
+    let mut last = SVector::zeros();
+    let (mut velocity_sq, mut difference_sq, mut angle_sq, mut n) = (0.0, 0.0, 0.0, 0);
+    let mut previous: Option<f64> = None;
+    for k in 0..10_000 {
+        let t = k as f64 * FEEDBACK_DT;
+        let reading = sim.read().unwrap();
+        let estimate = StateEstimator::update(&mut filter, &reading, &last);
+        let truth = *sim.true_state();
+        if k >= 5_000 {
+            velocity_sq += (estimate[3] - truth[3]).powi(2);
+            angle_sq += (estimate[2] - truth[2]).powi(2);
+            if let Some(q) = previous {
+                difference_sq += ((reading.outputs[1] - q) / FEEDBACK_DT - truth[3]).powi(2);
+            }
+            n += 1;
+        }
+        previous = Some(reading.outputs[1]);
+        let current = 1.0 * (std::f64::consts::TAU * 2.0 * t).sin()
+            + 0.5 * (std::f64::consts::TAU * 11.0 * t).sin();
+        last = SVector::from([current]);
+        sim.write_command(&last).unwrap();
+        sim.advance_to(t + FEEDBACK_DT).unwrap();
+    }
+    let velocity_rms = (velocity_sq / n as f64).sqrt();
+    let difference_rms = (difference_sq / n as f64).sqrt();
+    let angle_rms = (angle_sq / n as f64).sqrt();
+    println!(
+        "custom joint EKF, last second: link velocity RMS {velocity_rms:.2e} rad/s (encoder difference {difference_rms:.2e}), link angle RMS {angle_rms:.2e} rad"
+    );
+    // The encoder rounds down, so the estimate sits up to one step (3.8e-4 rad) below the
+    // truth; the velocity is several times better than differencing that encoder (the filter's
+    // process noise is sized for a 40 % biased plant, not for this exact one).
+    let step = sinew::executor::encoder_step(1 << 14);
+    assert!(angle_rms < step, "{angle_rms:e}");
+    assert!(
+        velocity_rms < 0.2 * difference_rms,
+        "{velocity_rms:e} vs {difference_rms:e}"
+    );
+}
+
+#[test]
+fn feedforward_and_feedback_beat_either_alone_on_the_biased_plant() {
+    let joint = HarmonicDriveJoint::preset();
+    let iae = |terms: PolicyTerms| {
+        let (trace, stats) = custom::deploy(joint, joint.biased(), 0.5, terms, 0.6, 1).unwrap();
+        assert_eq!(stats.mpc_errors, 0);
+        custom::step_figures(&trace, 0.5).2
+    };
+    let ff = iae(PolicyTerms {
+        feedforward: true,
+        feedback: false,
+    });
+    let fb = iae(PolicyTerms {
+        feedforward: false,
+        feedback: true,
+    });
+    let both = iae(PolicyTerms::BOTH);
+    println!("custom joint, biased plant, IAE (rad·s): ff {ff:.4}, fb {fb:.4}, ff+fb {both:.4}");
+    assert!(both < ff && both < fb, "ff {ff}, fb {fb}, ff+fb {both}");
+}
