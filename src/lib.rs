@@ -20,7 +20,8 @@
 //!   parameter fitting, online torque estimation;
 //!
 //! and adds [`report`] (CSV, SVG and JSON output), [`identification`] (the `sinew simulate` /
-//! `sinew identify` commands as calls) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
+//! `sinew identify` commands as calls), [`servo_workflow`] (`sinew evaluate` and `sinew
+//! diagnose --model servo-pendulum` on named-column logs) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
 //! crocoddyl on).
 //!
 //! ```

@@ -349,7 +349,8 @@ pub struct ServoDiagnoseOutput {
 }
 
 /// `sinew diagnose --model servo-pendulum`: runs the workflow on `logs` and writes
-/// `params.toml` (the final model), `report.json`, `report.md` and one SVG per log.
+/// `params.toml` (the final model), `nominal_params.toml` (Coulomb + viscous fitted on the
+/// same logs, for comparison), `report.json`, `report.md` and one SVG (and CSV) per log.
 pub fn servo_diagnose_to_dir(
     logs: &[SignalLog],
     options: &ServoDiagnoseOptions,
@@ -363,6 +364,11 @@ pub fn servo_diagnose_to_dir(
     let params = dir.join("params.toml");
     std::fs::write(&params, diagnosis.final_model.to_toml()).map_err(|e| ReportError::Io {
         path: params.clone(),
+        reason: e.to_string(),
+    })?;
+    let nominal = dir.join("nominal_params.toml");
+    std::fs::write(&nominal, diagnosis.nominal.to_toml()).map_err(|e| ReportError::Io {
+        path: nominal.clone(),
         reason: e.to_string(),
     })?;
     let json = dir.join("report.json");

@@ -94,3 +94,28 @@ fn sweep() {
         );
     }
 }
+
+#[test]
+fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
+    use sinew_identify::servo::ServoParams;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/xl330/diagnosed_params.toml");
+    let params = ServoParams::read(&path).unwrap();
+    assert_eq!(params.theta.len(), params.model.parameters().len());
+    assert!(!params.model.effects().is_empty());
+    let again = ServoParams::parse(&path, &params.to_toml()).unwrap();
+    assert_eq!(again.model, params.model);
+    for (a, b) in again.theta.iter().zip(&params.theta) {
+        assert!((a - b).abs() <= 1e-8 * b.abs());
+    }
+    // A missing parameter and an unknown effect are named.
+    let text = params.to_toml().replace("armature =", "armatur =");
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("[parameters] armature"), "{e}");
+    let text = params.to_toml() + "\n[effects.backlash]\nwidth = 1.0\n";
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("[effects.backlash]"), "{e}");
+    let e = ServoParams::parse(&path, "model = \"screw-cable\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`screw-cable`"), "{e}");
+}
