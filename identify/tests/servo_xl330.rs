@@ -7,7 +7,7 @@ use sinew_identify::generic_fit::{evaluate_model, mean_mae};
 use sinew_identify::model::Parametric;
 use sinew_identify::named_log::{ColumnMap, SignalLog};
 use sinew_identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions};
-use sinew_identify::servo::ServoPendulum;
+use sinew_identify::servo::{FrictionLaw, ServoPendulum};
 
 fn log(name: &str) -> SignalLog {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -67,15 +67,18 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
 }
 
 #[test]
-#[ignore = "a sweep of the workflow's options on the shipped logs (about a minute)"]
+#[ignore = "exact vs smooth friction in the fits, on the shipped logs (about a minute)"]
 fn sweep() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
-    for (folds, extra, gain) in [(2, 0, 0.03), (3, 0, 0.03), (2, 2, 0.03), (3, 2, 0.02)] {
+    for (law, extra) in [
+        (FrictionLaw::StickSlip, 0),
+        (FrictionLaw::SmoothStickSlip, 0),
+        (FrictionLaw::SmoothStickSlip, 2),
+    ] {
         let options = ServoDiagnoseOptions {
-            folds,
             extra_starts: extra,
-            min_gain: gain,
+            fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
         let start = Instant::now();
@@ -84,7 +87,7 @@ fn sweep() {
         let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
         let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
         println!(
-            "folds {folds} extra {extra} gain {gain}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            "fits {law:?}, extra starts {extra}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
             d.effects,
             1e3 * mean_mae(&n),
             n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use super::effects::EffectKind;
-use super::{ServoParams, ServoPendulum};
+use super::{FrictionLaw, ServoParams, ServoPendulum};
 use crate::generic_fit::{
     evaluate_model, fit_model, mean_mae, GenericFitError, GenericFitOptions, LogScore, Loss,
 };
@@ -25,6 +25,8 @@ pub struct ServoDiagnoseOptions {
     /// Extra starts of each candidate's fit (its first parameter at 3× and at 0.3× the
     /// library's start): the output-error cost of a stick–slip model has local minima.
     pub extra_starts: usize,
+    /// The friction law of the fits (scores always use the exact stick–slip law).
+    pub fit_law: FrictionLaw,
 }
 
 impl Default for ServoDiagnoseOptions {
@@ -37,6 +39,7 @@ impl Default for ServoDiagnoseOptions {
             folds: 3,
             min_gain: 0.03,
             extra_starts: 0,
+            fit_law: FrictionLaw::StickSlip,
         }
     }
 }
@@ -163,14 +166,16 @@ fn extend(from: &ServoParams, model: &ServoPendulum) -> Vec<f64> {
 fn fit_nominal(
     logs: &[SignalLog],
     options: &GenericFitOptions,
+    law: FrictionLaw,
 ) -> Result<ServoParams, GenericFitError> {
     let model = ServoPendulum::nominal();
+    let fitted = model.with_law(law);
     let mut best: Option<(f64, Vec<f64>)> = None;
     for (kt, armature) in [(0.8, 0.005), (1.6, 0.002), (0.4, 0.01)] {
         let mut start: Vec<f64> = model.parameters().iter().map(|p| p.start).collect();
         start[0] = kt;
         start[2] = armature;
-        let Ok(fit) = fit_model(&model, logs, &start, options) else {
+        let Ok(fit) = fit_model(&fitted, logs, &start, options) else {
             continue;
         };
         if best.as_ref().is_none_or(|b| fit.cost < b.0) {
@@ -189,8 +194,9 @@ fn fit_from(
     logs: &[SignalLog],
     from: &ServoParams,
     options: &GenericFitOptions,
+    law: FrictionLaw,
 ) -> Result<ServoParams, GenericFitError> {
-    fit_from_starts(model, logs, from, options, 0)
+    fit_from_starts(model, logs, from, options, 0, law)
 }
 
 /// The best of fits from `from` with the new effects at the library's start and, for
@@ -201,7 +207,9 @@ fn fit_from_starts(
     from: &ServoParams,
     options: &GenericFitOptions,
     extra: usize,
+    law: FrictionLaw,
 ) -> Result<ServoParams, GenericFitError> {
+    let fitted = model.with_law(law);
     let base = extend(from, model);
     let infos = model.parameters();
     let last = model
@@ -220,7 +228,7 @@ fn fit_from_starts(
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut last_error = None;
     for start in starts {
-        match fit_model(model, logs, &start, options) {
+        match fit_model(&fitted, logs, &start, options) {
             Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
                 best = Some((fit.cost, fit.theta()))
             }
@@ -295,7 +303,7 @@ pub fn diagnose_servo(
     let mut current: Vec<ServoParams> = folds
         .train
         .iter()
-        .map(|train| fit_nominal(train, &options.fit))
+        .map(|train| fit_nominal(train, &options.fit, options.fit_law))
         .collect::<Result<_, _>>()?;
     let nominal_heldout = folds.heldout(&current)?;
     lap("nominal fit (held-out folds)".into(), &mut timings);
@@ -327,6 +335,7 @@ pub fn diagnose_servo(
                         from,
                         &options.fit,
                         options.extra_starts,
+                        options.fit_law,
                     )
                 })
                 .collect::<Result<_, _>>()?;
@@ -360,15 +369,15 @@ pub fn diagnose_servo(
         heldout = score;
     }
 
-    let nominal = fit_nominal(logs, &options.fit)?;
+    let nominal = fit_nominal(logs, &options.fit, options.fit_law)?;
     let nominal_per_log = evaluate_model(&nominal.model, &nominal.theta, logs)?;
     let final_model = if model.effects().is_empty() {
         nominal.clone()
     } else {
-        fit_from(&model, logs, &nominal, &options.fit).and_then(|staged| {
+        fit_from(&model, logs, &nominal, &options.fit, options.fit_law).and_then(|staged| {
             // The kept effects were fitted one after another in the folds: start from the
             // folds' parameters too and keep the better fit.
-            let alternative = fit_from(&model, logs, &current[0], &options.fit)?;
+            let alternative = fit_from(&model, logs, &current[0], &options.fit, options.fit_law)?;
             let cost = |p: &ServoParams| -> Result<f64, GenericFitError> {
                 Ok(mean_mae(&evaluate_model(&p.model, &p.theta, logs)?))
             };

@@ -161,17 +161,46 @@ const CONSTANTS: [ConstantSpec; 4] = [
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ServoPendulum {
     effects: Vec<EffectKind>,
+    law: FrictionLaw,
+}
+
+/// How the stick–slip clip is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLaw {
+    /// The exact clip (what the model simulates and is scored with).
+    #[default]
+    StickSlip,
+    /// A smooth surrogate of the clip for fits, F·x/(1 + x⁸)^(1/8) with x = τ_stop/F: equal
+    /// to the clip to within 1 % for |x| < 0.55 and beyond 1.6, smooth between.
+    SmoothStickSlip,
 }
 
 impl ServoPendulum {
     /// The model with these effects (in this order in `theta`, after the nominal six).
     pub fn new(effects: Vec<EffectKind>) -> Self {
-        Self { effects }
+        Self {
+            effects,
+            law: FrictionLaw::StickSlip,
+        }
     }
 
     /// Coulomb + viscous friction only.
     pub fn nominal() -> Self {
         Self::default()
+    }
+
+    /// The same model with another friction law.
+    pub fn with_law(&self, law: FrictionLaw) -> Self {
+        Self {
+            effects: self.effects.clone(),
+            law,
+        }
+    }
+
+    /// Its friction law.
+    pub fn law(&self) -> FrictionLaw {
+        self.law
     }
 
     /// Its effects.
@@ -183,7 +212,10 @@ impl ServoPendulum {
     pub fn with(&self, effect: EffectKind) -> Self {
         let mut effects = self.effects.clone();
         effects.push(effect);
-        Self { effects }
+        Self {
+            effects,
+            law: self.law,
+        }
     }
 
     /// Where each effect's parameters start in `theta`.
@@ -267,7 +299,10 @@ impl Parametric<2, 1> for ServoPendulum {
         }
         let drive = tau_m + tau_g;
         let tau_stop = inertia * dq / dt + drive;
-        let tau_f = if tau_stop.re() > budget.re() {
+        let tau_f = if self.law == FrictionLaw::SmoothStickSlip && budget.re() > 1e-9 {
+            let x = tau_stop / budget;
+            -budget * x / (S::one() + x.powi(8)).powf(0.125)
+        } else if tau_stop.re() > budget.re() {
             -budget
         } else if tau_stop.re() < -budget.re() {
             budget
