@@ -7,7 +7,7 @@ use sinew_identify::generic_fit::{evaluate_model, mean_mae};
 use sinew_identify::model::Parametric;
 use sinew_identify::named_log::{ColumnMap, SignalLog};
 use sinew_identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions};
-use sinew_identify::servo::ServoPendulum;
+use sinew_identify::servo::{FrictionLaw, ServoPendulum};
 
 fn log(name: &str) -> SignalLog {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -67,15 +67,18 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
 }
 
 #[test]
-#[ignore = "a sweep of the workflow's options on the shipped logs (about a minute)"]
+#[ignore = "exact vs smooth friction in the fits, on the shipped logs (about a minute)"]
 fn sweep() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
-    for (folds, extra, gain) in [(2, 0, 0.03), (3, 0, 0.03), (2, 2, 0.03), (3, 2, 0.02)] {
+    for (law, extra) in [
+        (FrictionLaw::StickSlip, 0),
+        (FrictionLaw::SmoothStickSlip, 0),
+        (FrictionLaw::SmoothStickSlip, 2),
+    ] {
         let options = ServoDiagnoseOptions {
-            folds,
             extra_starts: extra,
-            min_gain: gain,
+            fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
         let start = Instant::now();
@@ -84,7 +87,7 @@ fn sweep() {
         let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
         let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
         println!(
-            "folds {folds} extra {extra} gain {gain}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            "fits {law:?}, extra starts {extra}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
             d.effects,
             1e3 * mean_mae(&n),
             n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),
@@ -93,4 +96,29 @@ fn sweep() {
             1e3 * mean_mae(&d.final_per_log)
         );
     }
+}
+
+#[test]
+fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
+    use sinew_identify::servo::ServoParams;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/xl330/diagnosed_params.toml");
+    let params = ServoParams::read(&path).unwrap();
+    assert_eq!(params.theta.len(), params.model.parameters().len());
+    assert!(!params.model.effects().is_empty());
+    let again = ServoParams::parse(&path, &params.to_toml()).unwrap();
+    assert_eq!(again.model, params.model);
+    for (a, b) in again.theta.iter().zip(&params.theta) {
+        assert!((a - b).abs() <= 1e-8 * b.abs());
+    }
+    // A missing parameter and an unknown effect are named.
+    let text = params.to_toml().replace("armature =", "armatur =");
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("[parameters] armature"), "{e}");
+    let text = params.to_toml() + "\n[effects.backlash]\nwidth = 1.0\n";
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("[effects.backlash]"), "{e}");
+    let e = ServoParams::parse(&path, "model = \"screw-cable\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`screw-cable`"), "{e}");
 }
