@@ -277,14 +277,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let peak = s.max_abs_control();
     // 2 % settling time of q towards the target.
     let band = 0.02 * args.target.abs();
-    let settled =
-        s.x.iter()
-            .rposition(|x| (x[2] - args.target).abs() > band)
-            .map_or(0, |k| k + 1);
+    // `None`: still outside the band at the horizon's end.
+    let settled = match s.x.iter().rposition(|x| (x[2] - args.target).abs() > band) {
+        None => Some(0.0),
+        Some(k) if k + 1 < s.x.len() => Some((k + 1) as f64 * dt),
+        Some(_) => None,
+    };
     println!(
-        "harmonic-drive joint: q(T) = {final_q:.4} rad (target {:.3}), 2 % settling {:.3} s, peak current {peak:.2} A, {} iterations ({:?}), {solve_ms:.1} ms",
+        "harmonic-drive joint: q(T) = {final_q:.4} rad (target {:.3}), 2 % settling {}, peak current {peak:.2} A, {} iterations ({:?}), {solve_ms:.1} ms",
         args.target,
-        settled as f64 * dt,
+        settled.map_or_else(|| "not reached".to_string(), |t| format!("{t:.3} s")),
         s.iterations,
         s.status
     );
@@ -338,7 +340,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &serde_json::json!({
             "final_q_rad": final_q,
             "target_rad": args.target,
-            "settling_time_s": settled as f64 * dt,
+            "settling_time_s": settled,
             "peak_current_a": peak,
             "iterations": s.iterations,
             "converged": s.converged(),

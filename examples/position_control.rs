@@ -116,8 +116,8 @@ const STEP_TIME: f64 = 0.05; // s
 #[derive(Serialize)]
 struct RunSummary {
     name: String,
-    rise_time_s: f64,
-    settling_time_s: f64,
+    rise_time_s: Option<f64>,
+    settling_time_s: Option<f64>,
     overshoot_pct: f64,
     steady_state_error_rad: f64,
     integrated_abs_error_rad_s: f64,
@@ -459,8 +459,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (None, None) => String::new(),
         };
         println!(
-            "  {:13} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            "  {:13} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
+            s.name, common::format_time(s.rise_time_s), common::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         if let (Some(d), Some(w)) = (s.max_spring_deflection_rad, s.max_motor_speed_rad_s) {
             println!(

@@ -97,15 +97,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             phase.push((f, deg));
             rows[i].extend([db, deg]);
         }
-        let f_bw = bandwidth_hz(plant, &controller, &frequencies).unwrap_or(f64::NAN);
+        let f_bw = bandwidth_hz(plant, &controller, &frequencies);
         let gain = controller.gain;
         let peak = magnitude
             .iter()
             .map(|p| p.1)
             .fold(f64::NEG_INFINITY, f64::max);
         println!(
-            "{name:12}: −3 dB torque bandwidth {f_bw:7.2} Hz, resonance peak {peak:+.2} dB, DC gain {dc:.4}, K = [{:.4} A/rad, {:.5} A·s/rad]",
-            gain[0], gain[1]
+            "{name:12}: −3 dB torque bandwidth {}, resonance peak {peak:+.2} dB, DC gain {dc:.4}, K = [{:.4} A/rad, {:.5} A·s/rad]",
+            f_bw.map_or_else(|| "not reached".to_string(), |f| format!("{f:7.2} Hz")),
+            gain[0],
+            gain[1]
         );
         bandwidth.insert((*name).to_string(), serde_json::json!(f_bw));
         magnitude_curves.push((*name, magnitude));

@@ -130,8 +130,8 @@ impl<M: ExternalTorqueInput> ExternalTorqueInput for AgainstEnvironment<M> {
 struct RunSummary {
     name: String,
     bias: f64,
-    rise_time_s: f64,
-    settling_time_s: f64,
+    rise_time_s: Option<f64>,
+    settling_time_s: Option<f64>,
     overshoot_pct: f64,
     steady_state_error_nm: f64,
     integrated_abs_error_nm_s: f64,
@@ -404,8 +404,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{:?} actuator, torque step 0 → {} N·m at t = {STEP_TIME} s against a {} N·m/rad environment:", args.actuator, args.step(), args.environment_stiffness);
     for (s, trace) in &results {
         println!(
-            "  {:9} rise {:6.3} s  settle {:6.3} s  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} {input_unit}  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, s.rise_time_s, s.settling_time_s, s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            "  {:9} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} {input_unit}  MPC tick {:5.0} µs (p99 {:5.0})",
+            s.name, common::format_time(s.rise_time_s), common::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {

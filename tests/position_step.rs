@@ -61,7 +61,7 @@ fn the_ideal_plant_reaches_the_step_without_overshoot_or_offset() {
         "steady-state error {} rad",
         m.steady_state_error
     );
-    assert!(m.settling_time_s.is_finite() && m.settling_time_s < 0.6);
+    assert!(m.settling_time_s.is_some_and(|t| t < 0.6));
 }
 
 #[test]

@@ -620,10 +620,11 @@ pub fn tick_times_us(stats: &RunStats) -> (f64, f64) {
 
 /// Step-response figures of a signal y(t) stepping from 0 to `target` at `step_time`.
 pub struct StepMetrics {
-    /// 10–90 % rise time (s).
-    pub rise_time_s: f64,
-    /// Time after the step from which y stays within 2 % of the target (s).
-    pub settling_time_s: f64,
+    /// 10–90 % rise time (s); `None` if y never reaches 90 % of the target.
+    pub rise_time_s: Option<f64>,
+    /// Time after the step from which y stays within 2 % of the target (s); `None` if it is
+    /// still outside that band at the end of the run.
+    pub settling_time_s: Option<f64>,
     /// Peak overshoot (% of the step).
     pub overshoot_pct: f64,
     /// Mean |y − target| over the last 10 % of the run.
@@ -643,15 +644,13 @@ pub fn step_metrics(time: &[f64], y: &[f64], target: f64, step_time: f64) -> Ste
         after
             .iter()
             .find(|(_, y)| *y >= level * target)
-            .map_or(f64::NAN, |(t, _)| *t)
+            .map(|(t, _)| *t)
     };
     let band = 0.02 * target.abs();
     let settling = after
         .iter()
         .rposition(|(_, y)| (y - target).abs() > band)
-        .map_or(0.0, |i| {
-            after.get(i + 1).map_or(f64::NAN, |p| p.0 - step_time)
-        });
+        .map_or(Some(0.0), |i| after.get(i + 1).map(|p| p.0 - step_time));
     let peak = after
         .iter()
         .map(|(_, y)| *y)
@@ -663,7 +662,7 @@ pub fn step_metrics(time: &[f64], y: &[f64], target: f64, step_time: f64) -> Ste
         0.0
     };
     StepMetrics {
-        rise_time_s: first(0.9) - first(0.1),
+        rise_time_s: first(0.9).zip(first(0.1)).map(|(t90, t10)| t90 - t10),
         settling_time_s: settling,
         overshoot_pct: 100.0 * ((peak - target) / target).max(0.0),
         steady_state_error: tail.iter().map(|(_, y)| (y - target).abs()).sum::<f64>()
@@ -673,4 +672,9 @@ pub fn step_metrics(time: &[f64], y: &[f64], target: f64, step_time: f64) -> Ste
             .map(|(_, y)| (y - target).abs() * dt)
             .sum::<f64>(),
     }
+}
+
+/// A time for a printed summary: `0.123 s`, or `not reached` when there is none.
+pub fn format_time(t: Option<f64>) -> String {
+    t.map_or_else(|| "not reached".to_string(), |t| format!("{t:.3} s"))
 }
