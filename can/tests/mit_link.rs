@@ -235,7 +235,7 @@ fn in_process() -> f64 {
     let law =
         FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
     let backend = SimBackend::new(plant(), SimConfig::default());
-    let mut ex: Executor<_, _, _, HORIZON> =
+    let mut ex: Executor<_, _, _, HORIZON, _, 4, 1> =
         Executor::new(mpc(), law, estimator(4096), backend, executor_config()).unwrap();
     let mut q = Vec::new();
     ex.run_simulated(DURATION, |_, b| q.push(b.true_state()[2]))
@@ -267,7 +267,7 @@ fn over_mit<T: Transport>(host_link: T) -> (f64, sinew_can::mit::MitHostCounters
         FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
     // The filter's motor-encoder variance from the MIT position step (N·step on θm).
     let counts = (TAU / (p.reduction * limits.position.step() as f64)).round() as u32;
-    let mut ex: Executor<_, _, _, HORIZON> =
+    let mut ex: Executor<_, _, _, HORIZON, _, 4, 1> =
         Executor::new(mpc(), law, estimator(counts), backend, executor_config()).unwrap();
     let mut q = Vec::new();
     ex.run_simulated(DURATION, |_, b| q.push(b.joint_angle().unwrap()))

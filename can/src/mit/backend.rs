@@ -2,13 +2,13 @@
 //! impedance loop. Each MPC policy is held on the host; at every bus tick the backend evaluates
 //! it and sends the stiff-joint projection ([`impedance_command`]) as an MIT command, then
 //! reads the reply (and the optional output-encoder frame) back as a two-mass
-//! [`Measurement`], so that the host runs the executor's Kalman filter on it.
+//! [`SensorReading`], so that the host runs the executor's Kalman filter on it.
 
 use std::time::{Duration, Instant};
 
 use nalgebra::{SMatrix, SVector};
 use sinew_executor::{
-    Backend, BackendError, Command as BoardCommand, CommandMode, Measurement, Policy,
+    Backend, BackendError, Command as BoardCommand, CommandMode, Policy, SensorReading,
 };
 
 use super::{
@@ -304,12 +304,12 @@ impl<T: Transport> MitBackend<T> {
     }
 }
 
-impl<T: Transport> Backend<1, 4> for MitBackend<T> {
-    type Measurement = Measurement;
+impl<T: Transport> Backend<4, 1> for MitBackend<T> {
+    type Measurement = SensorReading<2, 1>;
 
     /// The last reply as a two-mass sample: θm = N·p, q from the output encoder (or
     /// p − τ/k), and the current i = τ/(N·K_T) the motor applied.
-    fn read(&mut self) -> Result<Measurement, BackendError> {
+    fn read(&mut self) -> Result<SensorReading<2, 1>, BackendError> {
         let r = self
             .latest
             .ok_or_else(|| self.link("no reply from the motor yet".into()))?;
@@ -320,11 +320,10 @@ impl<T: Transport> Backend<1, 4> for MitBackend<T> {
             _ => p - tau / c.stiffness,
         };
         self.joint_angle = Some(joint);
-        Ok(Measurement {
+        Ok(SensorReading {
             time: self.time,
-            motor_angle: c.reduction * p,
-            joint_angle: joint,
-            current: tau / (c.reduction * c.torque_constant),
+            outputs: SVector::from([c.reduction * p, joint]),
+            applied: SVector::from([tau / (c.reduction * c.torque_constant)]),
         })
     }
 

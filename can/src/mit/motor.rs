@@ -6,7 +6,7 @@
 
 use nalgebra::SVector;
 use sinew_dynamics::ContinuousDynamics;
-use sinew_executor::{Backend, BackendError, ExternalTorqueInput, SimBackend};
+use sinew_executor::{Backend, BackendError, ExternalTorqueInput, TwoMassSim};
 
 use super::{decode_command, encode_reply, Command, Limits, MitMessage, Reply};
 use crate::protocol::Frame;
@@ -128,7 +128,7 @@ pub struct MotorCounters {
     pub saturated_ticks: u64,
 }
 
-/// A simulated MIT motor on the plant of a [`SimBackend`] (4 states x = [θm, θ̇m, q, q̇],
+/// A simulated MIT motor on the plant of a [`TwoMassSim`] (4 states x = [θm, θ̇m, q, q̇],
 /// one current).
 ///
 /// ```
@@ -151,7 +151,7 @@ pub struct MotorCounters {
 /// ```
 pub struct MitMotor<M> {
     config: MitMotorConfig,
-    plant: SimBackend<M>,
+    plant: TwoMassSim<M>,
     mode: MotorMode,
     command: Command,
     /// Time of the last command (s), for the watchdog.
@@ -169,7 +169,7 @@ pub struct MitMotor<M> {
 
 impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
     /// A motor at rest (out of motor mode) on `plant`.
-    pub fn new(config: MitMotorConfig, plant: SimBackend<M>) -> Result<Self, MitMotorError> {
+    pub fn new(config: MitMotorConfig, plant: TwoMassSim<M>) -> Result<Self, MitMotorError> {
         let check = |field, value: f64, ok: bool, reason| {
             if ok {
                 Ok(())
@@ -270,7 +270,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
 
     /// The position of the motor encoder on the protocol's scale (rad, output side).
     fn encoder_position(&mut self) -> Result<f64, BackendError> {
-        Ok(self.plant.read()?.motor_angle / self.config.reduction - self.zero)
+        Ok(self.plant.read()?.outputs[0] / self.config.reduction - self.zero)
     }
 
     /// Takes one frame from the bus: frames on other ids are not for this motor (`None`), nor
@@ -338,7 +338,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitMotor<M> {
         let Some(id) = self.config.joint_encoder_id else {
             return Ok(None);
         };
-        let q = self.plant.read()?.joint_angle as f32;
+        let q = self.plant.read()?.outputs[1] as f32;
         Ok(Some(
             Frame::new(u32::from(id), &q.to_le_bytes()).expect("4 bytes, 11-bit id"),
         ))
