@@ -234,7 +234,7 @@ where
                 task,
                 terms,
                 args.duration,
-                |sample: &sinew::executor::Sample, q: f64| {
+                |sample: &sinew::executor::Sample<4, 1>, q: f64| {
                     trace.time.push(sample.time);
                     trace.q.push(q);
                     trace.q_hat.push(sample.estimate[2]);

@@ -51,7 +51,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         ..SimConfig::default()
     };
     let (mut time, mut q) = (Vec::new(), Vec::new());
-    let record = |sample: &sinew::executor::Sample, joint: f64| {
+    let record = |sample: &sinew::executor::Sample<4, 1>, joint: f64| {
         time.push(sample.time);
         q.push(joint);
     };

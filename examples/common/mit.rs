@@ -33,7 +33,7 @@ pub fn run_two_rate_mit<M, C>(
     task: C,
     terms: PolicyTerms,
     duration_s: f64,
-    mut record: impl FnMut(&Sample, f64),
+    mut record: impl FnMut(&Sample<4, 1>, f64),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
     M: ContinuousDynamics<4, 1>,

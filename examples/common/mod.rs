@@ -250,7 +250,7 @@ where
 
 /// [`run_two_rate`] with state `limits` as path constraints of the MPC (knots 1..T): MPC
 /// ([`MPC_ITERATIONS`] iteration per tick on semi-implicit Euler at 1 ms in 4 sub-steps) of `nominal` with
-/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`SimBackend`] with the
+/// `task`, board feedback at 5 kHz, `backend` as the plant (a [`TwoMassSim`] with the
 /// [`Estimator`], or a [`CanBackend`] with the [`BoardEstimate`]). `record` sees every 5 kHz
 /// tick.
 #[allow(clippy::too_many_arguments)]
@@ -263,12 +263,12 @@ pub fn run_two_rate_limited<M, C, B, E>(
     terms: PolicyTerms,
     duration_s: f64,
     limits: StateLimits,
-    record: impl FnMut(&Sample, &B),
+    record: impl FnMut(&Sample<4, 1>, &B),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
     M: ContinuousDynamics<4, 1>,
     C: Cost<4, 1>,
-    B: Backend<1, 4>,
+    B: Backend<4, 1>,
     E: StateEstimator<4, 1, Measurement = B::Measurement>,
 {
     // 4 sub-steps of 0.25 ms: the smoothed friction at rest is a ~7500 s⁻¹ damper on the
@@ -416,13 +416,13 @@ pub fn run_two_rate_on_limited<M, C>(
     can: &CanOptions<'_>,
     nominal: M,
     estimator: Estimator,
-    sim_backend: SimBackend<M>,
+    sim_backend: TwoMassSim<M>,
     task: C,
     current_limit: f64,
     terms: PolicyTerms,
     duration_s: f64,
     limits: StateLimits,
-    mut record: impl FnMut(&Sample, f64, Option<SVector<f64, 4>>),
+    mut record: impl FnMut(&Sample<4, 1>, f64, Option<SVector<f64, 4>>),
 ) -> Result<RunStats, Box<dyn std::error::Error>>
 where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
