@@ -313,3 +313,64 @@ fn the_mpc_step_through_an_mit_motor_tracks_like_the_in_process_run_in_process_a
         "MIT {local:.5} vs in-process {reference:.5} rad·s"
     );
 }
+
+#[test]
+fn in_real_time_the_motor_answers_at_once_and_a_silent_host_trips_the_watchdog() {
+    use sinew_executor::Backend;
+    let (host, mut bus) = InProcess::pair();
+    let node = std::thread::spawn(move || {
+        // A 20 ms watchdog: the host's 5 kHz ticks on a shared machine jitter by milliseconds.
+        let mut m = motor(SimConfig::default());
+        let mut config = *m.config();
+        config.watchdog_s = 2e-2;
+        m = MitMotor::new(config, SimBackend::new(plant(), SimConfig::default())).unwrap();
+        let mut node = MitNode::new(m, PERIOD).unwrap();
+        node.run_realtime(&mut bus, Duration::from_millis(100))
+            .unwrap();
+        (
+            node.motor().counters(),
+            node.motor().mode(),
+            node.motor().time(),
+        )
+    });
+    let p = plant().parameters;
+    let config = MitBackendConfig {
+        name: "real-time motor".into(),
+        motor_id: 1,
+        master_id: 0,
+        joint_encoder_id: Some(JOINT_ENCODER),
+        limits: model("sinew-stiff-sea").unwrap().limits,
+        reduction: p.reduction,
+        torque_constant: p.torque_constant,
+        stiffness: p.stiffness,
+        clock: Clock::FreeRunning,
+        period_s: PERIOD,
+        safe_kd: 10.0,
+        timeout: Duration::from_secs(1),
+    };
+    let mut backend = MitBackend::connect(config, host).unwrap();
+    // 20 ms of damping commands (no policy) at 5 kHz of wall time.
+    for k in 1..=100 {
+        backend.advance_to(k as f64 * PERIOD).unwrap();
+    }
+    let m = backend.read().unwrap();
+    let step = model("sinew-stiff-sea").unwrap().limits.position.step() as f64;
+    assert!(
+        m.motor_angle.abs() <= p.reduction * step,
+        "at rest: {}",
+        m.motor_angle
+    );
+    assert_eq!(backend.counters().replies, 101);
+    // The host goes silent (but keeps the link open): the watchdog trips on the wall clock.
+    std::thread::sleep(Duration::from_millis(200));
+    drop(backend);
+    let (counters, mode, time) = node.join().unwrap();
+    assert_eq!(counters.commands, 100);
+    assert!(counters.watchdog_trips >= 1);
+    assert_eq!(mode, MotorMode::Safe);
+    // 20 ms of commands, then 100 ms of silence before the node gives up.
+    assert!(
+        time > 0.115,
+        "the motor's clock follows the wall clock: {time} s"
+    );
+}

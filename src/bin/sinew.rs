@@ -223,7 +223,8 @@ struct NodeArgs {
     /// Seed of the simulated current noise.
     #[arg(long, default_value_t = 7)]
     seed: u64,
-    /// Exit after this long without a frame from the host (s).
+    /// Exit after this long without a frame from the host (s); MIT: counted from the first
+    /// command (before it the motor waits 30 s at least).
     #[arg(long, default_value_t = 2.0)]
     idle_exit: f64,
     /// Write the traffic as a candump log to this file.

@@ -125,9 +125,11 @@ impl Held {
 }
 
 impl<T: Transport> MitBackend<T> {
-    /// Puts the motor in motor mode and waits for its first reply.
+    /// Checks the settings; the motor is put in motor mode (and its first reply awaited) at
+    /// the first [`Backend::read`] or [`Backend::advance_to`], so that setting up the MPC in
+    /// between does not leave the motor waiting.
     pub fn connect(config: MitBackendConfig, transport: T) -> Result<Self, BackendError> {
-        let mut backend = Self {
+        let backend = Self {
             transport,
             time: 0.0,
             started: Instant::now(),
@@ -167,13 +169,20 @@ impl<T: Transport> MitBackend<T> {
                 return Err(backend.link(format!("{what} {value} must be finite and > 0")));
             }
         }
-        backend.send(&ENTER_MOTOR_MODE)?;
-        backend.wait_for_reply()?;
-        backend.started = Instant::now();
         Ok(backend)
     }
 
-    /// The last reply.
+    /// Enters motor mode and waits for the first reply, once.
+    fn ensure_connected(&mut self) -> Result<(), BackendError> {
+        if self.latest.is_none() {
+            self.send(&ENTER_MOTOR_MODE)?;
+            self.wait_for_reply()?;
+            self.started = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// The last reply (each value the middle of its quantisation step).
     pub fn latest(&self) -> Option<&Reply> {
         self.latest.as_ref()
     }
@@ -240,7 +249,14 @@ impl<T: Transport> MitBackend<T> {
                 match decode_reply(&self.config.limits, frame.data()) {
                     Ok(r) if r.motor_id == self.config.motor_id => {
                         self.counters.replies += 1;
-                        self.latest = Some(r);
+                        // The motor truncated: the value lies in [x, x + step), read the middle.
+                        let l = &self.config.limits;
+                        self.latest = Some(Reply {
+                            position: r.position + 0.5 * l.position.step(),
+                            velocity: r.velocity + 0.5 * l.velocity.step(),
+                            torque: r.torque + 0.5 * l.reply_torque().step(),
+                            ..r
+                        });
                         reply = true;
                     }
                     _ => self.counters.refused += 1,
@@ -294,7 +310,24 @@ impl<T: Transport> MitBackend<T> {
     /// One bus tick at time `t`: command, reply.
     fn tick(&mut self, t: f64) -> Result<(), BackendError> {
         let (command, mode) = self.command_at(t);
-        let (bytes, saturation) = encode_command(&self.config.limits, &command);
+        let l = &self.config.limits;
+        // The packing truncates: half a step up makes it round to the nearest value (with
+        // kp = 25 kN·m/rad, half a position step of 0.19 mrad would be 4.8 N·m).
+        let half = |r: super::Range, x: f32| {
+            if x.is_finite() && x >= r.min && x <= r.max {
+                (x + 0.5 * r.step()).min(r.max)
+            } else {
+                x
+            }
+        };
+        let nearest = Command {
+            position: half(l.position, command.position),
+            velocity: half(l.velocity, command.velocity),
+            kp: half(l.kp, command.kp),
+            kd: half(l.kd, command.kd),
+            torque: half(l.torque, command.torque),
+        };
+        let (bytes, saturation) = encode_command(l, &nearest);
         self.counters.commands += 1;
         self.counters.saturated_commands += u64::from(saturation.any());
         self.counters.safe_commands += u64::from(mode != CommandMode::Tracking);
@@ -310,9 +343,8 @@ impl<T: Transport> Backend<1, 4> for MitBackend<T> {
     /// The last reply as a two-mass sample: θm = N·p, q from the output encoder (or
     /// p − τ/k), and the current i = τ/(N·K_T) the motor applied.
     fn read(&mut self) -> Result<Measurement, BackendError> {
-        let r = self
-            .latest
-            .ok_or_else(|| self.link("no reply from the motor yet".into()))?;
+        self.ensure_connected()?;
+        let r = self.latest.expect("connected");
         let c = &self.config;
         let (p, tau) = (r.position as f64, r.torque as f64);
         let joint = match (c.joint_encoder_id, self.joint_angle) {
@@ -336,6 +368,7 @@ impl<T: Transport> Backend<1, 4> for MitBackend<T> {
     /// motor one period; `t` must be a whole number of periods ahead. Free-running: the
     /// command goes out now and the host then waits for the wall clock to reach `t`.
     fn advance_to(&mut self, t: f64) -> Result<(), BackendError> {
+        self.ensure_connected()?;
         if t <= self.time + 1e-12 {
             return Ok(());
         }

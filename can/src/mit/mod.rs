@@ -74,6 +74,6 @@ pub use models::{model, models, models_from_str, ModelTableError, MotorModel, SH
 #[cfg(feature = "std")]
 pub use motor::{MitMotor, MitMotorConfig, MitMotorError, MotorCounters, MotorMode, SafeCommand};
 #[cfg(feature = "std")]
-pub use node::{MitNode, MitNodeError};
+pub use node::{MitNode, MitNodeError, FIRST_FRAME_WAIT};
 #[cfg(feature = "std")]
 pub use projection::impedance_command;

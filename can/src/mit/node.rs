@@ -27,6 +27,10 @@ pub enum MitNodeError {
     Period(f64),
 }
 
+/// How long a node waits for the host's first command at least (a host may spend seconds
+/// setting up its MPC and its first plan before it commands).
+pub const FIRST_FRAME_WAIT: Duration = Duration::from_secs(30);
+
 /// A simulated MIT motor behind a transport.
 ///
 /// ```
@@ -84,22 +88,27 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
     }
 
     /// Lock-step: every command runs the motor for the command period, then is answered; mode
-    /// frames are answered at once. Returns when no frame came for `idle` (wall time) or the
-    /// host's end of an in-process link closed.
+    /// frames are answered at once. Returns when no frame came for `idle` (wall time; before
+    /// the first command, for [`FIRST_FRAME_WAIT`] at least) or the host's end of an in-process
+    /// link closed.
     pub fn run_lockstep<T: Transport + ?Sized>(
         &mut self,
         link: &mut T,
         idle: Duration,
     ) -> Result<(), MitNodeError> {
+        let mut wait = idle.max(FIRST_FRAME_WAIT);
         loop {
-            let frame = match link.receive(idle) {
+            let frame = match link.receive(wait) {
                 Ok(Some(frame)) => frame,
                 Ok(None) | Err(TransportError::Closed) => return Ok(()),
                 Err(e) => return Err(e.into()),
             };
             match self.motor.receive(&frame) {
                 None => continue,
-                Some(MitMessage::Command(_)) => self.motor.advance(self.period_s)?,
+                Some(MitMessage::Command(_)) => {
+                    wait = idle;
+                    self.motor.advance(self.period_s)?
+                }
                 Some(_) => {}
             }
             self.answer(link)?;
@@ -108,7 +117,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
 
     /// Real time: the motor's clock follows the wall clock (its loop catching up between
     /// frames), every frame is answered at once, the watchdog counts wall time. Returns when no
-    /// frame came for `idle`.
+    /// frame came for `idle` (before the first command, for [`FIRST_FRAME_WAIT`] at least).
     pub fn run_realtime<T: Transport + ?Sized>(
         &mut self,
         link: &mut T,
@@ -117,6 +126,7 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
         let start = Instant::now();
         let origin = self.motor.time();
         let mut heard = Instant::now();
+        let mut limit = idle.max(FIRST_FRAME_WAIT);
         let slice = Duration::from_secs_f64(self.period_s.min(1e-3) / 2.0);
         loop {
             self.motor
@@ -126,15 +136,21 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
                     heard = Instant::now();
                     self.motor
                         .advance_to(origin + start.elapsed().as_secs_f64())?;
-                    if self.motor.receive(&frame).is_some() {
-                        self.answer(link)?;
+                    match self.motor.receive(&frame) {
+                        None => {}
+                        Some(message) => {
+                            if let MitMessage::Command(_) = message {
+                                limit = idle;
+                            }
+                            self.answer(link)?;
+                        }
                     }
                 }
                 Ok(None) => {}
                 Err(TransportError::Closed) => return Ok(()),
                 Err(e) => return Err(e.into()),
             }
-            if heard.elapsed() > idle {
+            if heard.elapsed() > limit {
                 return Ok(());
             }
         }
