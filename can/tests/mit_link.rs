@@ -356,9 +356,9 @@ fn in_real_time_the_motor_answers_at_once_and_a_silent_host_trips_the_watchdog()
     let m = backend.read().unwrap();
     let step = model("sinew-stiff-sea").unwrap().limits.position.step() as f64;
     assert!(
-        m.motor_angle.abs() <= p.reduction * step,
+        m.outputs[0].abs() <= p.reduction * step,
         "at rest: {}",
-        m.motor_angle
+        m.outputs[0]
     );
     assert_eq!(backend.counters().replies, 101);
     // The host goes silent (but keeps the link open): the watchdog trips on the wall clock.
