@@ -1,5 +1,7 @@
 //! Test support shared by the Sinew crates: a global allocator that counts allocations per
-//! thread (so the parallel test harness does not interfere), to prove code allocation-free.
+//! thread (so the parallel test harness does not interfere), to prove code allocation-free,
+//! and [`screw_bench`], an independent simulator of the screw-nut-cable bench whose logs test
+//! identification on data Sinew's own models did not make.
 //!
 //! In a test binary:
 //!
@@ -54,3 +56,5 @@ pub fn allocations_during<R>(f: impl FnOnce() -> R) -> (usize, R) {
     let result = f();
     (allocations() - before, result)
 }
+
+pub mod screw_bench;
