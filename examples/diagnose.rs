@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use sinew::actuators::effects::{CoggingTorque, LoadCoulombFriction, StribeckFriction};
-use sinew::actuators::{Effects, ScrewCableParameter, ScrewCableSea};
+use sinew::actuators::{Effects, FrictionLaw, ScrewCableParameter, ScrewCableSea};
 use sinew::diagnosis::{diagnose_to_dir, verdict_text};
 use sinew::identify::{simulate_bench, BenchConfig, DiagnoseOptions};
 
@@ -79,6 +79,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &log,
         &DiagnoseOptions {
             progress: true,
+            // Sinew's own bench simulates the smooth sign of the equations: the known law.
+            friction_laws: vec![FrictionLaw::Smooth],
             ..DiagnoseOptions::default()
         },
         &args.out,

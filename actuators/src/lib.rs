@@ -20,6 +20,7 @@
 
 mod any;
 pub mod effects;
+pub mod friction;
 mod mckibben;
 mod params;
 mod reference_csv;
@@ -31,6 +32,7 @@ pub mod tasks;
 
 pub use any::AnyActuator;
 pub use effects::Effects;
+pub use friction::FrictionLaw;
 pub use mckibben::{McKibbenPair, McKibbenParameters};
 pub use params::ParameterError;
 pub use reference_csv::{load_reference_csv, ReferenceError};

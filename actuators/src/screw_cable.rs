@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use sinew_dynamics::{math::tanh, ContinuousDynamics, Linearization, Scalar};
 
 use crate::effects::Effects;
+use crate::friction::FrictionLaw;
 use crate::params::{check_model, parse_toml, read_toml, Check, ParameterError};
 use crate::screw_cable_parameter::{ScrewCableParameter, PARAMETER_COUNT};
 use crate::smooth::{smooth_abs, smooth_relu, smooth_sign};
@@ -98,6 +99,8 @@ struct ScrewCableFile {
     parameters: ScrewCableParameters,
     #[serde(default)]
     effects: Effects,
+    #[serde(default)]
+    friction: FrictionLaw,
 }
 
 /// The screw-nut-cable actuator: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], u = [i (A)],
@@ -126,6 +129,10 @@ pub struct ScrewCableSea {
     pub effects: Effects,
     /// Known external joint torque τ_ext (N·m), e.g. a hanging mass.
     pub external_torque: f64,
+    /// How a time-stepping simulation applies the dry friction (the equations, and so the
+    /// DDP, keep the smooth sign). Parameter files: `friction = "stick_slip"` (default
+    /// `smooth`).
+    pub friction: FrictionLaw,
 }
 
 impl ScrewCableSea {
@@ -149,6 +156,7 @@ impl ScrewCableSea {
             parameters,
             effects: Effects::default(),
             external_torque: 0.0,
+            friction: FrictionLaw::Smooth,
         })
     }
 
@@ -173,7 +181,9 @@ impl ScrewCableSea {
 
     fn from_file(file: ScrewCableFile) -> Result<Self, ParameterError> {
         check_model(file.model, "screw-cable")?;
-        Self::new(file.parameters)?.with_effects(file.effects)
+        let mut model = Self::new(file.parameters)?.with_effects(file.effects)?;
+        model.friction = file.friction;
+        Ok(model)
     }
 
     /// The parameter file text of this model (parameters and effects), loadable again.
@@ -181,11 +191,14 @@ impl ScrewCableSea {
         #[derive(Serialize)]
         struct Out<'a> {
             model: &'static str,
+            #[serde(skip_serializing_if = "FrictionLaw::is_smooth")]
+            friction: FrictionLaw,
             parameters: &'a ScrewCableParameters,
             effects: &'a Effects,
         }
         toml::to_string(&Out {
             model: "screw-cable",
+            friction: self.friction,
             parameters: &self.parameters,
             effects: &self.effects,
         })
@@ -260,6 +273,63 @@ impl ScrewCableSea {
         SVector::from([x[1], motor_acc, x[3], joint_acc])
     }
 
+    /// [`derivative_with_parameters`](Self::derivative_with_parameters) without the dry
+    /// friction (motor and, with `load_coulomb_friction`, joint): the sliding part of a
+    /// stick–slip step ([`FrictionLaw::StickSlip`]); the friction follows from
+    /// [`dry_friction_with_parameters`](Self::dry_friction_with_parameters).
+    #[inline]
+    pub fn sliding_derivative_with_parameters<S: Scalar>(
+        &self,
+        values: &[S; PARAMETER_COUNT],
+        x: &SVector<S, 4>,
+        u: &SVector<S, 1>,
+    ) -> SVector<S, 4> {
+        let get = |p: ScrewCableParameter| values[p as usize];
+        let (motor_acc, joint_acc) =
+            self.accelerations_of(&get, &[x[0], x[1], x[2], x[3]], u[0], false);
+        SVector::from([x[1], motor_acc, x[3], joint_acc])
+    }
+
+    /// The 5-state form of
+    /// [`sliding_derivative_with_parameters`](Self::sliding_derivative_with_parameters).
+    #[inline]
+    pub fn sliding_derivative_with_parameters5<S: Scalar>(
+        &self,
+        values: &[S; PARAMETER_COUNT],
+        x: &SVector<S, 5>,
+        u: &SVector<S, 1>,
+    ) -> SVector<S, 5> {
+        let get = |p: ScrewCableParameter| values[p as usize];
+        self.derivative5_of(&get, x, u, false)
+    }
+
+    /// The dry-friction budgets (N·m, ≥ 0) at the state's angles and velocities: the motor
+    /// side's level (C_f plus the position-dependent, Stribeck and load-dependent terms of the
+    /// switched-on effects) and the joint side's (`load_coulomb_friction`, else 0). The
+    /// friction opposes the motion with at most this size.
+    #[inline]
+    pub fn dry_friction_with_parameters<S: Scalar>(
+        &self,
+        values: &[S; PARAMETER_COUNT],
+        x: &[S; 4],
+    ) -> (S, S) {
+        use ScrewCableParameter as Q;
+        let get = |p: ScrewCableParameter| values[p as usize];
+        let inverse_reduction = get(Q::Reduction).recip();
+        let spring = self.spring_torque_with(&get, x[0] * inverse_reduction - x[2]);
+        let motor = self.motor_dry_level(&get, x[0], x[1], spring, inverse_reduction);
+        let joint = if self.effects.load_coulomb_friction.is_some() {
+            get(Q::LoadCoulomb)
+        } else {
+            S::from(0.0)
+        };
+        let zero = S::from(0.0);
+        (
+            if motor.re() > 0.0 { motor } else { zero },
+            if joint.re() > 0.0 { joint } else { zero },
+        )
+    }
+
     /// The 5-state form (x₅ = motor current, see `ContinuousDynamics<5, 1>`) of
     /// [`derivative_with_parameters`](Self::derivative_with_parameters).
     #[inline]
@@ -302,29 +372,23 @@ impl ScrewCableSea {
         torque
     }
 
-    /// Motor and joint accelerations (rad/s²) for a motor current `current` (A), the
-    /// parameters read through `get`: `self`'s own f64 values for simulation and control (the
-    /// arithmetic is then exactly that of f64 coefficients), dual numbers for identification.
+    /// The motor-side dry-friction level (N·m) at motor angle and velocity and spring torque
+    /// `spring`, the parameters read through `get`.
     #[inline(always)]
-    fn accelerations<S, P>(
+    fn motor_dry_level<S, P>(
         &self,
         get: &impl Fn(ScrewCableParameter) -> P,
-        x: &[S; 4],
-        current: S,
-    ) -> (S, S)
+        motor_angle: S,
+        motor_velocity: S,
+        spring: S,
+        inverse_reduction: P,
+    ) -> S
     where
         P: Scalar,
         S: WithParameters<P>,
     {
         use ScrewCableParameter as Q;
-        let p = &self.parameters;
         let e = &self.effects;
-        let [motor_angle, motor_velocity, joint_angle, joint_velocity] = *x;
-        let inverse_reduction = get(Q::Reduction).recip();
-        let spring = self.spring_torque_with(get, motor_angle * inverse_reduction - joint_angle);
-        let direction = smooth_sign(motor_velocity, p.sign_sharpness);
-
-        // Dry friction level on the motor side (N·m), signed by the direction of motion.
         let mut dry = S::from(get(Q::CoulombFriction));
         if let Some(f) = &e.position_dependent_friction {
             let screw_angle = motor_angle * (f.harmonic as f64 / f.screw_ratio);
@@ -342,10 +406,54 @@ impl ScrewCableSea {
             dry += smooth_abs(spring, 1e3)
                 * (get(Q::LoadFrictionCoefficient) * inverse_reduction.abs());
         }
+        dry
+    }
+
+    /// Motor and joint accelerations (rad/s²) for a motor current `current` (A), the
+    /// parameters read through `get`: `self`'s own f64 values for simulation and control (the
+    /// arithmetic is then exactly that of f64 coefficients), dual numbers for identification.
+    #[inline(always)]
+    fn accelerations<S, P>(
+        &self,
+        get: &impl Fn(ScrewCableParameter) -> P,
+        x: &[S; 4],
+        current: S,
+    ) -> (S, S)
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        self.accelerations_of(get, x, current, true)
+    }
+
+    /// [`accelerations`](Self::accelerations), with the dry friction (smooth sign) or without.
+    #[inline(always)]
+    fn accelerations_of<S, P>(
+        &self,
+        get: &impl Fn(ScrewCableParameter) -> P,
+        x: &[S; 4],
+        current: S,
+        with_dry_friction: bool,
+    ) -> (S, S)
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        use ScrewCableParameter as Q;
+        let p = &self.parameters;
+        let e = &self.effects;
+        let [motor_angle, motor_velocity, joint_angle, joint_velocity] = *x;
+        let inverse_reduction = get(Q::Reduction).recip();
+        let spring = self.spring_torque_with(get, motor_angle * inverse_reduction - joint_angle);
         let mut motor_torque = current * (get(Q::Efficiency) * get(Q::TorqueConstant))
             - spring * inverse_reduction
-            - motor_velocity * get(Q::MotorDamping)
-            - dry * direction;
+            - motor_velocity * get(Q::MotorDamping);
+        if with_dry_friction {
+            // Dry friction level on the motor side (N·m), signed by the direction of motion.
+            let dry =
+                self.motor_dry_level(get, motor_angle, motor_velocity, spring, inverse_reduction);
+            motor_torque -= dry * smooth_sign(motor_velocity, p.sign_sharpness);
+        }
         if let Some(c) = &e.cogging_torque {
             motor_torque += (motor_angle * c.cycles_per_revolution as f64 + get(Q::CoggingPhase))
                 .sin()
@@ -353,7 +461,7 @@ impl ScrewCableSea {
         }
 
         let mut joint_torque = spring - joint_velocity * get(Q::LoadDamping) + self.external_torque;
-        if e.load_coulomb_friction.is_some() {
+        if with_dry_friction && e.load_coulomb_friction.is_some() {
             joint_torque -= smooth_sign(joint_velocity, p.sign_sharpness * p.reduction.abs())
                 * get(Q::LoadCoulomb);
         }
@@ -375,7 +483,24 @@ impl ScrewCableSea {
         P: Scalar,
         S: WithParameters<P>,
     {
-        let (motor_acc, joint_acc) = self.accelerations(get, &[x[0], x[1], x[2], x[3]], x[4]);
+        self.derivative5_of(get, x, u, true)
+    }
+
+    /// [`derivative5`](Self::derivative5), with the dry friction or without.
+    #[inline(always)]
+    fn derivative5_of<S, P>(
+        &self,
+        get: &impl Fn(ScrewCableParameter) -> P,
+        x: &SVector<S, 5>,
+        u: &SVector<S, 1>,
+        with_dry_friction: bool,
+    ) -> SVector<S, 5>
+    where
+        P: Scalar,
+        S: WithParameters<P>,
+    {
+        let (motor_acc, joint_acc) =
+            self.accelerations_of(get, &[x[0], x[1], x[2], x[3]], x[4], with_dry_friction);
         let current_rate = match self.effects.current_lag {
             Some(_) => (u[0] - x[4]) / get(ScrewCableParameter::CurrentTimeConstant),
             // With the effect off, i tracks u with a 1 µs time constant.

@@ -5,12 +5,13 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use sinew_actuators::ScrewCableSea;
-use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
 use thiserror::Error;
 
 use crate::excitation::Excitation;
 use crate::log::{BenchLog, MIN_SAMPLES};
 use crate::noise::Gaussian;
+use crate::sensors::SensorModel;
+use crate::stepping::{parameter_values, step};
 
 /// The bench's joint position controller: i = k_p·e + k_i·∫e + k_d·ė on e = q_ref − q_meas,
 /// the derivative filtered with time constant `derivative_filter`, the output clamped to the
@@ -117,6 +118,15 @@ pub enum BenchError {
 }
 
 impl BenchConfig {
+    /// The sensors of this bench.
+    pub fn sensors(&self) -> SensorModel {
+        SensorModel {
+            motor_encoder_counts: self.motor_encoder_counts,
+            joint_encoder_counts: self.joint_encoder_counts,
+            current_noise: self.current_noise,
+        }
+    }
+
     fn validate(&self) -> Result<usize, BenchError> {
         let invalid = |field, value, reason| {
             Err(BenchError::Invalid {
@@ -157,16 +167,8 @@ impl BenchConfig {
     }
 }
 
-/// Rounds to the nearest encoder count (`counts` per revolution; 0: exact).
-fn quantise(angle: f64, counts: u32) -> f64 {
-    if counts == 0 {
-        return angle;
-    }
-    let step = std::f64::consts::TAU / counts as f64;
-    (angle / step).round() * step
-}
-
-/// Simulates the bench on `model` (any effects; the 5-state form with `current_lag`): the log
+/// Simulates the bench on `model` (any effects; the 5-state form with `current_lag`; dry
+/// friction by the model's [`FrictionLaw`](sinew_actuators::FrictionLaw)): the log
 /// holds the commanded current plus measurement noise, the quantised encoder angles and, if
 /// configured, τ_ext. Deterministic for a given seed.
 ///
@@ -192,15 +194,14 @@ fn run<const NX: usize>(
     model: &ScrewCableSea,
     config: &BenchConfig,
     samples: usize,
-) -> Result<BenchLog, BenchError>
-where
-    ScrewCableSea: ContinuousDynamics<NX, 1>,
-{
+) -> Result<BenchLog, BenchError> {
     let dt = 1.0 / config.sample_rate;
     let h = dt / config.substeps as f64;
     let limit = model.parameters.current_limit;
     let mut noise = Gaussian::new(config.seed);
+    let sensors = config.sensors();
     let mut plant = *model;
+    let values = parameter_values(model);
     let mut x = SVector::<f64, NX>::zeros();
     let (mut integral, mut filtered_rate, mut previous_error) = (0.0, 0.0, None::<f64>);
     let mut log = BenchLog {
@@ -221,9 +222,9 @@ where
         .map(|e| e.sample(dt, samples));
     for k in 0..samples {
         let t = k as f64 * dt;
-        let theta_m = quantise(x[0], config.motor_encoder_counts);
         // The joint encoder reads q; the motor encoder θm (its count is per motor revolution).
-        let q = quantise(x[2], config.joint_encoder_counts);
+        let theta_m = sensors.motor_angle(x[0]);
+        let q = sensors.joint_angle(x[2]);
         let error = reference[k] - q;
         // Filtered derivative: ḋ = (ė − d)/T_f, ė by backward difference.
         let raw_rate = previous_error.map_or(0.0, |e| (error - e) / dt);
@@ -239,17 +240,15 @@ where
         }
         let tau = external.as_ref().map_or(0.0, |e| e[k]);
         log.t.push(t);
-        log.current
-            .push(command + config.current_noise * noise.sample());
+        log.current.push(sensors.current(command, &mut noise));
         log.theta_m.push(theta_m);
         log.q.push(q);
         if let Some(column) = &mut log.tau_ext {
             column.push(tau);
         }
         plant.external_torque = tau;
-        let u = SVector::from([command]);
         for _ in 0..config.substeps {
-            x = Rk4.integrate(&plant, &x, &u, h);
+            x = step(&plant, &values, &x, command, h);
         }
         if !x.iter().all(|v| v.is_finite()) {
             return Err(BenchError::Diverged {

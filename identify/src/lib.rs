@@ -18,19 +18,22 @@
 
 mod bench;
 mod diagnose;
+mod evaluation;
 mod excitation;
 mod fit;
 mod log;
 mod noise;
 mod problem;
+mod sensors;
 mod smoothing;
+mod stepping;
 pub mod torque;
 mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};
 pub use diagnose::{
     diagnose, CandidateScore, ConditionBin, DiagnoseError, DiagnoseOptions, Diagnosis,
-    EffectEvidence, FoundEffect, Localisation, Report, RevealingPlot, Verdict,
+    EffectEvidence, FoundEffect, Localisation, Report, RevealingPlot, StepTiming, Verdict,
 };
 pub use excitation::{prbs_period, Excitation};
 pub use fit::{
@@ -39,5 +42,6 @@ pub use fit::{
 };
 pub use log::{BenchLog, LogError, MIN_SAMPLES};
 pub use noise::Gaussian;
+pub use sensors::{current_noise_from_samples, encoder_counts_from_steps, quantise, SensorModel};
 pub use smoothing::smoothed_derivative;
 pub use windows::{Window, WindowSet, WindowTrace, Windows};

@@ -6,7 +6,7 @@ use nalgebra::{Const, DMatrix, DVector, SVector, U1};
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::num_dual::DualSVec64;
 
-use crate::fit::{Evaluation, Signals};
+use crate::evaluation::Signals;
 use crate::log::BenchLog;
 use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
@@ -352,48 +352,6 @@ where
             .flat_map(|worker| worker.join().expect("a window worker panicked"))
             .collect()
     })
-}
-
-/// RMSE and RSS per signal of weighted residuals r (interleaved θm, q).
-pub(crate) fn evaluation(r: &DVector<f64>, weights: Signals) -> Evaluation {
-    let samples = r.len() / 2;
-    let (mut rss_theta, mut rss_q) = (0.0, 0.0);
-    for pair in r.as_slice().chunks_exact(2) {
-        rss_theta += (pair[0] * weights.theta_m).powi(2);
-        rss_q += (pair[1] * weights.q).powi(2);
-    }
-    let per = |rss: f64| {
-        if samples > 0 {
-            (rss / samples as f64).sqrt()
-        } else {
-            0.0
-        }
-    };
-    Evaluation {
-        rmse: Signals {
-            theta_m: per(rss_theta),
-            q: per(rss_q),
-        },
-        rss: Signals {
-            theta_m: rss_theta,
-            q: rss_q,
-        },
-        samples,
-        weighted_rss: r.norm_squared(),
-    }
-}
-
-/// Mean lag-1 autocorrelation of the two interleaved residual signals.
-pub(crate) fn lag1_autocorrelation(r: &DVector<f64>) -> f64 {
-    let s = r.as_slice();
-    let mut total = 0.0;
-    for offset in 0..2 {
-        let signal: Vec<f64> = s.iter().skip(offset).step_by(2).copied().collect();
-        let energy: f64 = signal.iter().map(|v| v * v).sum();
-        let lagged: f64 = signal.windows(2).map(|w| w[0] * w[1]).sum();
-        total += if energy > 0.0 { lagged / energy } else { 0.0 };
-    }
-    total / 2.0
 }
 
 #[cfg(test)]

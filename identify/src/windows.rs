@@ -6,8 +6,10 @@ use serde::Serialize;
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::Scalar;
 
+use crate::fit::options::FitOptions;
 use crate::log::BenchLog;
 use crate::smoothing::smoothed_derivative;
+use crate::stepping::step;
 
 /// One window: samples `start ..= start + length` of the log; residuals are taken from sample
 /// `start + settle` on.
@@ -100,7 +102,7 @@ impl Windows {
 
     /// The windows a [`fit`](crate::fit) with these options uses (the same split and
     /// velocities, for [`evaluate`](crate::evaluate) and [`predict`](crate::predict)).
-    pub fn from_options(log: &BenchLog, options: &crate::FitOptions) -> Self {
+    pub fn from_options(log: &BenchLog, options: &FitOptions) -> Self {
         Self::new(
             log,
             options.window,
@@ -145,43 +147,6 @@ impl Windows {
             WindowSet::All => true,
         })
     }
-}
-
-/// ẋ of the NX-state form (4, or 5 with `current_lag`) with parameters `values`.
-#[inline]
-fn derivative<S: Scalar, const NX: usize>(
-    model: &ScrewCableSea,
-    values: &[S; PARAMETER_COUNT],
-    x: &SVector<S, NX>,
-    u: S,
-) -> SVector<S, NX> {
-    let u = SVector::from([u]);
-    if NX == 5 {
-        let x5 = SVector::<S, 5>::from_fn(|i, _| x[i]);
-        let d = model.derivative_with_parameters5(values, &x5, &u);
-        SVector::from_fn(|i, _| d[i])
-    } else {
-        let x4 = SVector::<S, 4>::from_fn(|i, _| x[i]);
-        let d = model.derivative_with_parameters(values, &x4, &u);
-        SVector::from_fn(|i, _| d[i])
-    }
-}
-
-/// One RK4 step of `h` s.
-#[inline]
-fn rk4<S: Scalar, const NX: usize>(
-    model: &ScrewCableSea,
-    values: &[S; PARAMETER_COUNT],
-    x: &SVector<S, NX>,
-    u: S,
-    h: f64,
-) -> SVector<S, NX> {
-    let half = S::from(0.5 * h);
-    let k1 = derivative(model, values, x, u);
-    let k2 = derivative(model, values, &(x + k1 * half), u);
-    let k3 = derivative(model, values, &(x + k2 * half), u);
-    let k4 = derivative(model, values, &(x + k3 * S::from(h)), u);
-    x + (k1 + (k2 + k3) * S::from(2.0) + k4) * S::from(h / 6.0)
 }
 
 /// The measured state at a window's start: encoder angles, smoothed velocities and (5-state
@@ -256,7 +221,7 @@ pub(crate) fn simulate_window<S: Scalar, const NX: usize>(
         plant.external_torque = log.external_torque(k);
         let u = S::from(log.current[k]);
         for _ in 0..substeps {
-            x = rk4(&plant, values, &x, u, h);
+            x = step(&plant, values, &x, u, h);
         }
         if !x[0].re().is_finite() || !x[2].re().is_finite() {
             return false;

@@ -7,7 +7,7 @@ use sinew_actuators::effects::{
     AsymmetricStiffness, Backlash, CoggingTorque, CurrentLag, HardeningSpring, LoadCoulombFriction,
     LoadDependentFriction, PositionDependentFriction, StribeckFriction,
 };
-use sinew_actuators::{Effects, ScrewCableParameter, ScrewCableSea};
+use sinew_actuators::{Effects, FrictionLaw, ScrewCableParameter, ScrewCableSea};
 use sinew_identify::{diagnose, simulate_bench, BenchConfig, BenchLog, DiagnoseOptions, Verdict};
 
 /// Log length (s): long enough for ~60 training windows, short enough for the suite.
@@ -214,6 +214,8 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
 fn options() -> DiagnoseOptions {
     DiagnoseOptions {
         progress: std::env::var_os("SINEW_DIAGNOSE_PROGRESS").is_some(),
+        // Sinew's own bench simulates the smooth sign of the equations: the known law.
+        friction_laws: vec![FrictionLaw::Smooth],
         ..DiagnoseOptions::default()
     }
 }

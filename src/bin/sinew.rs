@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use sinew::actuators::{ScrewCableSea, StiffSea};
+use sinew::actuators::{FrictionLaw, ScrewCableSea, StiffSea};
 use sinew::benchmarks::{self, BenchProblem};
 use sinew::can::candump::CandumpWriter;
 use sinew::can::node::{Node, NodeConfig};
@@ -117,6 +117,10 @@ enum Command {
         /// Parameters to fit, comma-separated (default: all but reduction and efficiency).
         #[arg(long, value_delimiter = ',')]
         free: Vec<String>,
+        /// Dry-friction law of the simulations: smooth (tanh of the model's sign sharpness) or
+        /// stick-slip (default: the start model's, `smooth` unless its file says otherwise).
+        #[arg(long, value_enum)]
+        friction: Option<FrictionArg>,
         /// Window length (s).
         #[arg(long, default_value_t = 0.04)]
         window: f64,
@@ -150,12 +154,24 @@ enum Command {
         /// Motor revolutions per screw revolution (for position-dependent friction).
         #[arg(long, default_value_t = 1.0)]
         screw_ratio: f64,
-        /// Current measurement noise of the bench (A, standard deviation).
-        #[arg(long, default_value_t = 0.02)]
-        current_noise: f64,
-        /// Encoder counts per revolution: motor,joint.
-        #[arg(long, value_delimiter = ',', default_values_t = [65536u32, 262144])]
-        encoder_counts: Vec<u32>,
+        /// Current measurement noise of the bench (A, standard deviation; default: estimated
+        /// from the log's current column).
+        #[arg(long)]
+        current_noise: Option<f64>,
+        /// Encoder counts per revolution: motor,joint (default: estimated from the log's
+        /// quantisation steps; 0: not quantised).
+        #[arg(long, value_delimiter = ',')]
+        encoder_counts: Option<Vec<u32>>,
+        /// Motor encoder resolution in bits per motor revolution (overrides --encoder-counts).
+        #[arg(long)]
+        encoder_bits_motor: Option<u32>,
+        /// Joint encoder resolution in bits per joint revolution (overrides --encoder-counts).
+        #[arg(long)]
+        encoder_bits_joint: Option<u32>,
+        /// Dry-friction law: auto (the one whose nominal fit explains the log best), smooth or
+        /// stick-slip.
+        #[arg(long, default_value = "auto")]
+        friction: String,
     },
     /// Run a virtual actuator board: the 5 kHz feedback law, the Kalman filter and a simulated
     /// plant behind the CAN FD protocol (can/README.md), until the host is silent for
@@ -404,6 +420,41 @@ fn simulate_command(
     ))
 }
 
+/// A dry-friction law on the command line.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FrictionArg {
+    /// sgn(v) ≈ tanh(c·v), c the model's sign sharpness.
+    Smooth,
+    /// The torque that would stop the body, clipped to the friction budget.
+    StickSlip,
+}
+
+impl FrictionArg {
+    fn law(self) -> FrictionLaw {
+        match self {
+            Self::Smooth => FrictionLaw::Smooth,
+            Self::StickSlip => FrictionLaw::StickSlip,
+        }
+    }
+}
+
+/// `--friction` of `sinew diagnose`.
+fn friction_laws(text: &str) -> Result<Vec<FrictionLaw>, String> {
+    match text {
+        "auto" => Ok(vec![FrictionLaw::Smooth, FrictionLaw::StickSlip]),
+        "smooth" => Ok(vec![FrictionLaw::Smooth]),
+        "stick-slip" | "stick_slip" => Ok(vec![FrictionLaw::StickSlip]),
+        other => Err(format!(
+            "--friction `{other}`: expected auto, smooth or stick-slip"
+        )),
+    }
+}
+
+/// Counts per revolution of a `bits`-bit encoder.
+fn encoder_bits(bits: Option<u32>) -> Option<u32> {
+    bits.map(|b| 1u32.checked_shl(b).unwrap_or(0))
+}
+
 fn diagnose_command(
     model: &str,
     data: &Path,
@@ -417,6 +468,22 @@ fn diagnose_command(
     let output = diagnose_to_dir(&nominal, &log, &options, out, 2.0).map_err(|e| e.to_string())?;
     let report = &output.diagnosis.report;
     let mut text = format!("{}: {}\n", data.display(), verdict_text(report.verdict));
+    text += &format!(
+        "friction law {}; sensors: motor encoder {} counts/rev, joint encoder {} counts/rev, \
+         current noise {:.3e} A (estimated: {})\n",
+        report.friction_law,
+        report.sensors.motor_encoder_counts,
+        report.sensors.joint_encoder_counts,
+        report.sensors.current_noise,
+        if report.sensors_estimated.is_empty() {
+            "none".to_string()
+        } else {
+            report.sensors_estimated.join(", ")
+        }
+    );
+    for timing in &report.timings {
+        text += &format!("  {:>7.1} s  {}\n", timing.seconds, timing.step);
+    }
     for e in &report.effects {
         text += &format!(
             "  + {:<28} ΔBIC {:>9.1}  held-out q RMSE {:.3e} → {:.3e} rad  {:?}\n",
@@ -449,10 +516,14 @@ fn identify_command(
     initial: Option<&PathBuf>,
     preset: &str,
     free: &[String],
+    friction: Option<FrictionArg>,
     window: f64,
     holdout_every: usize,
 ) -> Result<String, String> {
-    let start = load_model(model, preset, initial)?;
+    let mut start = load_model(model, preset, initial)?;
+    if let Some(f) = friction {
+        start.friction = f.law();
+    }
     let log = BenchLog::from_csv_file(data).map_err(|e| e.to_string())?;
     let free = parse_free(&start, free).map_err(|e| e.to_string())?;
     let options = FitOptions {
@@ -553,6 +624,7 @@ fn main() -> ExitCode {
             initial,
             preset,
             free,
+            friction,
             window,
             holdout_every,
         } => finish(
@@ -564,6 +636,7 @@ fn main() -> ExitCode {
                 initial.as_ref(),
                 &preset,
                 &free,
+                friction,
                 window,
                 holdout_every,
             ),
@@ -578,6 +651,9 @@ fn main() -> ExitCode {
             screw_ratio,
             current_noise,
             encoder_counts,
+            encoder_bits_motor,
+            encoder_bits_joint,
+            friction,
         } => finish(
             "diagnose",
             diagnose_command(
@@ -590,8 +666,17 @@ fn main() -> ExitCode {
                     fit_duration,
                     screw_ratio,
                     current_noise,
-                    motor_encoder_counts: encoder_counts.first().copied().unwrap_or(0),
-                    joint_encoder_counts: encoder_counts.get(1).copied().unwrap_or(0),
+                    motor_encoder_counts: encoder_bits(encoder_bits_motor)
+                        .or_else(|| encoder_counts.as_ref().and_then(|c| c.first().copied())),
+                    joint_encoder_counts: encoder_bits(encoder_bits_joint)
+                        .or_else(|| encoder_counts.as_ref().and_then(|c| c.get(1).copied())),
+                    friction_laws: match friction_laws(&friction) {
+                        Ok(laws) => laws,
+                        Err(e) => {
+                            eprintln!("sinew diagnose: {e}");
+                            std::process::exit(2);
+                        }
+                    },
                     progress: true,
                     ..DiagnoseOptions::default()
                 },

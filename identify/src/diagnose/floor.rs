@@ -1,41 +1,33 @@
 //! The noise floor: the output error a perfect model would leave on this log with these
 //! sensors. A synthetic log is simulated open-loop from the fitted model with the logged
-//! current and τ_ext as inputs, the current measurement noise and the encoder quantisation of
-//! the sensor specification added; the model is then evaluated on it exactly as on the real
+//! current and τ_ext as inputs, measured through the log's [`SensorModel`] (encoder
+//! quantisation and current noise, estimated from the log unless given); the model is then evaluated on it exactly as on the real
 //! log (same windows, initial-state estimation, weights).
 
 use nalgebra::SVector;
 use sinew_actuators::ScrewCableSea;
-use sinew_dynamics::{ContinuousDynamics, Integrator, Rk4};
 
-use crate::fit::{evaluate, Signals};
+use crate::fit::{evaluate, FitOptions, Signals};
 use crate::log::BenchLog;
 use crate::noise::Gaussian;
+use crate::sensors::SensorModel;
+use crate::stepping::{parameter_values, step};
 use crate::windows::{WindowSet, Windows};
 
-use super::DiagnoseOptions;
-
-fn quantise(angle: f64, counts: u32) -> f64 {
-    if counts == 0 {
-        return angle;
-    }
-    let step = std::f64::consts::TAU / counts as f64;
-    (angle / step).round() * step
-}
-
 /// A log with the inputs of `log` and the angles of `model` simulated open-loop from the
-/// first sample, with the sensor noise of `options` drawn from `seed`.
+/// first sample (under the model's friction law), measured through `sensors` with noise drawn
+/// from `seed`.
 pub(crate) fn synthetic_log(
     model: &ScrewCableSea,
     log: &BenchLog,
     substeps: usize,
-    options: &DiagnoseOptions,
+    sensors: &SensorModel,
     seed: u64,
 ) -> Option<BenchLog> {
     if model.state_dimension() == 5 {
-        synthetic::<5>(model, log, substeps, options, seed)
+        synthetic::<5>(model, log, substeps, sensors, seed)
     } else {
-        synthetic::<4>(model, log, substeps, options, seed)
+        synthetic::<4>(model, log, substeps, sensors, seed)
     }
 }
 
@@ -43,15 +35,13 @@ fn synthetic<const NX: usize>(
     model: &ScrewCableSea,
     log: &BenchLog,
     substeps: usize,
-    options: &DiagnoseOptions,
+    sensors: &SensorModel,
     seed: u64,
-) -> Option<BenchLog>
-where
-    ScrewCableSea: ContinuousDynamics<NX, 1>,
-{
+) -> Option<BenchLog> {
     let h = log.sample_period() / substeps.max(1) as f64;
     let mut noise = Gaussian::new(seed);
     let mut plant = *model;
+    let values = parameter_values(model);
     let mut x = SVector::<f64, NX>::zeros();
     x[0] = log.theta_m[0];
     x[2] = log.q[0];
@@ -67,15 +57,13 @@ where
         source: log.source.clone(),
     };
     for k in 0..log.len() {
-        out.theta_m
-            .push(quantise(x[0], options.motor_encoder_counts));
-        out.q.push(quantise(x[2], options.joint_encoder_counts));
+        out.theta_m.push(sensors.motor_angle(x[0]));
+        out.q.push(sensors.joint_angle(x[2]));
         out.current
-            .push(log.current[k] + options.current_noise * noise.sample());
+            .push(sensors.current(log.current[k], &mut noise));
         plant.external_torque = log.external_torque(k);
-        let u = SVector::from([log.current[k]]);
         for _ in 0..substeps.max(1) {
-            x = Rk4.integrate(&plant, &x, &u, h);
+            x = step(&plant, &values, &x, log.current[k], h);
         }
         if !x.iter().all(|v| v.is_finite()) {
             return None;
@@ -94,7 +82,9 @@ pub(crate) fn noise_floor(
     log: &BenchLog,
     substeps: usize,
     weights: Signals,
-    options: &DiagnoseOptions,
+    sensors: &SensorModel,
+    fit: &FitOptions,
+    seed: u64,
 ) -> Option<Signals> {
     // The RMS over a few noise realisations: one alone moves the floor of a model with a gap
     // by ×2 (an ambiguous window or not).
@@ -104,10 +94,10 @@ pub(crate) fn noise_floor(
             model,
             log,
             substeps,
-            options,
-            options.seed.wrapping_add(realisation),
+            sensors,
+            seed.wrapping_add(realisation),
         )?;
-        let windows = Windows::from_options(&synthetic, &options.fit);
+        let windows = Windows::from_options(&synthetic, fit);
         let rmse = evaluate(
             model,
             &synthetic,

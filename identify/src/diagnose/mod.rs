@@ -5,6 +5,7 @@
 
 mod candidates;
 mod floor;
+mod localisation;
 mod localise;
 mod report;
 mod screening;
@@ -12,17 +13,18 @@ mod screening;
 use std::collections::BTreeMap;
 
 use serde::Serialize;
-use sinew_actuators::{Effects, ScrewCableSea};
+use sinew_actuators::{Effects, FrictionLaw, ScrewCableSea};
 
 use crate::fit::{
     default_free_parameters, evaluate, fit_on_windows, Evaluation, Fit, FitError, FitOptions,
     Signals,
 };
 use crate::log::BenchLog;
+use crate::sensors::SensorModel;
 use crate::windows::{WindowSet, Windows};
 
-pub use localise::{ConditionBin, Localisation, RevealingPlot};
-pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, Verdict};
+pub use localisation::{ConditionBin, Localisation, RevealingPlot};
+pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, StepTiming, Verdict};
 
 use screening::{screen, Operating};
 
@@ -48,12 +50,16 @@ pub struct DiagnoseOptions {
     pub noise_floor_factor: f64,
     /// At most this many effects are added.
     pub max_effects: usize,
-    /// Standard deviation of the current measurement noise (A), from the sensor's data sheet.
-    pub current_noise: f64,
-    /// Motor encoder counts per motor revolution (0: none).
-    pub motor_encoder_counts: u32,
-    /// Joint encoder counts per joint revolution (0: none).
-    pub joint_encoder_counts: u32,
+    /// Standard deviation of the current measurement noise (A), e.g. from the sensor's data
+    /// sheet; `None`: estimated from the log ([`SensorModel::estimate`]).
+    pub current_noise: Option<f64>,
+    /// Motor encoder counts per motor revolution (0: none); `None`: from the log's steps.
+    pub motor_encoder_counts: Option<u32>,
+    /// Joint encoder counts per joint revolution (0: none); `None`: from the log's steps.
+    pub joint_encoder_counts: Option<u32>,
+    /// The dry-friction laws tried for the nominal fit; the one that explains the log best
+    /// (training RSS at equal weights) is used by every later model.
+    pub friction_laws: Vec<FrictionLaw>,
     /// Motor revolutions per screw revolution (–), for position-dependent friction.
     pub screw_ratio: f64,
     /// Harmonic numbers (per screw revolution) tried for position-dependent friction.
@@ -84,8 +90,8 @@ pub struct DiagnoseOptions {
 }
 
 impl Default for DiagnoseOptions {
-    /// Sensors of the default bench (`BenchConfig::default()`: 16-bit motor and 18-bit joint
-    /// encoders, 0.02 A current noise), 6 s of fitting, ΔBIC > 10, 5 % held-out gain.
+    /// Sensors estimated from the log, both friction laws tried, 6 s of fitting, ΔBIC > 10,
+    /// 5 % held-out gain.
     fn default() -> Self {
         Self {
             fit: FitOptions {
@@ -97,9 +103,10 @@ impl Default for DiagnoseOptions {
             heldout_improvement: 0.05,
             noise_floor_factor: 2.0,
             max_effects: 3,
-            current_noise: 0.02,
-            motor_encoder_counts: 1 << 16,
-            joint_encoder_counts: 1 << 18,
+            current_noise: None,
+            motor_encoder_counts: None,
+            joint_encoder_counts: None,
+            friction_laws: vec![FrictionLaw::Smooth, FrictionLaw::StickSlip],
             screw_ratio: 1.0,
             harmonics: (1..=6).collect(),
             cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
@@ -215,6 +222,28 @@ pub fn diagnose(
             );
         }
     };
+    let mut timings = Vec::new();
+    let mut lap = std::time::Instant::now();
+    let mut timed = |step: String, timings: &mut Vec<report::StepTiming>| {
+        timings.push(report::StepTiming {
+            step,
+            seconds: lap.elapsed().as_secs_f64(),
+        });
+        lap = std::time::Instant::now();
+    };
+    let (sensors, sensors_estimated) = resolve_sensors(log, options);
+    progress(format!(
+        "sensors: motor encoder {} counts/rev, joint encoder {} counts/rev, current noise {:.3e} A \
+         (estimated from the log: {})",
+        sensors.motor_encoder_counts,
+        sensors.joint_encoder_counts,
+        sensors.current_noise,
+        if sensors_estimated.is_empty() {
+            "none".to_string()
+        } else {
+            sensors_estimated.join(", ")
+        }
+    ));
     let fit_log = head(log, options.fit_duration);
     let full_windows = Windows::from_options(log, &options.fit);
     if full_windows.select(WindowSet::Heldout).next().is_none() {
@@ -227,16 +256,25 @@ pub fn diagnose(
         fit_log.t.last().unwrap_or(&0.0) - fit_log.t[0],
         log.t.last().unwrap_or(&0.0) - log.t[0]
     ));
-    // Bounded: an unmodelled effect can pull an unbounded fit into a degenerate corner (a
-    // motor-side friction ripple drove J_M up ×1e5, making θm ballistic).
-    let nominal_fit = fit_on_windows(
-        nominal,
-        &fit_log,
-        &Windows::from_options(&fit_log, &options.fit),
-        &default_free_parameters(nominal),
-        &options.fit,
-        Some(&candidates::bounds(nominal)),
-    )?;
+    let (nominal_fit, friction_law_costs) = fit_nominal(nominal, &fit_log, options, &progress)?;
+    // The user's start values under the chosen friction law: the reference of every bound
+    // and plausibility rule.
+    let nominal = &ScrewCableSea {
+        friction: nominal_fit.model.friction,
+        ..*nominal
+    };
+    timed(
+        format!(
+            "nominal fit ({} friction law{})",
+            options.friction_laws.len(),
+            if options.friction_laws.len() == 1 {
+                ""
+            } else {
+                "s"
+            }
+        ),
+        &mut timings,
+    );
     let weights = nominal_fit.report.signal_weights;
     // Candidates start from the fitted model and a profiled effect: one pass on the full
     // windows (no warm-up on shorter ones), which halves the cost of each refit.
@@ -261,18 +299,35 @@ pub fn diagnose(
         )
     };
     let nominal_heldout =
-        heldout_of(&nominal_fit.model, nominal_substeps).ok_or(FitError::Diverged { t: 0.0 })?;
+        heldout_of(&nominal_fit.model, nominal_substeps).ok_or_else(|| FitError::Diverged {
+            t: log.t[0],
+            what: "the fitted nominal model diverges on the held-out windows of the whole log"
+                .into(),
+        })?;
     // The floor belongs to a model, not to the log: dry friction at the load, say, makes the
     // output error more sensitive to each window's estimated initial velocities, so the true
     // model of such a plant sits well above the floor of the nominal one. Each model is
     // judged against its own.
     let floor_of = |model: &ScrewCableSea, substeps: usize| {
-        floor::noise_floor(model, log, substeps, weights, options).unwrap_or(Signals {
+        floor::noise_floor(
+            model,
+            log,
+            substeps,
+            weights,
+            &sensors,
+            &options.fit,
+            options.seed,
+        )
+        .unwrap_or(Signals {
             theta_m: 0.0,
             q: 0.0,
         })
     };
     let nominal_floor = floor_of(&nominal_fit.model, nominal_substeps);
+    timed(
+        "nominal held-out error and noise floor".into(),
+        &mut timings,
+    );
     progress(format!(
         "nominal held-out RMSE q {:.2e} rad, θm {:.2e} rad; noise floor q {:.2e}, θm {:.2e}",
         nominal_heldout.rmse.q,
@@ -378,6 +433,10 @@ pub fn diagnose(
                 }
             }
         }
+        timed(
+            format!("step {step}: screening, profiling and scoring"),
+            &mut timings,
+        );
         let Some(best) = best else { break };
         for c in candidates.iter_mut() {
             if c.step == step && c.name == best.score.name {
@@ -425,6 +484,10 @@ pub fn diagnose(
             }
         }
         current_floor = floor_of(&current.model, current.report.substeps);
+        timed(
+            format!("step {step}: backward check and noise floor"),
+            &mut timings,
+        );
         progress(format!(
             "step {step}: held-out RMSE q {:.2e} rad, θm {:.2e} rad; this model's noise floor \
              q {:.2e}, θm {:.2e}",
@@ -457,6 +520,11 @@ pub fn diagnose(
         nominal_heldout.rmse,
         options,
     );
+    timed("localisation".into(), &mut timings);
+    timings.push(report::StepTiming {
+        step: "total".into(),
+        seconds: started.elapsed().as_secs_f64(),
+    });
     let report = Report {
         model: "screw-cable",
         verdict,
@@ -470,6 +538,11 @@ pub fn diagnose(
         candidates,
         removed,
         localisation,
+        friction_law: nominal_fit.model.friction.name(),
+        friction_law_costs,
+        sensors,
+        sensors_estimated,
+        timings,
         fit_samples: fit_log.len(),
         log_samples: log.len(),
         options: options.clone(),
@@ -482,6 +555,104 @@ pub fn diagnose(
         substeps: current.report.substeps,
         revealing,
     })
+}
+
+/// The sensors of the run: each one given in `options`, the others estimated from `log`;
+/// with the names of the estimated ones.
+fn resolve_sensors(log: &BenchLog, options: &DiagnoseOptions) -> (SensorModel, Vec<&'static str>) {
+    let estimate = SensorModel::estimate(log);
+    let mut estimated = Vec::new();
+    let mut pick = |given: Option<u32>, value: u32, name: &'static str| {
+        given.unwrap_or_else(|| {
+            estimated.push(name);
+            value
+        })
+    };
+    let motor_encoder_counts = pick(
+        options.motor_encoder_counts,
+        estimate.motor_encoder_counts,
+        "motor_encoder_counts",
+    );
+    let joint_encoder_counts = pick(
+        options.joint_encoder_counts,
+        estimate.joint_encoder_counts,
+        "joint_encoder_counts",
+    );
+    let current_noise = options.current_noise.unwrap_or_else(|| {
+        estimated.push("current_noise");
+        estimate.current_noise
+    });
+    (
+        SensorModel {
+            motor_encoder_counts,
+            joint_encoder_counts,
+            current_noise,
+        },
+        estimated,
+    )
+}
+
+/// The nominal fit under each friction law of `options` (bounded: an unmodelled effect can
+/// pull an unbounded fit into a degenerate corner — a motor-side friction ripple drove J_M up
+/// ×1e5, making θm ballistic), the best kept: lowest training weighted RSS with the first
+/// law's signal weights. Returns it with each law's cost.
+fn fit_nominal(
+    nominal: &ScrewCableSea,
+    fit_log: &BenchLog,
+    options: &DiagnoseOptions,
+    progress: &dyn Fn(String),
+) -> Result<(Fit, BTreeMap<String, f64>), DiagnoseError> {
+    let windows = Windows::from_options(fit_log, &options.fit);
+    let mut costs = BTreeMap::new();
+    let mut best: Option<(f64, Fit)> = None;
+    let mut weights = None;
+    let mut last_error = None;
+    for &law in &options.friction_laws {
+        let mut start = *nominal;
+        start.friction = law;
+        let fitted = match fit_on_windows(
+            &start,
+            fit_log,
+            &windows,
+            &default_free_parameters(&start),
+            &options.fit,
+            Some(&candidates::bounds(&start)),
+        ) {
+            Ok(f) => f,
+            Err(e) => {
+                progress(format!("nominal fit with {} friction: {e}", law.name()));
+                last_error = Some(e);
+                continue;
+            }
+        };
+        let w = *weights.get_or_insert(fitted.report.signal_weights);
+        let cost = evaluate(
+            &fitted.model,
+            fit_log,
+            &windows,
+            WindowSet::Training,
+            w,
+            fitted.report.substeps,
+        )
+        .map_or(f64::INFINITY, |e| e.weighted_rss);
+        progress(format!(
+            "nominal fit with {} friction: training weighted RSS {cost:.4e}",
+            law.name()
+        ));
+        costs.insert(law.name().to_string(), cost);
+        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+            best = Some((cost, fitted));
+        }
+    }
+    match (best, last_error) {
+        (Some((_, fit)), _) => Ok((fit, costs)),
+        (None, Some(e)) => Err(DiagnoseError::Fit(e)),
+        (None, None) => Err(DiagnoseError::BadOption {
+            option: "friction_laws",
+            value: 0.0,
+            reason: "must name at least one friction law",
+        }),
+    }
 }
 
 /// Whether effect `name` of `current` still pays given its other effects: the model without
@@ -568,12 +739,13 @@ fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
     if !(options.screw_ratio.is_finite() && options.screw_ratio > 0.0) {
         return bad("screw_ratio", options.screw_ratio, "must be finite and > 0");
     }
-    if !(options.current_noise.is_finite() && options.current_noise >= 0.0) {
-        return bad(
-            "current_noise",
-            options.current_noise,
-            "must be finite and ≥ 0 A",
-        );
+    if let Some(noise) = options.current_noise {
+        if !(noise.is_finite() && noise >= 0.0) {
+            return bad("current_noise", noise, "must be finite and ≥ 0 A");
+        }
+    }
+    if options.friction_laws.is_empty() {
+        return bad("friction_laws", 0.0, "must name at least one friction law");
     }
     if options
         .stribeck_velocities

@@ -6,8 +6,9 @@ use serde::Serialize;
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
 
 use crate::fit::{Evaluation, Fit, Signals};
+use crate::sensors::SensorModel;
 
-use super::localise::Localisation;
+use super::localisation::Localisation;
 use super::DiagnoseOptions;
 
 /// The workflow's conclusion.
@@ -109,12 +110,34 @@ pub struct Report {
     pub removed: Vec<&'static str>,
     /// Where the nominal model and the log disagree.
     pub localisation: Localisation,
+    /// The dry-friction law of every model of the run (`smooth`: the tanh of the model's sign
+    /// sharpness; `stick_slip`), the one whose nominal fit explained the log best.
+    pub friction_law: &'static str,
+    /// Training weighted RSS of the nominal fit under each friction law tried (–, the same
+    /// weights), the choice's evidence.
+    pub friction_law_costs: BTreeMap<String, f64>,
+    /// The sensors the noise floors were computed with.
+    pub sensors: SensorModel,
+    /// Which of them were estimated from the log (`motor_encoder_counts`,
+    /// `joint_encoder_counts`, `current_noise`); the others were given.
+    pub sensors_estimated: Vec<&'static str>,
+    /// Wall-clock time of each step of the run (s), in order.
+    pub timings: Vec<StepTiming>,
     /// Samples the fits used.
     pub fit_samples: usize,
     /// Samples of the log.
     pub log_samples: usize,
     /// The options used.
     pub options: DiagnoseOptions,
+}
+
+/// How long one step of the workflow took.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepTiming {
+    /// The step.
+    pub step: String,
+    /// Wall-clock seconds.
+    pub seconds: f64,
 }
 
 /// The effect's parameters in `model`: the fitted ones and its structural numbers.

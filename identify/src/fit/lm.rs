@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{FitError, FitOptions};
+use super::options::{FitError, FitOptions};
 use crate::problem::Problem;
 use crate::windows::WindowSet;
 
@@ -26,7 +26,12 @@ pub(super) fn levenberg_marquardt(
     let mut jacobian = DMatrix::zeros(0, 0);
     let mut r = problem
         .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
-        .ok_or(FitError::Diverged { t: 0.0 })?;
+        .ok_or_else(|| FitError::Diverged {
+            t: problem.log.t[0],
+            what: "the start of a Levenberg–Marquardt pass diverges or has non-finite \
+                   sensitivities on the training windows"
+                .into(),
+        })?;
     let mut cost = 0.5 * r.norm_squared();
     let mut a = jacobian.tr_mul(&jacobian);
     let mut g = jacobian.tr_mul(&r);
@@ -74,7 +79,12 @@ pub(super) fn levenberg_marquardt(
             phi = candidate;
             r = problem
                 .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
-                .ok_or(FitError::Diverged { t: 0.0 })?;
+                .ok_or_else(|| FitError::Diverged {
+                    t: problem.log.t[0],
+                    what: "an accepted Levenberg–Marquardt step has non-finite sensitivities \
+                           on the training windows"
+                        .into(),
+                })?;
             cost = 0.5 * r.norm_squared();
             a = jacobian.tr_mul(&jacobian);
             g = jacobian.tr_mul(&r);

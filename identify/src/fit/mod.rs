@@ -7,147 +7,24 @@
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
-use thiserror::Error;
 
+use crate::evaluation::{evaluation, lag1_autocorrelation};
+pub use crate::evaluation::{Evaluation, Signals};
 use crate::log::BenchLog;
-use crate::problem::{evaluation, lag1_autocorrelation, Problem, Transform};
+use crate::problem::{Problem, Transform};
 use crate::windows::{WindowSet, WindowTrace, Windows};
 
 mod lm;
+pub(crate) mod options;
 mod substeps;
 
 use lm::levenberg_marquardt;
+use options::check_options;
+pub use options::{FitError, FitOptions};
 pub use substeps::{stable_substeps, stable_substeps_for_log};
 
 /// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
 const CORRELATION_LIMIT: f64 = 0.95;
-
-/// Settings of [`fit`]. Each window starts from the measured angles (and, with `current_lag`,
-/// the current loop's response to the logged commands before it); its initial velocities are
-/// estimated with the model (variable projection: eliminated by an inner Gauss–Newton solve, their effect projected out of the
-/// Jacobian), so noisy smoothed velocities neither bias the fit nor need a settling time.
-/// Short windows (a few load-mode periods) keep the output-error cost nearly convex around an
-/// oscillatory mode; 0.04 s suits the paper's bench (load mode ≈ 130 Hz).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct FitOptions {
-    /// Window length (s).
-    pub window: f64,
-    /// Start of each window not counted in the residual (s).
-    pub settle: f64,
-    /// Every `holdout_every`-th window is held out for validation (0: none).
-    pub holdout_every: usize,
-    /// RK4 steps per sample in the fit's simulation (≥ 1): a minimum, raised automatically
-    /// to keep RK4 stable on the start model's fastest rate (see [`stable_substeps`]).
-    pub substeps: usize,
-    /// Half-width of the Savitzky–Golay velocity filter (samples).
-    pub derivative_half_width: usize,
-    /// Length of the windows of the first pass (s; 0: no such pass): the training windows cut
-    /// shorter, about two periods of the load mode, where output error is convex enough for a
-    /// start 20 % off.
-    pub warm_up_window: f64,
-    /// Levenberg–Marquardt iteration limit per pass. There are two passes: the first on the
-    /// warm-up windows with the signals weighted by their RMS error at the start, the second
-    /// on the full windows with the weights re-estimated from the first one's residuals.
-    pub max_iterations: usize,
-    /// Stop when a step changes the transformed parameters by less than this (relative) or
-    /// the cost by less than this fraction.
-    pub tolerance: f64,
-    /// Fixed signal weights σ (rad) instead of the two-stage estimate (e.g. the weights of a
-    /// nominal fit, so that the weighted RSS of competing models compare).
-    pub weights: Option<Signals>,
-}
-
-impl Default for FitOptions {
-    fn default() -> Self {
-        Self {
-            window: 0.04,
-            settle: 0.0,
-            holdout_every: 5,
-            substeps: 2,
-            derivative_half_width: 4,
-            warm_up_window: 0.015,
-            max_iterations: 60,
-            tolerance: 1e-7,
-            weights: None,
-        }
-    }
-}
-
-/// Why a fit could not be made.
-#[derive(Debug, Error, Clone, PartialEq)]
-pub enum FitError {
-    /// The log is too short for one training window.
-    #[error(
-        "{file}: {samples} samples make no training window of {window} s (plus a held-out one)"
-    )]
-    TooShort {
-        /// The log.
-        file: String,
-        /// Its samples.
-        samples: usize,
-        /// The window length (s).
-        window: f64,
-    },
-    /// A free parameter is unknown to the model (its effect is off) or badly set.
-    #[error(transparent)]
-    Parameter(#[from] ParameterError),
-    /// A positive parameter, fitted on a logarithmic scale, starts at zero or below.
-    #[error("free parameter `{parameter}` starts at {value}: a positive parameter is fitted as its logarithm and needs a start > 0")]
-    NonPositiveStart {
-        /// The parameter.
-        parameter: &'static str,
-        /// Its start value.
-        value: f64,
-    },
-    /// The model cannot be simulated on the log from the start values.
-    #[error("the model diverges on the log from the start values (window at t = {t} s)")]
-    Diverged {
-        /// Start of the offending window (s).
-        t: f64,
-    },
-    /// An option is out of range.
-    #[error("fit option `{option}` = {value}: {reason}")]
-    BadOption {
-        /// The option.
-        option: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        reason: &'static str,
-    },
-}
-
-/// Per-signal values: motor angle θm and joint angle q.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Signals {
-    /// θm (unit of the quantity).
-    pub theta_m: f64,
-    /// q (unit of the quantity).
-    pub q: f64,
-}
-
-/// How well a model predicts a set of windows.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Evaluation {
-    /// Root-mean-square output error (rad).
-    pub rmse: Signals,
-    /// Residual sum of squares (rad²).
-    pub rss: Signals,
-    /// Residual samples per signal.
-    pub samples: usize,
-    /// Σ (r/σ)² over both signals with the weights σ used by the fit (–): the RSS of the
-    /// weighted least-squares problem, for AIC/BIC/F-tests with N = 2·samples.
-    pub weighted_rss: f64,
-}
-
-impl Evaluation {
-    /// BIC = N·ln(RSS/N) + p·ln N on the weighted residuals (N = 2·samples) for `parameters`
-    /// fitted parameters (REFERENCE §5; mind the autocorrelation caveat there).
-    pub fn bic(&self, parameters: usize) -> f64 {
-        let n = 2.0 * self.samples as f64;
-        n * (self.weighted_rss / n).ln() + parameters as f64 * n.ln()
-    }
-}
 
 /// One parameter in a [`FitReport`].
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -182,6 +59,8 @@ pub struct MotorTorqueGain {
 pub struct FitReport {
     /// `screw-cable`.
     pub model: &'static str,
+    /// The dry-friction law of the simulations (`smooth` or `stick_slip`).
+    pub friction_law: &'static str,
     /// The switched-on effects.
     pub effects: Vec<&'static str>,
     /// Every parameter of the model (free and fixed).
@@ -393,8 +272,11 @@ pub(crate) fn fit_on_windows(
                 };
                 p.residuals(&phi, WindowSet::All, None).is_none()
             })
-            .map_or(0.0, |w| log.t[w.start]);
-        FitError::Diverged { t }
+            .map_or(log.t[0], |w| log.t[w.start]);
+        FitError::Diverged {
+            t,
+            what: "the model diverges on a training window from the start values".into(),
+        }
     };
     let start = problem
         .residuals(&phi, WindowSet::Training, None)
@@ -415,7 +297,11 @@ pub(crate) fn fit_on_windows(
     };
     let r = problem
         .residuals(&first.phi, WindowSet::Training, None)
-        .ok_or(FitError::Diverged { t: 0.0 })?;
+        .ok_or_else(|| FitError::Diverged {
+            t: log.t[0],
+            what: "the model of the first (warm-up) pass diverges on the full training windows"
+                .into(),
+        })?;
     if options.weights.is_none() {
         problem.weights = rms_weights(&r, problem.weights);
     }
@@ -427,15 +313,19 @@ pub(crate) fn fit_on_windows(
         ));
     }
     let phi = second.phi;
-    let model = problem
-        .model_at(&phi)
-        .ok_or(FitError::Diverged { t: 0.0 })?;
+    let model = problem.model_at(&phi).ok_or_else(|| FitError::Diverged {
+        t: log.t[0],
+        what: "the fitted parameters left the model's valid range".into(),
+    })?;
 
     // Covariance σ̂²(JᵀJ)⁻¹ in φ, inflated for residual autocorrelation, mapped to values.
     let mut jacobian = DMatrix::zeros(0, 0);
     let r = problem
         .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
-        .ok_or(FitError::Diverged { t: 0.0 })?;
+        .ok_or_else(|| FitError::Diverged {
+            t: log.t[0],
+            what: "the fitted model's sensitivities are not finite on the training windows".into(),
+        })?;
     let training = evaluation(&r, problem.weights);
     let heldout = problem
         .residuals(&phi, WindowSet::Heldout, None)
@@ -542,6 +432,7 @@ pub(crate) fn fit_on_windows(
         .map_or(0.0, |i| standard_errors[i] * model.parameters.efficiency);
     let report = FitReport {
         model: "screw-cable",
+        friction_law: model.friction.name(),
         effects: model.effects.enabled(),
         parameters,
         free_parameters: free.iter().map(|p| p.name()).collect(),
@@ -577,45 +468,6 @@ fn rms_weights(r: &DVector<f64>, old: Signals) -> Signals {
         theta_m: floor(e.rmse.theta_m),
         q: floor(e.rmse.q),
     }
-}
-
-fn check_options(options: &FitOptions) -> Result<(), FitError> {
-    let bad = |option, value, reason| {
-        Err(FitError::BadOption {
-            option,
-            value,
-            reason,
-        })
-    };
-    if !(options.window.is_finite() && options.window > 0.0) {
-        return bad("window", options.window, "must be finite and > 0 s");
-    }
-    if !(options.settle.is_finite() && options.settle >= 0.0 && options.settle < options.window) {
-        return bad(
-            "settle",
-            options.settle,
-            "must be ≥ 0 s and shorter than the window",
-        );
-    }
-    if options.substeps == 0 {
-        return bad("substeps", 0.0, "must be ≥ 1");
-    }
-    if !(options.warm_up_window.is_finite() && options.warm_up_window >= 0.0) {
-        return bad(
-            "warm_up_window",
-            options.warm_up_window,
-            "must be finite and ≥ 0 s",
-        );
-    }
-    if let Some(w) = options.weights {
-        if !(w.theta_m.is_finite() && w.theta_m > 0.0 && w.q.is_finite() && w.q > 0.0) {
-            return bad("weights", w.theta_m.min(w.q), "must be finite and > 0 rad");
-        }
-    }
-    if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
-        return bad("tolerance", options.tolerance, "must be finite and > 0");
-    }
-    Ok(())
 }
 
 /// Evaluates `model` on a set of windows with the given signal weights σ (rad): the same

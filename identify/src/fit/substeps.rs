@@ -62,7 +62,12 @@ fn substeps_at_deflection(
     let stribeck_slope = e
         .stribeck_friction
         .map_or(0.0, |f| 0.86 * f.stiction_excess / f.stribeck_velocity);
-    let motor_rate = (p.motor_damping + p.sign_sharpness * dry + stribeck_slope) / p.motor_inertia;
+    // Stick–slip applies dry friction as a bounded impulse after each step: no stiff term.
+    let friction_slope = match model.friction {
+        sinew_actuators::FrictionLaw::Smooth => p.sign_sharpness * dry + stribeck_slope,
+        sinew_actuators::FrictionLaw::StickSlip => 0.0,
+    };
+    let motor_rate = (p.motor_damping + friction_slope) / p.motor_inertia;
     // The hardening spring's tangent stiffness at the largest deflection.
     let stiffness = p.stiffness
         + e.asymmetric_stiffness
