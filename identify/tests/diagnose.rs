@@ -214,8 +214,12 @@ fn check_single(name: &str, seed: u64) -> Result<(), String> {
 fn options() -> DiagnoseOptions {
     DiagnoseOptions {
         progress: std::env::var_os("SINEW_DIAGNOSE_PROGRESS").is_some(),
-        // Sinew's own bench simulates the smooth sign of the equations: the known law.
+        // Sinew's own bench simulates the smooth sign of the equations, with the sensors of
+        // `BenchConfig::default()`: the known law and the data sheet's sensors.
         friction_laws: vec![FrictionLaw::Smooth],
+        current_noise: Some(BenchConfig::default().current_noise),
+        motor_encoder_counts: Some(BenchConfig::default().motor_encoder_counts),
+        joint_encoder_counts: Some(BenchConfig::default().joint_encoder_counts),
         ..DiagnoseOptions::default()
     }
 }
