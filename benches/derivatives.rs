@@ -1,5 +1,5 @@
 //! Derivative kernels: a model step, its Jacobians and the DDP second-order contraction, by
-//! automatic differentiation (num-dual) — the numbers DESIGN.md lists for this machine kind.
+//! automatic differentiation (num-dual) — the numbers docs/design.md lists for this machine kind.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -1,4 +1,4 @@
-//! The discrepancy workflow end to end (issue 7) on a synthetic bench with a hidden effect.
+//! The discrepancy workflow end to end on a synthetic bench with a hidden effect.
 //!
 //!     cargo run --release --example diagnose -- --effect stribeck_friction --out out/diagnose
 //!

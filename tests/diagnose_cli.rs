@@ -1,5 +1,5 @@
 //! `sinew diagnose` as a library call on a log with a hidden position-dependent friction:
-//! report.json carries the fields issue 7 names, in the types a reader of the file expects,
+//! report.json carries the documented fields (docs/design.md, data formats), in the types a reader of the file expects,
 //! and report.md links SVG figures that exist and are drawn.
 
 use sinew::actuators::effects::PositionDependentFriction;

@@ -1,4 +1,4 @@
-//! The switchable physical effects of the screw-nut-cable model (REFERENCE §4). Each is off
+//! The switchable physical effects of the screw-nut-cable model (docs/reference.md §4). Each is off
 //! unless its table appears in the parameter file, and each changes the dynamics exactly as
 //! its doc comment says. The field names are the vocabulary of the discrepancy workflow.
 

@@ -7,9 +7,9 @@
 //! - [`ScrewCableSea`]: the screw-nut-cable series-elastic actuator of the humanoid Romeo
 //!   (paper eq. 1, Table 1), with switchable physical [`Effects`];
 //! - [`StiffSea`]: a stiff series-elastic actuator (motor, gearbox, stiff damped spring, torque
-//!   measured from deflection; REFERENCE §2), with a typical-values preset;
+//!   measured from deflection; docs/reference.md §2), with a typical-values preset;
 //! - [`McKibbenPair`]: an antagonistic pair of McKibben pneumatic muscles driving a link
-//!   through a pulley, with first-order pressure lags (REFERENCE §3, Das et al. 2016).
+//!   through a pulley, with first-order pressure lags (docs/reference.md §3, Das et al. 2016).
 //!
 //! and the costs of the paper's two tasks ([`tasks::position`], [`tasks::torque`]) with
 //! references given as functions or loaded from CSV ([`load_reference_csv`]).

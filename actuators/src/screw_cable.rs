@@ -3,7 +3,7 @@
 //! J_M θ̈m = μK_T i − τ_s/R − d_M θ̇m − C_f sgn(θ̇m)       (1a)
 //! J_L q̈  = τ_ext + τ_s − d_L q̇,   τ_s = k(θm/R − q)      (1b)
 //!
-//! with the switchable [`Effects`] of REFERENCE §4 added where their equations say.
+//! with the switchable [`Effects`] of docs/reference.md §4 added where their equations say.
 
 use std::ops::{Add, Div, Mul, Sub};
 use std::path::Path;

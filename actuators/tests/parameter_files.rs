@@ -99,7 +99,7 @@ fn shipped_presets_load_and_hold_the_published_numbers() {
     let romeo =
         ScrewCableSea::from_toml_file(presets_dir().join("screw_cable_romeo_code.toml")).unwrap();
     assert_eq!(romeo, ScrewCableSea::romeo_code());
-    // REFERENCE §1, Romeo (LAAS) column: C_f disabled, ±1 input bound.
+    // docs/reference.md §1, Romeo (LAAS) column: C_f disabled, ±1 input bound.
     let romeo_code = ScrewCableParameters {
         motor_inertia: 1.83e-5,
         load_inertia: 8.5e-5,

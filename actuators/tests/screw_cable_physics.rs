@@ -1,6 +1,6 @@
 //! ScrewCableSea against the physics of paper eq. (1): static equilibrium under a constant
 //! external torque, the energy balance of a simulated run, and the natural frequencies of the
-//! linearised two-mass-spring system (REFERENCE §1). Every expected value is computed here from
+//! linearised two-mass-spring system (docs/reference.md §1). Every expected value is computed here from
 //! the equations and the parameters, never by calling the model another way.
 
 use nalgebra::{Complex, SMatrix, SVector};
@@ -359,7 +359,7 @@ fn natural_frequencies_are_the_two_mass_spring_values() {
 #[test]
 fn reference_section_1_numbers() {
     use std::f64::consts::TAU;
-    // romeo_code (REFERENCE §1, derived from the Romeo set): R²J_M = 0.169 kg·m²,
+    // romeo_code (docs/reference.md §1, derived from the Romeo set): R²J_M = 0.169 kg·m²,
     // k/R² = 0.064 N·m/rad, locked-load mode 59 rad/s (9.4 Hz), K_T·R = 5.6 N·m/A (2.9 with μ).
     let p = ScrewCableSea::romeo_code().parameters;
     let r2 = p.reduction * p.reduction;
@@ -385,7 +385,7 @@ fn reference_section_1_numbers() {
         omega / TAU
     );
 
-    // The "CEA" variant of REFERENCE §1 (k = 588, R = 91.2, J_M = 1.38e-5, J_L = 0.0323):
+    // The "CEA" variant of docs/reference.md §1 (k = 588, R = 91.2, J_M = 1.38e-5, J_L = 0.0323):
     // locked 11.4 Hz, free–free 24 Hz. K_T and μ are not given there; they do not enter.
     let cea = ScrewCableParameters {
         reduction: 91.2,

@@ -68,7 +68,7 @@ fn task_derivatives_equal_finite_differences() {
 }
 
 /// RK4 at 1 ms with 4 sub-steps: the smooth friction's slope C_f·c/J_M = 7246 /s needs
-/// h < 2.8/7246 s for RK4 stability (REFERENCE §1: the bench mode is stiff at 1 ms).
+/// h < 2.8/7246 s for RK4 stability (docs/reference.md §1: the bench mode is stiff at 1 ms).
 fn plant(sea: ScrewCableSea) -> Discretized<ScrewCableSea, Rk4> {
     Discretized::new(sea, Rk4, 1e-3).with_substeps(4)
 }

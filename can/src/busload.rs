@@ -17,7 +17,7 @@
 //! ```
 //! use sinew_can::busload::{classic_frame_bits, fd_frame_time_s};
 //!
-//! // An 8-byte classic frame: 111 bits, 135 with worst-case stuffing (REFERENCE §7).
+//! // An 8-byte classic frame: 111 bits, 135 with worst-case stuffing (docs/reference.md §7).
 //! assert_eq!(classic_frame_bits(8), (111, 135));
 //! // A 64-byte FD frame at 1 Mbit/s nominal, 5 Mbit/s data: 140–170 µs.
 //! let (best, worst) = fd_frame_time_s(64, 1e6, 5e6);

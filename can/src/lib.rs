@@ -1,7 +1,7 @@
 //! # sinew-can
 //!
-//! The CAN FD link between Sinew's host-side MPC and an actuator board (DESIGN "Two-rate
-//! deployment", REFERENCE §7): the host sends a few knots (u*, x*, K) of every policy at the
+//! The CAN FD link between Sinew's host-side MPC and an actuator board (docs/design.md, "Two-rate
+//! deployment", docs/reference.md §7): the host sends a few knots (u*, x*, K) of every policy at the
 //! MPC rate, the board closes the 5 kHz loop with its own [`FeedbackLaw`] and Kalman filter
 //! and sends its state back at the feedback rate.
 //!

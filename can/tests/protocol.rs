@@ -1,6 +1,6 @@
 //! The frame codec: encode → decode is the identity (the quantisation is in the field types
 //! and the documented conversions), arbitrary bytes never panic, every layout matches the
-//! shipped DBC file bit for bit, and the bus-load figures reproduce REFERENCE §7.
+//! shipped DBC file bit for bit, and the bus-load figures reproduce docs/reference.md §7.
 
 use proptest::prelude::*;
 use sinew_can::busload::{
@@ -282,7 +282,7 @@ fn malformed_frames_are_refused_with_the_offending_value() {
     assert!(text.contains("State") && text.contains("8 bytes") && text.contains("24"));
 }
 
-/// REFERENCE §7, "Bus budget": the classic rows exactly, the CAN FD rows (marked estimates
+/// docs/reference.md §7, "Bus budget": the classic rows exactly, the CAN FD rows (marked estimates
 /// there) within 6 %.
 #[test]
 fn frame_times_reproduce_the_reference_bus_budget() {

@@ -1,7 +1,7 @@
 //! Forward-mode AD defaults for [`Dynamics`](crate::Dynamics).
 //!
 //! Stable Rust cannot size a dual vector by NX + NU, so x and u are differentiated in separate
-//! passes; that is also cheaper than one pass over the stacked vector (DESIGN, measured facts).
+//! passes; that is also cheaper than one pass over the stacked vector (docs/design.md, measured facts).
 
 use nalgebra::{Const, SVector, U1};
 use num_dual::{Dual2SVec64, DualNum, DualSVec64};

@@ -11,7 +11,7 @@ use crate::policy::Policy;
 ///
 /// The default is [`SafeMode::ZeroCurrent`]: it needs no tuning and is always finite. Damping
 /// is used only when the user provides the gains, typically on the motor velocity alone
-/// ([`SafeMode::motor_velocity_damping`]: kp = 0, kd > 0, REFERENCE §7).
+/// ([`SafeMode::motor_velocity_damping`]: kp = 0, kd > 0, docs/reference.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum SafeMode<const NX: usize, const NU: usize> {
     /// u = 0 (A).

@@ -1,6 +1,6 @@
 //! # sinew-executor
 //!
-//! Two-rate deployment (DESIGN "Two-rate deployment", REFERENCE §7): the host runs the MPC at
+//! Two-rate deployment (docs/design.md, "Two-rate deployment", docs/reference.md §7): the host runs the MPC at
 //! ~1 kHz and publishes a [`Policy`] (knots of u*, x*, K); the motor board evaluates it at
 //! ~5 kHz with a [`FeedbackLaw`], i* = u*(t) + K(t)(x̂ − x*(t)), on the state x̂ of a
 //! [`KalmanFilter`] (linear or extended, on any model and any [`MeasurementModel`]; the

@@ -1,4 +1,4 @@
-//! The time-varying affine policy the host publishes (REFERENCE §7):
+//! The time-varying affine policy the host publishes (docs/reference.md §7):
 //! u(t) = u*(t) + K(t)(x̂(t) − x*(t)), stored as knots of fixed capacity.
 
 use core::fmt;

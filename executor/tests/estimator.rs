@@ -9,7 +9,7 @@ use sinew_executor::{Estimator, EstimatorError, ModelMatrix};
 /// 5 kHz, the drive's rate.
 const DT: f64 = 2e-4;
 
-/// The Romeo screw-nut-cable bench (REFERENCE §1), without dry friction, as x' = A x + B i.
+/// The Romeo screw-nut-cable bench (docs/reference.md §1), without dry friction, as x' = A x + B i.
 fn romeo() -> (Matrix4<f64>, Vector4<f64>) {
     let (k, r, j_m, j_l) = (588.0, 96.1, 1.83e-5, 8.5e-5);
     let (d_m, d_l, mu_kt) = (5.65e-5, 0.278, 0.52 * 0.0578);

@@ -29,7 +29,7 @@ pub struct Evaluation {
 
 impl Evaluation {
     /// BIC = N·ln(RSS/N) + p·ln N on the weighted residuals (N = 2·samples) for `parameters`
-    /// fitted parameters (REFERENCE §5; mind the autocorrelation caveat there).
+    /// fitted parameters (docs/reference.md §5; mind the autocorrelation caveat there).
     pub fn bic(&self, parameters: usize) -> f64 {
         let n = 2.0 * self.samples as f64;
         n * (self.weighted_rss / n).ln() + parameters as f64 * n.ln()

@@ -1,4 +1,4 @@
-//! Excitation signals for identification experiments (REFERENCE §5: multisines or chirps up to
+//! Excitation signals for identification experiments (docs/reference.md §5: multisines or chirps up to
 //! about twice the mode, speed plateaus in both directions).
 
 use serde::{Deserialize, Serialize};

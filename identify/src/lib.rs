@@ -1,7 +1,7 @@
 //! # sinew-identify
 //!
 //! Identification of the Sinew actuator models from bench logs (paper §4, Fig. 6 and 7;
-//! REFERENCE §1 and §5):
+//! docs/reference.md §1 and §5):
 //!
 //! - [`BenchLog`]: CSV logs in SI units with errors naming file, line and column;
 //!   [`smoothed_derivative`] (Savitzky–Golay) for velocities;

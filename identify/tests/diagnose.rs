@@ -1,4 +1,4 @@
-//! The discrepancy workflow on logs with a hidden effect (issue 7). Truth = the `paper` preset
+//! The discrepancy workflow on logs with a hidden effect. Truth = the `paper` preset
 //! with its parameters perturbed by up to ±20 % plus the hidden effect(s); the log comes from
 //! the paper's PID bench with a known τ_ext excitation, current noise and encoder
 //! quantisation (`BenchConfig::default()`); the workflow starts from the unperturbed preset.
@@ -31,7 +31,7 @@ fn perturbed() -> ScrewCableSea {
     truth
 }
 
-/// The hidden effect `name` at a size REFERENCE §4 calls typical.
+/// The hidden effect `name` at a size docs/reference.md §4 calls typical.
 fn hidden(name: &str, effects: &mut Effects, stiffness: f64) {
     match name {
         "position_dependent_friction" => {
@@ -43,7 +43,7 @@ fn hidden(name: &str, effects: &mut Effects, stiffness: f64) {
             })
         }
         "stribeck_friction" => {
-            // F_s/F_c = 1.3 and v_s = 0.1 rad/s at the joint (REFERENCE §4's ranges). A
+            // F_s/F_c = 1.3 and v_s = 0.1 rad/s at the joint (docs/reference.md §4's ranges). A
             // steeper bump (0.05 N·m at 3 rad/s) makes the plant's net damping negative
             // around 2 rad/s (−0.004 N·m·s/rad against the smooth Coulomb sign's slope): the
             // 40 ms output-error windows then diverge chaotically and the refits fail.

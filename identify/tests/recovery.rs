@@ -1,4 +1,4 @@
-//! Parameters recovered from logs simulated with known parameters (issue 6): 20 % away from
+//! Parameters recovered from logs simulated with known parameters: 20 % away from
 //! the `paper` preset, noise and quantisation on, the paper's PID bench with a known τ_ext.
 
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea};

@@ -1,5 +1,5 @@
 //! Scoring one candidate effect: start values profiled by output error, the refit of the
-//! whole model plus the effect, and the acceptance rules (REFERENCE §5: ΔBIC with effective N,
+//! whole model plus the effect, and the acceptance rules (docs/reference.md §5: ΔBIC with effective N,
 //! held-out improvement, plausibility).
 
 use std::collections::BTreeMap;
@@ -82,7 +82,7 @@ fn is_shape(parameter: ScrewCableParameter) -> bool {
     )
 }
 
-/// Picks an effect's shape and start values by profiling (REFERENCE §5, "grid plus refit"):
+/// Picks an effect's shape and start values by profiling (docs/reference.md §5, "grid plus refit"):
 /// each of the best shapes of the equation-error screening, started at a small amplitude in
 /// the regression's direction, gets a short fit of its amplitudes and its
 /// [partners](partners) on a few training windows; the shape with the lowest cost wins.
@@ -280,7 +280,7 @@ pub(super) fn score(
             _ => (current.report.training.weighted_rss, *current_heldout),
         }
     };
-    // ΔBIC with the effective N of the candidate's residuals (REFERENCE §5 caveat).
+    // ΔBIC with the effective N of the candidate's residuals (docs/reference.md §5 caveat).
     let n = 2.0 * candidate.report.training.samples as f64;
     let rho = candidate.report.residual_autocorrelation.clamp(0.0, 0.999);
     let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(2.0);

@@ -1,7 +1,7 @@
 //! Where the model and the log disagree: the output error per signal and per operating
 //! condition (direction of motion, position, deflection sign, speed), the equation-error
 //! residual per equation, and each accepted effect's residual against the signal that
-//! reveals it (REFERENCE §4, "signal it correlates with").
+//! reveals it (docs/reference.md §4, "signal it correlates with").
 
 use sinew_actuators::ScrewCableSea;
 

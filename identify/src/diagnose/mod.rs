@@ -1,4 +1,4 @@
-//! The discrepancy workflow (issue 7, REFERENCE §5): fit the nominal model, localise where it
+//! The discrepancy workflow (docs/reference.md §5): fit the nominal model, localise where it
 //! and the log disagree, score every effect of the library by refitting the full model plus
 //! that effect, add effects greedily while one passes the acceptance rules, and give a
 //! verdict — `effects_found`, `no_missing_effect` or `unexplained` (never a forced name).

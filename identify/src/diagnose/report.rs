@@ -208,7 +208,7 @@ pub(crate) fn found_effect(
 
 /// Why the refitted effect is not physically plausible or not determined (`None`: fine): its
 /// amplitude's confidence interval (±2 standard errors) must exclude 0, and its size must be
-/// within physical bounds (REFERENCE §4's typical sizes, widened).
+/// within physical bounds (docs/reference.md §4's typical sizes, widened).
 ///
 /// The eq. (1) parameters must also stay within a factor 3 of the nominal model's (the user's
 /// values, not the nominal fit's, which may have absorbed the effect): a refit that moves them

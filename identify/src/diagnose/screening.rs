@@ -1,4 +1,4 @@
-//! Equation-error screening of the candidate effects (REFERENCE §5, "equation error to
+//! Equation-error screening of the candidate effects (docs/reference.md §5, "equation error to
 //! generate hypotheses, output error to confirm"): the torque residual of each equation at the
 //! measured (smoothed) states, regressed on the change an effect makes to that equation. The
 //! regression picks each effect's shape parameters from a small grid (harmonic numbers,

@@ -15,7 +15,7 @@ pub(super) struct Pass {
 }
 
 /// Levenberg–Marquardt with Marquardt's scaling D = diag(JᵀJ) and Nielsen's damping update
-/// (REFERENCE §5).
+/// (docs/reference.md §5).
 pub(super) fn levenberg_marquardt(
     problem: &Problem<'_>,
     mut phi: DVector<f64>,
@@ -36,7 +36,7 @@ pub(super) fn levenberg_marquardt(
     let mut a = jacobian.tr_mul(&jacobian);
     let mut g = jacobian.tr_mul(&r);
     // With Marquardt's scaling the damping λ·diag(JᵀJ) is relative, so λ is dimensionless:
-    // REFERENCE §5's 1e-3·max diag(JᵀJ) is the start for D = I, and with D = diag(JᵀJ) it
+    // docs/reference.md §5's 1e-3·max diag(JᵀJ) is the start for D = I, and with D = diag(JᵀJ) it
     // damps the first steps by that scale (≈ 1e3–1e6 here) until a dozen successes bring
     // it down, and stalls fits that start near a minimum of some of their parameters.
     let mut lambda = 1e-3;

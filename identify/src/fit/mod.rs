@@ -2,7 +2,7 @@
 //! Levenberg–Marquardt (Nielsen's damping schedule, Marquardt scaling) on transformed
 //! parameters (logarithms of the positive ones), Jacobians from forward-mode AD sensitivities
 //! through the integrator, covariance, standard errors, correlations and identifiability
-//! warnings (REFERENCE §5).
+//! warnings (docs/reference.md §5).
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -23,7 +23,7 @@ use options::check_options;
 pub use options::{FitError, FitOptions};
 pub use substeps::{stable_substeps, stable_substeps_for_log};
 
-/// |correlation| above which a pair of estimates is flagged (REFERENCE §5).
+/// |correlation| above which a pair of estimates is flagged (docs/reference.md §5).
 const CORRELATION_LIMIT: f64 = 0.95;
 
 /// One parameter in a [`FitReport`].
@@ -80,7 +80,7 @@ pub struct FitReport {
     /// The noise scales σ weighting the signals (rad): the training RMSE of the first pass.
     pub signal_weights: Signals,
     /// Lag-1 autocorrelation of the training residuals (–), for effective-N corrections
-    /// (REFERENCE §5). The standard errors do not assume white residuals: they come from the
+    /// (docs/reference.md §5). The standard errors do not assume white residuals: they come from the
     /// cluster-robust (sandwich) covariance over the training windows.
     pub residual_autocorrelation: f64,
     /// Condition number of the correlation matrix of the estimates (–).
