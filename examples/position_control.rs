@@ -396,6 +396,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             common::MCKIBBEN_MPC_DT,
             common::MCKIBBEN_MPC_ITERATIONS,
         ),
+        _ if args.deflection_limit.is_some() || args.speed_limit.is_some() => {
+            (0.0, "A", MPC_DT, common::MPC_CONSTRAINED_ITERATIONS)
+        }
         _ => (0.0, "A", MPC_DT, common::MPC_ITERATIONS),
     };
 

@@ -106,7 +106,12 @@ where
         self.solver.problem_mut().cost_mut().set_knot_offset(0);
         let limit = self.solver.solution().log.capacity().saturating_sub(1);
         self.solver.set_iteration_limit(limit);
-        self.solver.solve(x0, WarmStart::Zeros)?;
+        let result = self.solver.solve(x0, WarmStart::Zeros).map(|_| ());
+        // Ticks run at a fixed, moderate penalty with the multipliers of the full solve: one
+        // iteration per tick at ρ up to 1e12 would be ill-conditioned and barely move.
+        let penalty = self.solver.options().constraints.penalty_mpc;
+        self.solver.fix_constraint_penalty(penalty);
+        result?;
         self.initialized = true;
         Ok(self.solver.solution())
     }

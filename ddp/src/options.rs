@@ -68,6 +68,10 @@ pub struct ConstraintOptions {
     /// Largest ρ, 1e12: at this penalty a least violation that stops improving (by 1 % over
     /// five outer iterations) means the problem is infeasible ([`SolveError::Infeasible`](crate::SolveError::Infeasible)).
     pub penalty_max: f64,
+    /// Penalty ρ of every [`Mpc`](crate::Mpc) update after the first, full solve, 1e3: fixed,
+    /// so that a tick does not stiffen the problem, while each update moves the multipliers
+    /// λ ← max(0, λ + ρc) (dual ascent across ticks; `docs/constraints.md`).
+    pub penalty_mpc: f64,
 }
 
 impl Default for ConstraintOptions {
@@ -77,6 +81,7 @@ impl Default for ConstraintOptions {
             penalty_initial: 1.0,
             penalty_factor: 10.0,
             penalty_max: 1e12,
+            penalty_mpc: 1e3,
         }
     }
 }
@@ -222,6 +227,13 @@ impl Options {
                 name: "constraints.penalty_max",
                 value: c.penalty_max,
                 reason: "must be ≥ constraints.penalty_initial",
+            });
+        }
+        if !(c.penalty_mpc.is_finite() && c.penalty_mpc > 0.0) {
+            return Err(ProblemError::InvalidOption {
+                name: "constraints.penalty_mpc",
+                value: c.penalty_mpc,
+                reason: "must be finite and > 0",
             });
         }
         if self.max_iterations == 0 {

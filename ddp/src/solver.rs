@@ -79,6 +79,8 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) policy_fresh: bool,
     pub(crate) lambda: f64,
     pub(crate) lambda_change: f64,
+    /// Set by `Mpc` after its full solve: warm-started solves keep ρ as it is.
+    pub(crate) fixed_penalty: bool,
 }
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
@@ -113,6 +115,7 @@ where
             policy_fresh: false,
             lambda: options.regularization.initial,
             lambda_change: 1.0,
+            fixed_penalty: false,
             problem,
             options,
         })
@@ -174,6 +177,7 @@ where
         if let Some(al) = &mut self.augmented {
             // A cold start forgets the multipliers; a warm one keeps them (Mpc shifts them).
             if !matches!(warm_start, WarmStart::Previous) {
+                self.fixed_penalty = false;
                 al.penalty = self.options.constraints.penalty_initial;
                 self.solution.multipliers.iter_mut().for_each(|v| *v = 0.0);
             }
@@ -273,7 +277,7 @@ where
             );
             // An inner solve cut short by the iteration limit (an MPC tick) only moves λ: the
             // penalty would otherwise grow every tick.
-            if status.converged() {
+            if status.converged() && !self.fixed_penalty {
                 al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
             }
             // The merit of the held trajectory under the new λ and ρ.
@@ -290,7 +294,8 @@ where
             self.solution.cost = merit;
             self.derivatives_stale = true;
             self.policy_fresh = false;
-            if status == Status::MaxIterations {
+            // An MPC tick updates λ once per trajectory it holds.
+            if status == Status::MaxIterations || self.fixed_penalty {
                 return Ok(());
             }
         }
@@ -694,6 +699,14 @@ where
         }
         al.values_trial = values;
         total
+    }
+
+    /// Holds ρ at `penalty` for the following warm-started solves (until a cold start).
+    pub(crate) fn fix_constraint_penalty(&mut self, penalty: f64) {
+        if let Some(al) = &mut self.augmented {
+            al.penalty = penalty;
+            self.fixed_penalty = true;
+        }
     }
 
     /// Moves the constraint values and multipliers `knots` forward like the trajectory

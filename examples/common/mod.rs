@@ -24,6 +24,14 @@ pub const MPC_DT: f64 = 1e-3;
 pub const HORIZON: usize = 100;
 /// DDP iterations per MPC tick of the SEAs (the paper's real-time scheme).
 pub const MPC_ITERATIONS: usize = 1;
+/// DDP iterations per MPC tick when state limits are set.
+pub const MPC_CONSTRAINED_ITERATIONS: usize = 2;
+/// Fraction by which the MPC tightens the state limits, so that the true plant between knots
+/// and under the lag of the multipliers stays within them (measured: `tests/position_limits.rs`).
+pub const LIMIT_MARGIN: f64 = 0.05;
+/// Fixed augmented-Lagrangian penalty of the MPC ticks on the normalised limit rows (cost
+/// units per squared relative violation).
+pub const LIMIT_PENALTY: f64 = 3e3;
 
 /// Uniform factors in [1 − bias, 1 + bias] from a seeded stream.
 pub struct Bias(pub u64, pub f64);
@@ -185,23 +193,40 @@ impl StateLimits {
         Ok(())
     }
 
-    /// Adds the limits that are set to `problem`.
+    /// True when no limit is set.
+    pub fn is_empty(&self) -> bool {
+        self.deflection_rad.is_none() && self.motor_speed_rad_s.is_none()
+    }
+
+    /// Adds the limits that are set to `problem`, tightened by [`LIMIT_MARGIN`] and divided
+    /// by their limit (|θm/R − q|/(0.95 D) ≤ 1, |ωm|/(0.95 ω_max) ≤ 1): one penalty ρ then
+    /// weighs both alike whatever their units.
     pub fn apply<D: Dynamics<4, 1>, C: Cost<4, 1>>(
         &self,
         mut problem: Problem<D, C, 4, 1>,
     ) -> Problem<D, C, 4, 1> {
+        let scale = 1.0 / (1.0 - LIMIT_MARGIN);
+        let row = |c: [f64; 4]| {
+            (
+                SVector::from(c) * scale,
+                SVector::<f64, 1>::zeros(),
+                -1.0,
+                1.0,
+            )
+        };
         if let Some(limit) = self.deflection_rad {
+            let r = self.reduction;
             problem = problem.with_constraint(
                 "spring deflection",
                 Knots::States,
-                LinearRows::spring_deflection(0, 2, self.reduction, limit),
+                LinearRows::inequalities(&[row([1.0 / (r * limit), 0.0, -1.0 / limit, 0.0])]),
             );
         }
         if let Some(limit) = self.motor_speed_rad_s {
             problem = problem.with_constraint(
                 "motor speed",
                 Knots::States,
-                LinearRows::state_magnitude(1, limit),
+                LinearRows::inequalities(&[row([0.0, 1.0 / limit, 0.0, 0.0])]),
             );
         }
         problem
@@ -278,11 +303,19 @@ where
     );
     // The paper's scheme: one valid DDP step per tick, published with the gains of that step's
     // backward pass (no extra policy pass at the new trajectory).
-    let options = Options {
+    let mut options = Options {
         exact_policy: false,
         ..Options::default()
     };
-    let mpc = Mpc::new(problem, MPC_DT, options, MPC_ITERATIONS)?;
+    // With limits: two iterations per tick at a fixed penalty on the normalised rows (one
+    // iteration lags the multipliers behind the plant: 8 % over the deflection limit).
+    let iterations = if limits.is_empty() {
+        MPC_ITERATIONS
+    } else {
+        options.constraints.penalty_mpc = LIMIT_PENALTY;
+        MPC_CONSTRAINED_ITERATIONS
+    };
+    let mpc = Mpc::new(problem, MPC_DT, options, iterations)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
         SafeMode::ZeroCurrent,
