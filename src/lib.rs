@@ -78,9 +78,9 @@ pub mod prelude {
         StateLimitBarrier, StepReference, TerminalDerivatives, TrackingCost, TrajectoryReference,
     };
     pub use sinew_ddp::{
-        Constraint, ConstraintFunction, ConstraintKind, ControlBounds, Knots, LinearRows, Mode, Mpc,
-        MpcUpdate, Nonlinear, Options, Problem, ProblemError, Solution, SolveError, Solver, Status,
-        WarmStart,
+        Constraint, ConstraintFunction, ConstraintKind, ControlBounds, Knots, LinearRows, Mode,
+        Mpc, MpcUpdate, Nonlinear, Options, Problem, ProblemError, Solution, SolveError, Solver,
+        Status, WarmStart,
     };
     pub use sinew_dynamics::models::{CartPole, LinearDynamics, Pendulum, Unicycle};
     pub use sinew_dynamics::{

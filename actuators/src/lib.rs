@@ -31,9 +31,9 @@ pub mod tasks;
 
 pub use any::AnyActuator;
 pub use effects::Effects;
-pub use mckibben::{McKibbenPair, McKibbenParameters};
+pub use mckibben::{braid_coefficients, McKibbenCoefficients, McKibbenPair, McKibbenParameters};
 pub use params::ParameterError;
 pub use reference_csv::{load_reference_csv, ReferenceError};
 pub use screw_cable::{ScrewCableParameters, ScrewCableSea};
 pub use screw_cable_parameter::{ScrewCableParameter, PARAMETER_COUNT};
-pub use stiff_sea::{StiffSea, StiffSeaParameters};
+pub use stiff_sea::{StiffSea, StiffSeaCoefficients, StiffSeaParameters};

@@ -142,14 +142,13 @@ impl McKibbenPair {
     /// A model from validated parameters.
     pub fn new(parameters: McKibbenParameters) -> Result<Self, ParameterError> {
         parameters.validate()?;
-        let alpha = parameters.braid_angle;
-        let a = 3.0 / alpha.tan().powi(2);
-        let b = 1.0 / alpha.sin().powi(2);
+        let (a, b, max_contraction) =
+            braid_coefficients(parameters.braid_angle, parameters.end_correction);
         Ok(Self {
             parameters,
             a,
             b,
-            max_contraction: (1.0 - (b / a).sqrt()) / parameters.end_correction,
+            max_contraction,
             external_torque: 0.0,
         })
     }
@@ -200,21 +199,14 @@ impl McKibbenPair {
     /// ε₁ = Rθ/l₀ (length l₀ − Rθ), ε₂ = ε_max − Rθ/l₀ (length l₀(1 − ε_max) + Rθ).
     #[inline]
     pub fn contractions<S: Scalar>(&self, joint_angle: S) -> (S, S) {
-        let p = &self.parameters;
-        let e1 = joint_angle * (p.pulley_radius / p.rest_length);
-        (e1, -e1 + self.max_contraction)
+        McKibbenCoefficients::of(self).contractions(joint_angle)
     }
 
     /// The pulling force (N) of one muscle at gauge pressure `pressure` (Pa) and contraction
     /// `contraction` (–): Tondu–Lopez, clamped smoothly at zero beyond ε_max (module doc).
     #[inline]
     pub fn muscle_force<S: Scalar>(&self, pressure: S, contraction: S) -> S {
-        let p = &self.parameters;
-        let h = -contraction * p.end_correction + 1.0;
-        // max(h, 0)²: C¹ at h = 0, where the clamped force is already ~e^(−b/w) ≈ 0.
-        let h2 = if h.re() > 0.0 { h * h } else { S::from(0.0) };
-        let factor = smooth_relu(h2 * self.a - self.b, p.force_smoothing);
-        pressure * factor * (std::f64::consts::PI * p.rest_radius * p.rest_radius)
+        McKibbenCoefficients::of(self).muscle_force(pressure, contraction)
     }
 
     /// F (N), ∂F/∂P (N/Pa) and ∂F/∂ε (N) of [`muscle_force`](McKibbenPair::muscle_force), in
@@ -250,8 +242,7 @@ impl McKibbenPair {
     /// The joint torque τ = R(F₁ − F₂) (N·m) of state x = [θ, θ̇, P₁, P₂].
     #[inline]
     pub fn joint_torque<S: Scalar>(&self, x: &SVector<S, 4>) -> S {
-        let (e1, e2) = self.contractions(x[0]);
-        (self.muscle_force(x[2], e1) - self.muscle_force(x[3], e2)) * self.parameters.pulley_radius
+        McKibbenCoefficients::of(self).joint_torque(x)
     }
 
     /// Gravity torque of the link m·g·(l/2)·sin θ (N·m) at joint angle θ (rad).
@@ -262,18 +253,129 @@ impl McKibbenPair {
     }
 }
 
+/// The braid coefficients a = 3/tan²α₀, b = 1/sin²α₀ (–) and the contraction
+/// ε_max = (1 − √(b/a))/k (–) of braid angle α₀ (rad) and end correction k (–), in any scalar.
+pub fn braid_coefficients<S: Scalar>(braid_angle: S, end_correction: S) -> (S, S, S) {
+    let a = S::from(3.0) / braid_angle.tan().powi(2);
+    let b = S::from(1.0) / braid_angle.sin().powi(2);
+    let max_contraction = (-(b / a).sqrt() + 1.0) / end_correction;
+    (a, b, max_contraction)
+}
+
+/// The quantities the McKibben-pair equations read, in one scalar for the state and the
+/// parameters alike: `f64` values for control, dual numbers for the parameter Jacobians of an
+/// identification. [`McKibbenPair::derivative`](ContinuousDynamics::derivative) and the
+/// identification's model both call [`derivative`](McKibbenCoefficients::derivative), so
+/// the equations are written once.
+///
+/// ```
+/// use sinew_actuators::{McKibbenCoefficients, McKibbenPair};
+/// use sinew_dynamics::{ContinuousDynamics, SVector};
+///
+/// let pair = McKibbenPair::preset();
+/// let x = SVector::from([1.2, 0.5, 2.0e5, 1.5e5]);
+/// let u = SVector::from([3.0e5, 1.0e5]);
+/// let c: McKibbenCoefficients<f64> = McKibbenCoefficients::of(&pair);
+/// assert_eq!(c.derivative(&x, &u), pair.derivative(&x, &u));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct McKibbenCoefficients<S> {
+    /// a = 3/tan²α₀ (–).
+    pub a: S,
+    /// b = 1/sin²α₀ (–).
+    pub b: S,
+    /// ε_max (–).
+    pub max_contraction: S,
+    /// k (–).
+    pub end_correction: S,
+    /// The muscle's rest cross-section πr₀² (m²).
+    pub area: S,
+    /// R (m).
+    pub pulley_radius: S,
+    /// l₀ (m).
+    pub rest_length: S,
+    /// I = ml²/3 (kg·m²).
+    pub inertia: S,
+    /// The gravity torque amplitude m·g·l/2 (N·m).
+    pub gravity_torque: S,
+    /// f_v (N·m·s/rad).
+    pub viscous_friction: S,
+    /// τ₁ (s).
+    pub agonist_time_constant: S,
+    /// τ₂ (s).
+    pub antagonist_time_constant: S,
+    /// τ_ext (N·m).
+    pub external_torque: S,
+    /// w of the smooth zero clamp (–): a smoothing choice, not a physical parameter.
+    pub force_smoothing: f64,
+}
+
+impl<S: Scalar> McKibbenCoefficients<S> {
+    /// The coefficients of a model, in scalar `S`.
+    pub fn of(pair: &McKibbenPair) -> Self {
+        let p = &pair.parameters;
+        Self {
+            a: S::from(pair.a),
+            b: S::from(pair.b),
+            max_contraction: S::from(pair.max_contraction),
+            end_correction: S::from(p.end_correction),
+            area: S::from(std::f64::consts::PI * p.rest_radius * p.rest_radius),
+            pulley_radius: S::from(p.pulley_radius),
+            rest_length: S::from(p.rest_length),
+            inertia: S::from(pair.link_inertia()),
+            gravity_torque: S::from(p.link_mass * p.gravity * 0.5 * p.link_length),
+            viscous_friction: S::from(p.viscous_friction),
+            agonist_time_constant: S::from(p.agonist_time_constant),
+            antagonist_time_constant: S::from(p.antagonist_time_constant),
+            external_torque: S::from(pair.external_torque),
+            force_smoothing: p.force_smoothing,
+        }
+    }
+
+    /// (ε₁, ε₂) (–) at joint angle θ (rad), as [`McKibbenPair::contractions`].
+    #[inline]
+    pub fn contractions(&self, joint_angle: S) -> (S, S) {
+        let e1 = joint_angle * (self.pulley_radius / self.rest_length);
+        (e1, -e1 + self.max_contraction)
+    }
+
+    /// One muscle's force (N), as [`McKibbenPair::muscle_force`].
+    #[inline]
+    pub fn muscle_force(&self, pressure: S, contraction: S) -> S {
+        let h = -contraction * self.end_correction + 1.0;
+        // max(h, 0)²: C¹ at h = 0, where the clamped force is already ~e^(−b/w) ≈ 0.
+        let h2 = if h.re() > 0.0 { h * h } else { S::from(0.0) };
+        let factor = smooth_relu(h2 * self.a - self.b, self.force_smoothing);
+        pressure * factor * self.area
+    }
+
+    /// τ = R(F₁ − F₂) (N·m) of x = [θ, θ̇, P₁, P₂].
+    #[inline]
+    pub fn joint_torque(&self, x: &SVector<S, 4>) -> S {
+        let (e1, e2) = self.contractions(x[0]);
+        (self.muscle_force(x[2], e1) - self.muscle_force(x[3], e2)) * self.pulley_radius
+    }
+
+    /// ẋ of x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)] under the pressure references
+    /// u = [P₁_ref, P₂_ref] (Pa): the module's equations.
+    #[inline]
+    pub fn derivative(&self, x: &SVector<S, 4>, u: &SVector<S, 2>) -> SVector<S, 4> {
+        let torque =
+            self.joint_torque(x) - x[1] * self.viscous_friction - x[0].sin() * self.gravity_torque
+                + self.external_torque;
+        SVector::from([
+            x[1],
+            torque * self.inertia.recip(),
+            (u[0] - x[2]) * self.agonist_time_constant.recip(),
+            (u[1] - x[3]) * self.antagonist_time_constant.recip(),
+        ])
+    }
+}
+
 impl ContinuousDynamics<4, 2> for McKibbenPair {
     #[inline]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 2>) -> SVector<S, 4> {
-        let p = &self.parameters;
-        let torque = self.joint_torque(x) - x[1] * p.viscous_friction - self.gravity_torque(x[0])
-            + self.external_torque;
-        SVector::from([
-            x[1],
-            torque * (1.0 / self.link_inertia()),
-            (u[0] - x[2]) * (1.0 / p.agonist_time_constant),
-            (u[1] - x[3]) * (1.0 / p.antagonist_time_constant),
-        ])
+        McKibbenCoefficients::of(self).derivative(x, u)
     }
 
     fn is_velocity(&self, index: usize) -> bool {

@@ -183,29 +183,98 @@ impl StiffSea {
     }
 }
 
-impl ContinuousDynamics<4, 1> for StiffSea {
+/// The quantities the stiff-SEA equations read, in one scalar for the state and the
+/// parameters alike: `f64` values for control, dual numbers for the parameter Jacobians of an
+/// identification. [`StiffSea::derivative`](ContinuousDynamics::derivative) and the
+/// identification's model both call [`derivative`](StiffSeaCoefficients::derivative), so the
+/// equations are written once.
+///
+/// ```
+/// use sinew_actuators::{StiffSea, StiffSeaCoefficients};
+/// use sinew_dynamics::{ContinuousDynamics, SVector};
+///
+/// let sea = StiffSea::preset();
+/// let x = SVector::from([0.1, 2.0, 0.05, -0.3]);
+/// let c: StiffSeaCoefficients<f64> = StiffSeaCoefficients::of(&sea);
+/// assert_eq!(c.derivative(&x, 1.5), sea.derivative(&x, &SVector::from([1.5])));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StiffSeaCoefficients<S> {
+    /// J_m (kg·m²).
+    pub motor_inertia: S,
+    /// J_L (kg·m²).
+    pub load_inertia: S,
+    /// k_s (N·m/rad).
+    pub stiffness: S,
+    /// d_s (N·m·s/rad).
+    pub spring_damping: S,
+    /// N (–).
+    pub reduction: S,
+    /// b_m (N·m·s/rad, motor side).
+    pub motor_damping: S,
+    /// b_L (N·m·s/rad, joint side).
+    pub load_damping: S,
+    /// C_f (N·m, motor side).
+    pub coulomb_friction: S,
+    /// K_T (N·m/A).
+    pub torque_constant: S,
+    /// The gravity torque amplitude m·g·l (N·m).
+    pub gravity_torque: S,
+    /// τ_ext (N·m).
+    pub external_torque: S,
+    /// c of sgn(v) ≈ tanh(c·v) (s/rad): a smoothing choice, not a physical parameter.
+    pub sign_sharpness: f64,
+}
+
+impl<S: Scalar> StiffSeaCoefficients<S> {
+    /// The coefficients of a model, in scalar `S`.
+    pub fn of(sea: &StiffSea) -> Self {
+        let p = &sea.parameters;
+        Self {
+            motor_inertia: S::from(p.motor_inertia),
+            load_inertia: S::from(p.load_inertia),
+            stiffness: S::from(p.stiffness),
+            spring_damping: S::from(p.spring_damping),
+            reduction: S::from(p.reduction),
+            motor_damping: S::from(p.motor_damping),
+            load_damping: S::from(p.load_damping),
+            coulomb_friction: S::from(p.coulomb_friction),
+            torque_constant: S::from(p.torque_constant),
+            gravity_torque: S::from(p.link_mass * p.gravity * p.link_com_distance),
+            external_torque: S::from(sea.external_torque),
+            sign_sharpness: p.sign_sharpness,
+        }
+    }
+
+    /// ẋ of x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)] under the motor current
+    /// `current` (A): the module's equations.
     #[inline]
-    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
-        let p = &self.parameters;
+    pub fn derivative(&self, x: &SVector<S, 4>, current: S) -> SVector<S, 4> {
         let (motor_angle, motor_velocity, joint_angle, joint_velocity) = (x[0], x[1], x[2], x[3]);
-        let spring = self.spring_torque(
-            self.spring_deflection(motor_angle, joint_angle),
-            self.spring_deflection(motor_velocity, joint_velocity),
-        );
-        let dry = smooth_sign(motor_velocity, p.sign_sharpness) * p.coulomb_friction;
-        let motor_torque = u[0] * p.torque_constant
-            - motor_velocity * p.motor_damping
+        let inverse_reduction = self.reduction.recip();
+        let spring = (motor_angle * inverse_reduction - joint_angle) * self.stiffness
+            + (motor_velocity * inverse_reduction - joint_velocity) * self.spring_damping;
+        let dry = smooth_sign(motor_velocity, self.sign_sharpness) * self.coulomb_friction;
+        let motor_torque = current * self.torque_constant
+            - motor_velocity * self.motor_damping
             - dry
-            - spring * (1.0 / p.reduction);
+            - spring * inverse_reduction;
         let joint_torque =
-            spring - joint_velocity * p.load_damping - self.gravity_torque(joint_angle)
+            spring - joint_velocity * self.load_damping - joint_angle.sin() * self.gravity_torque
                 + self.external_torque;
         SVector::from([
             motor_velocity,
-            motor_torque * (1.0 / p.motor_inertia),
+            motor_torque * self.motor_inertia.recip(),
             joint_velocity,
-            joint_torque * (1.0 / p.load_inertia),
+            joint_torque * self.load_inertia.recip(),
         ])
+    }
+}
+
+impl ContinuousDynamics<4, 1> for StiffSea {
+    #[inline]
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        StiffSeaCoefficients::of(self).derivative(x, u[0])
     }
 
     fn is_velocity(&self, index: usize) -> bool {
