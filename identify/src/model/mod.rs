@@ -9,8 +9,12 @@
 //! derivative inside `step`, e.g. with [`rk4`].
 
 mod builtin;
+mod mckibben;
+mod stiff_sea;
 
 pub use builtin::{BuiltinModel, UnknownModelError};
+pub use mckibben::McKibbenModel;
+pub use stiff_sea::StiffSeaModel;
 
 use nalgebra::SVector;
 use sinew_dynamics::Scalar;
