@@ -24,7 +24,6 @@ fn log_of<P: ContinuousDynamics<4, NU>, const NU: usize>(
     steps: &[f64],
     name: &str,
 ) -> (Vec<f64>, Vec<Vec<f64>>, PathBuf) {
-    let _ = name;
     let mut x = x0;
     let mut t = Vec::with_capacity(inputs.len());
     let mut y = Vec::with_capacity(inputs.len());
@@ -42,6 +41,15 @@ fn log_of<P: ContinuousDynamics<4, NU>, const NU: usize>(
         }
     }
     (t, y, PathBuf::from(format!("{name}.csv")))
+}
+
+/// The start: every free parameter 20 % off, alternately above and below.
+fn start_of(truth: &[f64]) -> Vec<f64> {
+    truth
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * if i % 2 == 0 { 1.2 } else { 0.8 })
+        .collect()
 }
 
 fn assert_within_2_percent(fit: &GenericFit, truth: &[f64], label: &str) {
@@ -80,7 +88,6 @@ fn encoder(counts: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "does not converge yet from 20 % off (lightly damped resonance)"]
 fn the_stiff_sea_is_identified_from_simulated_logs_within_2_percent() {
     let truth_model = StiffSea::preset();
     let model = StiffSeaModel::new(truth_model);
@@ -143,12 +150,26 @@ fn the_stiff_sea_is_identified_from_simulated_logs_within_2_percent() {
             }
         })
         .collect();
-    let start: Vec<f64> = truth
+    let start = start_of(&truth);
+    // Continuation: fit the first 0.15 s of every log (under five periods of the resonance,
+    // so 10 % off in frequency is still inside the basin), then the whole logs from there.
+    let heads: Vec<SignalLog> = logs
         .iter()
-        .enumerate()
-        .map(|(i, v)| v * if i % 2 == 0 { 1.2 } else { 0.8 })
+        .map(|log| SignalLog {
+            file: log.file.clone(),
+            t: log.t[..150].to_vec(),
+            u: log.u[..150].to_vec(),
+            y: log.y[..150].to_vec(),
+            constants: vec![],
+        })
         .collect();
-    let fit = fit_model(&model, &logs, &start, &options()).unwrap();
+    let head = fit_model(&model, &heads, &start, &options()).unwrap();
+    println!(
+        "stiff SEA, first 0.15 s: {} iterations, {:?}",
+        head.iterations,
+        head.theta()
+    );
+    let fit = fit_model(&model, &logs, &head.theta(), &options()).unwrap();
     println!(
         "stiff SEA: {} iterations, converged {}, training MAE {:?}",
         fit.iterations,
@@ -214,11 +235,7 @@ fn the_mckibben_pair_is_identified_from_simulated_logs_within_2_percent() {
             }
         })
         .collect();
-    let start: Vec<f64> = truth
-        .iter()
-        .enumerate()
-        .map(|(i, v)| v * if i % 2 == 0 { 1.2 } else { 0.8 })
-        .collect();
+    let start = start_of(&truth);
     let fit = fit_model(&model, &logs, &start, &options()).unwrap();
     println!(
         "McKibben pair: {} iterations, converged {}, training MAE {:?}",
