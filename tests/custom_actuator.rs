@@ -81,3 +81,40 @@ fn feedforward_and_feedback_beat_either_alone_on_the_biased_plant() {
     println!("custom joint, biased plant, IAE (rad·s): ff {ff:.4}, fb {fb:.4}, ff+fb {both:.4}");
     assert!(both < ff && both < fb, "ff {ff}, fb {fb}, ff+fb {both}");
 }
+
+#[test]
+fn the_user_model_is_identified_through_the_generic_fit_within_2_percent() {
+    // Bench logs of the biased joint (a 4096-count motor encoder, a 2^17-count joint encoder, 2 mA current noise); K_T and N from its
+    // datasheet; the fit from 20 % off, alternately above and below.
+    let nominal = HarmonicDriveJoint::preset();
+    let real = nominal.biased();
+    let logs = custom::bench_logs(real).unwrap();
+    let datasheet = real.with_identified(nominal.identified());
+    let start: Vec<f64> = real
+        .identified()
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * if i % 2 == 0 { 1.2 } else { 0.8 })
+        .collect();
+    let fit = custom::identify(datasheet, &logs, &start).unwrap();
+    for (p, truth) in fit.parameters.iter().zip(real.identified()) {
+        let error = (p.value - truth) / truth;
+        println!(
+            "custom joint {}: {:.5e} vs {truth:.5e} {} ({:+.3} %)",
+            p.info.name,
+            p.value,
+            p.info.unit,
+            100.0 * error
+        );
+    }
+    for (p, truth) in fit.parameters.iter().zip(real.identified()) {
+        let error = (p.value - truth) / truth;
+        assert!(
+            error.abs() < 0.02,
+            "{}: {} vs {truth}, {} iterations",
+            p.info.name,
+            p.value,
+            fit.iterations
+        );
+    }
+}
