@@ -4,6 +4,8 @@
 //! 1 kHz, the feedback law at 5 kHz on the estimate of an extended Kalman filter built from
 //! the model itself (no hand-written estimator), on a simulated plant whose parameters are
 //! off by up to 40 %, with feedforward only, feedback only and both (as `position_control`).
+//! The same model, through `Parametric`, is identified from simulated bench logs of that
+//! biased joint by the generic fit, starting from the nominal values.
 //!
 //!     cargo run --release --example custom_actuator -- --out out/custom_actuator
 //!
