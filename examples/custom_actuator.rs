@@ -10,7 +10,8 @@
 //!     cargo run --release --example custom_actuator -- --out out/custom_actuator
 //!
 //! Writes `trajectory.csv`, `position.svg`, `current.svg` (the DDP solve), `deployment.csv`,
-//! `deployment.svg` (the two-rate runs) and `summary.json` to `--out`.
+//! `deployment.svg` (the two-rate runs) and `summary.json` (with the identified parameters)
+//! to `--out`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
