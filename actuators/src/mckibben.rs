@@ -1,4 +1,4 @@
-//! An antagonistic pair of McKibben pneumatic muscles on a pulley (REFERENCE §3; the setup of
+//! An antagonistic pair of McKibben pneumatic muscles on a pulley (docs/reference.md §3; the setup of
 //! Das et al. 2016 and the LAAS code `pneumaticarm_model.cpp`).
 //!
 //! Muscle force (Tondu–Lopez), contraction ε = 1 − L/l₀:
@@ -31,7 +31,7 @@ use crate::smooth::smooth_relu;
 /// The model name in parameter files.
 const MODEL: &str = "mckibben-pair";
 
-/// The parameters of the antagonistic McKibben pair (REFERENCE §3 notation). Both muscles
+/// The parameters of the antagonistic McKibben pair (docs/reference.md §3 notation). Both muscles
 /// share the geometry; only their pressure lags differ.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -106,7 +106,7 @@ impl McKibbenParameters {
 /// use sinew_dynamics::{ContinuousDynamics, SVector};
 ///
 /// let pair = McKibbenPair::preset();
-/// // Agonist at rest length, full pressure: 1.28 kN (REFERENCE §3), 19 N·m on the pulley.
+/// // Agonist at rest length, full pressure: 1.28 kN (docs/reference.md §3), 19 N·m on the pulley.
 /// let force: f64 = pair.muscle_force(0.4e6, 0.0);
 /// assert!((force - 1280.0).abs() < 5.0);
 /// let x = SVector::from([0.0, 0.0, 0.4e6, 0.0]);
@@ -131,7 +131,7 @@ pub struct McKibbenPair {
 }
 
 impl McKibbenPair {
-    /// The pair of REFERENCE §3, values read from its source (`presets/mckibben_pair.toml`):
+    /// The pair of docs/reference.md §3, values read from its source (`presets/mckibben_pair.toml`):
     /// l₀ = 0.185 m, α₀ = 20°, r₀ = 8.5 mm, k = 1.25, R = 15 mm, m = 2.6 kg, l = 0.32 m,
     /// f_v = 0.25 N·m·s/rad, P_max = 0.4 MPa, τ₁ = 0.18 s, τ₂ = 0.13 s.
     pub fn preset() -> Self {

@@ -1,4 +1,4 @@
-//! A stiff series-elastic actuator (REFERENCE §2, after Paine et al. 2015, Valkyrie): a motor
+//! A stiff series-elastic actuator (docs/reference.md §2, after Paine et al. 2015, Valkyrie): a motor
 //! behind a gearbox of ratio N drives the link through a stiff spring with damping, and the
 //! joint torque is measured from the spring deflection.
 //!
@@ -8,7 +8,7 @@
 //!
 //! τ_fm(v) = C_f·sgn(v) is smoothed as C_f·tanh(c·v). With the output locked, the torque
 //! plant is τ_s/(N K_T i) = (d_s s + k_s)/(J_r s² + (b_r + d_s) s + k_s), J_r = N²J_m,
-//! b_r = N²b_m, resonance ω_n = √(k_s/J_r) (REFERENCE §2 writes it for d_s = 0).
+//! b_r = N²b_m, resonance ω_n = √(k_s/J_r) (docs/reference.md §2 writes it for d_s = 0).
 
 use std::path::Path;
 
@@ -24,7 +24,7 @@ use crate::smooth::smooth_sign;
 /// The model name in parameter files.
 const MODEL: &str = "stiff-sea";
 
-/// The parameters of the stiff SEA (REFERENCE §2 notation).
+/// The parameters of the stiff SEA (docs/reference.md §2 notation).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StiffSeaParameters {
@@ -105,7 +105,7 @@ pub struct StiffSea {
 
 impl StiffSea {
     /// A typical stiff SEA (`presets/stiff_sea.toml`): typical engineering values inside the
-    /// ranges of REFERENCE §2, not a measured robot. k_s = 5000 N·m/rad, N = 100,
+    /// ranges of docs/reference.md §2, not a measured robot. k_s = 5000 N·m/rad, N = 100,
     /// J_m = 2e-5 kg·m² (J_r = 0.2 kg·m²), ω_n = 158 rad/s = 25.2 Hz, 200 N·m peak output
     /// torque at 20 A.
     pub fn preset() -> Self {

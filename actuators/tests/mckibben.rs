@@ -1,4 +1,4 @@
-//! The McKibben pair against independent truths: the derived numbers of REFERENCE §3, the
+//! The McKibben pair against independent truths: the derived numbers of docs/reference.md §3, the
 //! torque balance of equal pressures (found by bisection here), the pressure lags, and bad
 //! parameter files.
 
@@ -26,7 +26,7 @@ fn preset_with(key: &str, line: &str) -> String {
     text.join("\n")
 }
 
-/// REFERENCE §3 [S], written out here independently of the preset file.
+/// docs/reference.md §3 [S], written out here independently of the preset file.
 mod source {
     pub const REST_LENGTH: f64 = 0.185; // m
     pub const BRAID_ANGLE_DEG: f64 = 20.0;
@@ -99,7 +99,7 @@ fn simulate(
 fn derived_numbers_are_those_of_the_reference() {
     let pair = McKibbenPair::preset();
     let (a, b) = pair.braid_coefficients();
-    // REFERENCE §3: a = 22.6, b = 8.55, ε_max = 0.31 (as printed, rounded).
+    // docs/reference.md §3: a = 22.6, b = 8.55, ε_max = 0.31 (as printed, rounded).
     assert!((a - 22.6).abs() < 0.05, "a = {a}");
     assert!((b - 8.55).abs() < 0.005, "b = {b}");
     assert!(
@@ -197,7 +197,7 @@ fn equal_pressures_hold_the_angle_where_muscles_balance_gravity() {
 
 #[test]
 fn joint_stiffness_at_the_symmetric_angle_grows_with_the_pressure_sum() {
-    // REFERENCE §3: ΔP drives the position, P₁ + P₂ sets the stiffness. At ε₁ = ε₂ the
+    // docs/reference.md §3: ΔP drives the position, P₁ + P₂ sets the stiffness. At ε₁ = ε₂ the
     // stiffness −∂τ/∂θ is exactly proportional to P₁ + P₂.
     let pair = without_gravity();
     let theta = pair.max_contraction() * source::REST_LENGTH / (2.0 * source::PULLEY_RADIUS);

@@ -1,4 +1,4 @@
-//! The stiff SEA against independent truths: the REFERENCE §2 ranges and criterion, static
+//! The stiff SEA against independent truths: the docs/reference.md §2 ranges and criterion, static
 //! equilibrium, the locked-output torque plant, and bad parameter files.
 
 use std::f64::consts::PI;
@@ -99,9 +99,9 @@ fn preset_is_stiff_and_within_the_reference_ranges() {
     let natural = (p.stiffness / reflected).sqrt();
     assert!((sea.reflected_inertia() - 0.2).abs() < 1e-12);
     assert!((sea.locked_natural_frequency() - natural).abs() < 1e-12);
-    // "Stiff": ω_n at or above the wanted torque bandwidth, typically ≥ 20 Hz (REFERENCE §2).
+    // "Stiff": ω_n at or above the wanted torque bandwidth, typically ≥ 20 Hz (docs/reference.md §2).
     assert!(natural / (2.0 * PI) >= 20.0, "{} Hz", natural / (2.0 * PI));
-    // The [T] ranges of REFERENCE §2.
+    // The [T] ranges of docs/reference.md §2.
     assert!((1e3..=20e3).contains(&p.stiffness));
     assert!((50.0..=160.0).contains(&p.reduction));
     assert!((1e-5..=2e-4).contains(&p.motor_inertia));
@@ -170,7 +170,7 @@ fn locked_output_resonance_is_sqrt_of_stiffness_over_reflected_inertia() {
     let p = sea.parameters;
     let reflected = p.reduction * p.reduction * p.motor_inertia;
     let natural = (p.stiffness / reflected).sqrt();
-    // J_r s² + (b_r + d_s) s + k_s with b_r = N² b_m (REFERENCE §2, plus the spring damping).
+    // J_r s² + (b_r + d_s) s + k_s with b_r = N² b_m (docs/reference.md §2, plus the spring damping).
     let damping = p.reduction * p.reduction * p.motor_damping + p.spring_damping;
     let expected = quadratic_roots(reflected, damping, p.stiffness);
     let (x, u) = (SVector::zeros(), SVector::from([0.0]));

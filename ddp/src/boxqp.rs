@@ -6,7 +6,7 @@
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
-/// Tuning of [`solve_box_qp`]; the defaults are those of Tassa's `boxQP.m` (REFERENCE §6).
+/// Tuning of [`solve_box_qp`]; the defaults are those of Tassa's `boxQP.m` (docs/reference.md §6).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxQpOptions {
     /// Maximum projected-Newton iterations (100).

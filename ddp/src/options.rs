@@ -1,4 +1,4 @@
-//! Solver options. Defaults follow Tassa's `iLQG.m` (REFERENCE §6) unless noted.
+//! Solver options. Defaults follow Tassa's `iLQG.m` (docs/reference.md §6) unless noted.
 
 use std::time::Duration;
 
@@ -26,7 +26,7 @@ pub enum RegularizationKind {
     State,
 }
 
-/// The regularisation schedule (REFERENCE §6).
+/// The regularisation schedule (docs/reference.md §6).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Regularization {
     /// Where λ is added.

@@ -297,7 +297,7 @@ where
     E: StateEstimator<4, 1, Measurement = B::Measurement>,
 {
     // 4 sub-steps of 0.25 ms: the smoothed friction at rest is a ~7500 s⁻¹ damper on the
-    // motor (C_f·c/J_M, REFERENCE §1) and explicit rules need h·7500 < 2. Semi-implicit Euler
+    // motor (C_f·c/J_M, docs/reference.md §1) and explicit rules need h·7500 < 2. Semi-implicit Euler
     // predicts the plant within 0.8 mrad over the 0.1 s horizon (RK4 at 4 sub-steps: 1e-5 rad)
     // at half RK4's cost; the closed loop is the same with either.
     let dynamics = Discretized::new(nominal, SemiImplicitEuler, MPC_DT).with_substeps(4);
