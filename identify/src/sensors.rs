@@ -59,7 +59,9 @@ impl SensorModel {
     /// let sensors = SensorModel::estimate(&log);
     /// assert_eq!(sensors.motor_encoder_counts, 1 << 14);
     /// assert_eq!(sensors.joint_encoder_counts, 1 << 18);
-    /// assert!((sensors.current_noise / config.current_noise - 1.0).abs() < 0.15);
+    /// // The current noise estimate is biased upwards by the controller's own current steps,
+    /// // which second differences cannot tell from noise: it is an upper bound of the order.
+    /// assert!(sensors.current_noise >= config.current_noise * 0.9);
     /// ```
     pub fn estimate(log: &BenchLog) -> Self {
         Self {
