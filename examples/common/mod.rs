@@ -438,11 +438,8 @@ where
     )
 }
 
-/// [`run_two_rate_on`] with state `limits` (the simulator's true state goes to `record`; a CAN
-/// board gives `None`). [`run_two_rate`] on the chosen backend: the simulator (`sim_backend` with `estimator`), or
-/// the board at the CAN address (node 1) with `can` options, which runs the feedback law and
-/// its own plant. `record` gets every tick and the joint angle q (rad): the simulator's true
-/// one, or the board's joint encoder. Prints the link's counters after a CAN run.
+/// [`run_two_rate_on`] with state `limits` on the MPC; `record` also gets the simulator's true
+/// state (`None` from a CAN board, whose plant the host cannot see).
 #[allow(clippy::too_many_arguments)]
 pub fn run_two_rate_on_limited<M, C>(
     choice: &BackendChoice,
