@@ -495,7 +495,7 @@ def main():
     binary = args.sinew_bin
     if not (os.path.isfile(binary) and os.access(binary, os.X_OK)):
         sys.exit(f"compare.py: no sinew binary at {binary} (build with `cargo build --release "
-                 f"--bin sinew` or pass --sinew-bin)")
+                 f"-p sinew-cli` or pass --sinew-bin)")
     rounds = args.rounds or (2 if args.quick else 5)
     cases = make_cases(args.quick, args.with_c or (args.cases and "actuator-c" in args.cases))
     if args.cases:

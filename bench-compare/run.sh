@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduce the Sinew vs crocoddyl comparison (see README.md):
 #   1. bench-compare/.venv with crocoddyl 3.2.1 + numpy from PyPI (created once);
-#   2. `cargo build --release --bin sinew` at the repository root (skipped with --sinew-bin);
+#   2. `cargo build --release -p sinew-cli` at the repository root (skipped with --sinew-bin);
 #   3. compare.py with all arguments passed through (--quick, --with-c, --sinew-bin PATH, ...).
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -32,8 +32,8 @@ done
 
 cd "$REPO"
 if [ "$build" = 1 ]; then
-  echo "run.sh: cargo build --release --bin sinew (in $REPO)" >&2
-  cargo build --release --bin sinew
+  echo "run.sh: cargo build --release -p sinew-cli (in $REPO)" >&2
+  cargo build --release -p sinew-cli
   exec "$VENV/bin/python" "$HERE/compare.py" \
     --sinew-bin "${CARGO_TARGET_DIR:-$REPO/target}/release/sinew" "$@"
 fi

@@ -4,10 +4,10 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use sinew::benchmarks::{unicycle_cost, FlexibleJoint};
 use sinew::costs::CostDerivatives;
 use sinew::dynamics::{Linearization, SecondOrder};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{unicycle_cost, FlexibleJoint};
 
 fn actuator(c: &mut Criterion) {
     let model = Discretized::new(FlexibleJoint::anchors(1.0), ExplicitEuler, 1e-4);

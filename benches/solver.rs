@@ -3,8 +3,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use sinew::benchmarks::{actuator_problem, unicycle_problem, UNICYCLE_X0};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{actuator_problem, unicycle_problem, UNICYCLE_X0};
 
 fn backward_pass(c: &mut Criterion) {
     let mut solver = Solver::new(actuator_problem(1000, false), Options::default()).unwrap();

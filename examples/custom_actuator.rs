@@ -30,7 +30,7 @@ use sinew::identify::model::{
 use sinew::identify::named_log::SignalLog;
 use sinew::identify::Excitation;
 use sinew::prelude::*;
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::report::{self, Series, XAxis};
 
 // ---- the actuator: everything a user writes ------------------------------------------------
 /// x = [θm (rad), ωm (rad/s), q (rad), v (rad/s)], u = [i (A)].

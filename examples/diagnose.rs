@@ -13,8 +13,8 @@ use std::path::PathBuf;
 use clap::Parser;
 use sinew::actuators::effects::{CoggingTorque, LoadCoulombFriction, StribeckFriction};
 use sinew::actuators::{Effects, FrictionLaw, ScrewCableParameter, ScrewCableSea};
-use sinew::diagnosis::{diagnose_to_dir, verdict_text};
 use sinew::identify::{simulate_bench, BenchConfig, DiagnoseOptions};
+use sinew_cli::diagnose::{diagnose_to_dir, verdict_text};
 
 /// Hide an effect in a synthetic bench log and let the workflow find it.
 #[derive(Parser)]

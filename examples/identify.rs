@@ -14,9 +14,9 @@ use std::path::PathBuf;
 use clap::Parser;
 use serde::Serialize;
 use sinew::actuators::{ScrewCableParameter, ScrewCableSea};
-use sinew::identification::identify_to_dir;
 use sinew::identify::{default_free_parameters, simulate_bench, BenchConfig, FitOptions};
-use sinew::report;
+use sinew_cli::identify::identify_to_dir;
+use sinew_cli::report;
 
 /// Fit the screw-cable model to a synthetic bench log.
 #[derive(Parser)]

@@ -38,7 +38,7 @@ use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::StepReference;
 use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::report::{self, Series, XAxis};
 
 use common::{BackendChoice, Bias, HORIZON, MPC_DT};
 use sinew::can::Clock;

@@ -7,7 +7,7 @@
 //! set-up: q ≡ 0, so the motor block of the Jacobian is the torque plant). The controller is
 //! the same design for both: Sinew's Riccati/DDP gain for (τ_s − τ_ref)²/τ_max² + ρ·i²/i_max²
 //! at dt = 0.1 ms, with the reference fed forward through the exact steady state, so the DC
-//! gain is 1. The response is T(e^{jωdt}) = c (zI − A − BK)⁻¹ B g_r (`sinew::analysis`). Writes `bode.csv`,
+//! gain is 1. The response is T(e^{jωdt}) = c (zI − A − BK)⁻¹ B g_r (`sinew_cli::analysis`). Writes `bode.csv`,
 //! `bode_magnitude.svg`, `bode_phase.svg` and `summary.json` (`bandwidth_hz`).
 
 use std::f64::consts::PI;
@@ -15,9 +15,11 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use sinew::actuators::StiffSea;
-use sinew::analysis::{bandwidth_hz, locked_torque_plant, lqr_torque_controller, torque_response};
 use sinew::prelude::*;
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::analysis::{
+    bandwidth_hz, locked_torque_plant, lqr_torque_controller, torque_response,
+};
+use sinew_cli::report::{self, Series, XAxis};
 
 /// Closed-loop torque bandwidth of two series-elastic actuators.
 #[derive(Parser)]

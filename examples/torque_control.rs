@@ -23,7 +23,7 @@ use sinew::costs::StepReference;
 use sinew::dynamics::Linearization;
 use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::report::{self, Series, XAxis};
 
 use common::{Bias, HORIZON, MPC_DT};
 

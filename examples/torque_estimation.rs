@@ -22,7 +22,7 @@ use sinew::identify::torque::{
     current_torque_estimate, spring_torque_estimate, static_load_measurements,
     FusedTorqueEstimator, FusionNoise, SensorModel, StaticLoad,
 };
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::report::{self, Series, XAxis};
 
 /// Torque estimation from encoders, current and both, on static load points.
 #[derive(Parser)]

@@ -29,7 +29,7 @@ use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::TrajectoryReference;
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
-use sinew::report::{self, Series, XAxis};
+use sinew_cli::report::{self, Series, XAxis};
 
 use common::{HORIZON, MPC_DT};
 

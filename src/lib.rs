@@ -17,12 +17,10 @@
 //! - [`can`] (`sinew-can`): the CAN FD actuator protocol, its transports, the board-side node
 //!   and the host-side `CanBackend`;
 //! - [`identify`] (`sinew-identify`): bench logs, excitation signals, synthetic benches,
-//!   parameter fitting, online torque estimation;
+//!   parameter fitting, the discrepancy workflow, online torque estimation;
 //!
-//! and adds [`report`] (CSV, SVG and JSON output), [`identification`] (the `sinew simulate` /
-//! `sinew identify` commands as calls), [`servo_workflow`] (`sinew evaluate` and `sinew
-//! diagnose --model servo-pendulum` on named-column logs) and [`benchmarks`], the problems of `sinew bench` (the ones Sinew is measured against
-//! crocoddyl on).
+//! and a [`prelude`]. The `sinew` command line, the benchmark problems and the reports (CSV,
+//! SVG, JSON) are the `sinew-cli` crate, built on this one.
 //!
 //! ```
 //! use sinew::prelude::*;
@@ -43,13 +41,6 @@
 //! assert!((solution.x[60][0] - std::f64::consts::PI).abs() < 0.05);
 //! ```
 #![deny(missing_docs)]
-
-pub mod analysis;
-pub mod benchmarks;
-pub mod diagnosis;
-pub mod identification;
-pub mod report;
-pub mod servo_workflow;
 
 /// The README's code, compiled and run as a doc test so that it stays true.
 #[cfg(doctest)]

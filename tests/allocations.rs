@@ -1,8 +1,8 @@
 //! `Solver::solve` does not touch the heap once `Solver::new` has run: a counting global
 //! allocator (per thread, so the parallel test harness does not interfere) proves it.
 
-use sinew::benchmarks::{actuator_problem, unicycle_problem, UNICYCLE_X0};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{actuator_problem, unicycle_problem, UNICYCLE_X0};
 use sinew_testing::allocations_during;
 
 #[global_allocator]
@@ -77,7 +77,7 @@ fn pendulum_full_ddp_with_ad_costs_solves_without_allocating() {
 
 #[test]
 fn constrained_point_mass_solves_and_runs_as_mpc_without_allocating() {
-    use sinew::benchmarks::point_mass_problem;
+    use sinew_cli::benchmarks::point_mass_problem;
     let mut solver = Solver::new(point_mass_problem(100), Options::default()).unwrap();
     let (count, (iterations, violation)) = allocations_during(|| {
         let s = solver.solve(&SVector::zeros(), WarmStart::Zeros).unwrap();

@@ -1,8 +1,8 @@
 //! Sinew reaches the optima that crocoddyl 3.2.1 (and CasADi/fatrop) reach on the same problems
 //! (`shared/anchors/results.md`; reference solutions copied to `tests/data/`).
 
-use sinew::benchmarks::{actuator_problem, lqr_problem, unicycle_problem, UNICYCLE_X0};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{actuator_problem, lqr_problem, unicycle_problem, UNICYCLE_X0};
 
 fn relative(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()

@@ -2,8 +2,8 @@
 //! transcriptions (`bench-compare/ipopt_reference.py` wrote the reference data): actuator B with
 //! a spring-deflection limit, and the unicycle with a nonlinear control-norm limit.
 
-use sinew::benchmarks::{actuator_b_deflection_problem, unicycle_problem, UNICYCLE_X0};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{actuator_b_deflection_problem, unicycle_problem, UNICYCLE_X0};
 
 fn reference(text: &str) -> serde_json::Value {
     serde_json::from_str(text).unwrap()

@@ -8,8 +8,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use sinew::benchmarks::{point_mass_dynamics, point_mass_problem, POINT_MASS_DT, POINT_MASS_GOAL};
 use sinew::prelude::*;
+use sinew_cli::benchmarks::{
+    point_mass_dynamics, point_mass_problem, POINT_MASS_DT, POINT_MASS_GOAL,
+};
 
 const T: usize = 100;
 const NX: usize = 4;

@@ -1,4 +1,4 @@
-//! Issue 4's closed-loop claims on the paper's actuator, with the examples' own set-up
+//! The closed-loop claims on the paper's actuator, with the examples' own set-up
 //! (examples/common: MPC at 1 kHz on 100 knots, board feedback at 5 kHz, Kalman filter, the
 //! simulated plant at 20 kHz with quantised encoders and current noise):
 //! - the ideal plant reaches a 0.5 rad step with at most 2 % overshoot and under 1 mrad of

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix2, RowVector2, Vector2};
 use sinew::actuators::{ScrewCableSea, StiffSea};
-use sinew::analysis::{
+use sinew_cli::analysis::{
     bandwidth_hz, locked_torque_plant, lqr_torque_controller, TorqueController, TorquePlant,
 };
 

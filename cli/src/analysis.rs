@@ -4,11 +4,11 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Complex, Matrix2, Matrix3, RowVector2, SMatrix, SVector, Vector2, Vector3};
-use sinew_costs::QuadraticCost;
-use sinew_ddp::{Options, Problem, ProblemError, SolveError, Solver, WarmStart};
-use sinew_dynamics::models::LinearDynamics;
-use sinew_dynamics::{ContinuousDynamics, Discretized, Dynamics, Linearization, Rk4};
+use sinew::costs::QuadraticCost;
+use sinew::ddp::{Options, Problem, ProblemError, SolveError, Solver, WarmStart};
+use sinew::dynamics::models::LinearDynamics;
+use sinew::dynamics::{ContinuousDynamics, Discretized, Dynamics, Linearization, Rk4};
+use sinew::nalgebra::{Complex, Matrix2, Matrix3, RowVector2, SMatrix, SVector, Vector2, Vector3};
 
 /// The discrete torque plant of an actuator with its output locked (q ≡ 0):
 /// x⁺ = A x + B i, τ_s = c·x, x = [θm (rad), θ̇m (rad/s)], sampled at `dt` (s).

@@ -1,13 +1,14 @@
-//! `sinew node --protocol mit`: a simulated MIT-protocol motor (sinew_can::mit) on the
+//! `sinew node --protocol mit`: a simulated MIT-protocol motor (sinew::can::mit) on the
 //! actuator's preset plant, in lock-step or real time, with a summary at the end.
-
-use std::time::Duration;
 
 use sinew::can::mit::{self, MitMotor, MitMotorConfig, MitNode};
 use sinew::executor::{ExternalTorqueInput, SimBackend, SimConfig};
 use sinew::prelude::*;
 
-use super::{board_link, NodeArgs, NodeClock};
+use super::args::{NodeArgs, NodeClock};
+use super::link::board_link;
+use crate::error::CliError;
+use crate::report;
 
 /// The id of the output-encoder frame of motor `id`.
 pub fn joint_encoder_id(id: u8) -> u16 {
@@ -16,20 +17,21 @@ pub fn joint_encoder_id(id: u8) -> u16 {
 
 /// Runs the motor on `plant` (reduction N (–), torque constant K_T (N·m/A), current limit (A))
 /// until the host is silent for `--idle-exit`.
-pub fn run<M>(
+pub(crate) fn run<M>(
     args: &NodeArgs,
     plant: M,
     (reduction, torque_constant, current_limit): (f64, f64, f64),
-) -> Result<(), Box<dyn std::error::Error>>
+) -> Result<(), CliError>
 where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput,
 {
     if !(1..=127).contains(&args.node_id) {
-        return Err(format!("motor id {} is not in 1–127", args.node_id).into());
+        return Err(CliError::Usage(format!(
+            "motor id {} is not in 1–127",
+            args.node_id
+        )));
     }
-    if !(args.idle_exit.is_finite() && args.idle_exit > 0.0) {
-        return Err(format!("--idle-exit {} s must be finite and > 0", args.idle_exit).into());
-    }
+    let idle = args.idle()?;
     let model = mit::model(&args.mit_model)?;
     let mut config = MitMotorConfig::new(
         args.node_id,
@@ -47,9 +49,8 @@ where
     };
     let motor = MitMotor::new(config, SimBackend::new(plant, sim))?;
     let mut node = MitNode::new(motor, args.period_us * 1e-6)
-        .map_err(|e| format!("--period-us {}: {e}", args.period_us))?;
+        .map_err(|e| CliError::Usage(format!("--period-us {}: {e}", args.period_us)))?;
     let mut link = board_link(args)?;
-    let idle = Duration::from_secs_f64(args.idle_exit);
     match args.clock {
         NodeClock::Lockstep => node.run_lockstep(&mut link, idle)?,
         NodeClock::Realtime => node.run_realtime(&mut link, idle)?,
@@ -69,8 +70,8 @@ where
         c.saturated_ticks
     );
     if let Some(out) = &args.out {
-        sinew::report::create_dir(out)?;
-        sinew::report::write_json(
+        report::create_dir(out)?;
+        report::write_json(
             &out.join("summary.json"),
             &serde_json::json!({
                 "protocol": "mit",

@@ -4,7 +4,7 @@
 //! policy's stiff-joint projection as impedance commands at 5 kHz. The step tracks within 10 %
 //! of the in-process two-rate run's integrated error.
 
-#[path = "../examples/common/mod.rs"]
+#[path = "../../examples/common/mod.rs"]
 mod common;
 
 use std::io::{BufRead, BufReader};

@@ -1,13 +1,13 @@
 //! The `sinew diagnose` command as a library call: the discrepancy workflow
-//! ([`sinew_identify::diagnose`]) written as `report.json`, `report.md` and SVG figures —
+//! ([`sinew::identify::diagnose`]) written as `report.json`, `report.md` and SVG figures —
 //! the residual before and after against time, against the signal that reveals each added
 //! effect, and measured vs simulated before and after.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use sinew_actuators::ScrewCableSea;
-use sinew_identify::{
+use sinew::actuators::ScrewCableSea;
+use sinew::identify::{
     diagnose, predict, BenchLog, DiagnoseError, DiagnoseOptions, Diagnosis, Verdict, Windows,
 };
 
@@ -83,7 +83,7 @@ pub fn diagnose_to_dir(
 
     let windows = Windows::from_options(log, &options.fit);
     let nominal_substeps =
-        sinew_identify::stable_substeps_for_log(&diagnosis.nominal, log, options.fit.substeps);
+        sinew::identify::stable_substeps_for_log(&diagnosis.nominal, log, options.fit.substeps);
     let before = predict(
         &diagnosis.nominal,
         log,
@@ -100,7 +100,7 @@ pub fn diagnose_to_dir(
     );
     let t0 = log.t[0];
     let mut figures = Vec::new();
-    let series_of = |traces: &[sinew_identify::WindowTrace], signal: usize| {
+    let series_of = |traces: &[sinew::identify::WindowTrace], signal: usize| {
         let (mut residual, mut simulated) = (Vec::new(), Vec::new());
         for trace in traces {
             for &(k, theta, q) in &trace.samples {

@@ -4,8 +4,8 @@
 
 use sinew::actuators::effects::PositionDependentFriction;
 use sinew::actuators::{Effects, ScrewCableSea};
-use sinew::diagnosis::diagnose_to_dir;
 use sinew::identify::{simulate_bench, BenchConfig, DiagnoseOptions};
+use sinew_cli::diagnose::diagnose_to_dir;
 
 #[test]
 fn diagnose_writes_the_report_the_issue_names() {

@@ -7,14 +7,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
-use sinew_identify::generic_fit::{evaluate_model, simulate, GenericFitError, LogScore};
-use sinew_identify::model::Parametric;
-use sinew_identify::named_log::{ColumnMap, NamedLogError, SignalLog};
-use sinew_identify::servo::diagnose::{
+use sinew::identify::generic_fit::{evaluate_model, simulate, GenericFitError, LogScore};
+use sinew::identify::model::Parametric;
+use sinew::identify::named_log::{ColumnMap, NamedLogError, SignalLog};
+use sinew::identify::servo::diagnose::{
     diagnose_servo, CandidateTrial, ServoDiagnoseError, ServoDiagnoseOptions, ServoDiagnosis,
     ServoVerdict, StepTiming,
 };
-use sinew_identify::servo::{ServoParams, ServoParamsError, ServoPendulum, FRICTION_LAW};
+use sinew::identify::servo::{ServoParams, ServoParamsError, ServoPendulum, FRICTION_LAW};
 
 use crate::report::{self, ReportError, Series, XAxis};
 
@@ -83,7 +83,7 @@ fn summary(scores: &[LogScore]) -> EvaluationSummary {
                 rmse_rad: s.rmse,
             })
             .collect(),
-        mean_mae_rad: sinew_identify::generic_fit::mean_mae(scores),
+        mean_mae_rad: sinew::identify::generic_fit::mean_mae(scores),
         friction_law: FRICTION_LAW,
     }
 }
@@ -231,7 +231,7 @@ pub struct ServoReport {
 
 fn report_of(d: &ServoDiagnosis, total_seconds: f64) -> ServoReport {
     ServoReport {
-        model: sinew_identify::servo::SERVO_PENDULUM,
+        model: sinew::identify::servo::SERVO_PENDULUM,
         friction_law: FRICTION_LAW,
         verdict: d.verdict,
         effects: d.effects.iter().map(|e| e.name().to_string()).collect(),

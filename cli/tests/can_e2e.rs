@@ -3,7 +3,7 @@
 //! example's MPC at 1 kHz through a `CanBackend`. The step tracks within 10 % of the in-process
 //! simulation's integrated error, and the board's candump log holds the knots the host sent.
 
-#[path = "../examples/common/mod.rs"]
+#[path = "../../examples/common/mod.rs"]
 mod common;
 
 use std::io::{BufRead, BufReader};

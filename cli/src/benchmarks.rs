@@ -10,13 +10,13 @@
 use std::time::Instant;
 
 use serde::Serialize;
-use sinew_costs::{Cost, QuadraticCost, TrackingCost};
-use sinew_ddp::{
+use sinew::costs::{Cost, QuadraticCost, TrackingCost};
+use sinew::ddp::{
     ControlBounds, Knots, LinearRows, Mode, Options, Problem, ProblemError, SolveError, Solver,
     WarmStart,
 };
-use sinew_dynamics::models::{LinearDynamics, Unicycle};
-use sinew_dynamics::{
+use sinew::dynamics::models::{LinearDynamics, Unicycle};
+use sinew::dynamics::{
     ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, SMatrix, SVector, Scalar,
 };
 
@@ -162,6 +162,10 @@ pub fn lqr_problem(horizon: usize) -> Problem<LinearDynamics<4, 1>, QuadraticCos
 /// q (rad), v (rad/s)], u = [i (A)]:
 ///
 /// J_M ω̇m = μK_T i − (k/R)(θm/R − q) − d_M ωm − C_f tanh(c_f ωm),  J_L v̇ = k(θm/R − q) − d_L v.
+///
+/// A separate transcription of the paper's eq. (1) rather than
+/// [`ScrewCableSea`](sinew::actuators::ScrewCableSea): the anchors time exactly this arithmetic
+/// (their `actuator.py`: tanh friction, no switchable effects), so both sides solve the same problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlexibleJoint {
     /// Motor inertia J_M (kg·m²).
@@ -211,7 +215,7 @@ impl ContinuousDynamics<4, 1> for FlexibleJoint {
         let motor_torque = u[0] * (self.efficiency * self.torque_constant)
             - deflection * (self.stiffness / self.reduction)
             - x[1] * self.motor_damping
-            - sinew_dynamics::math::tanh(x[1] * self.friction_sharpness) * self.coulomb_friction;
+            - sinew::dynamics::math::tanh(x[1] * self.friction_sharpness) * self.coulomb_friction;
         let load_torque = deflection * self.stiffness - x[3] * self.load_damping;
         SVector::from([
             x[1],

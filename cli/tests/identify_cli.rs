@@ -2,8 +2,8 @@
 //! and reproduces the fitted model; report.json carries the fields the issue names.
 
 use sinew::actuators::ScrewCableSea;
-use sinew::identification::{identify_to_dir, parse_free};
 use sinew::identify::{simulate_bench, BenchConfig, FitOptions};
+use sinew_cli::identify::{identify_to_dir, parse_free};
 
 #[test]
 fn identify_writes_a_loadable_preset_a_report_and_overlays() {

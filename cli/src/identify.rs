@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
-use sinew_identify::{
+use sinew::actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
+use sinew::identify::{
     default_free_parameters, fit, predict, BenchLog, Fit, FitError, FitOptions, LogError, Windows,
 };
 
