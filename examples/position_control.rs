@@ -27,8 +27,6 @@
 //!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
 
-mod common;
-
 use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
@@ -40,8 +38,10 @@ use sinew::executor::{ExternalTorqueInput, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew_cli::report::{self, Series, XAxis};
 
-use common::{BackendChoice, Bias, HORIZON, MPC_DT};
+use sinew::can::two_rate as can_two_rate;
+use sinew::can::two_rate::BackendChoice;
 use sinew::can::Clock;
+use sinew::executor::two_rate::{self, Bias, HORIZON, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -151,7 +151,7 @@ struct Actuated<M> {
     nominal: M,
     biased: M,
     linear: M,
-    design: common::Design,
+    design: two_rate::Design,
 }
 
 fn run<M>(
@@ -190,7 +190,7 @@ where
         seed: args.seed,
         ..SimConfig::default()
     };
-    let estimator = common::estimator(a.linear, a.design.reduction, a.design.stiffness, &sim)?;
+    let estimator = two_rate::estimator(a.linear, a.design.reduction, a.design.stiffness, &sim)?;
     let backend = SimBackend::new(if biased { a.biased } else { a.nominal }, sim);
     let mut trace = Trace {
         time: Vec::new(),
@@ -199,19 +199,19 @@ where
         current: Vec::new(),
         current2: Vec::new(),
     };
-    let mut can = common::CanOptions {
+    let mut can = can_two_rate::CanOptions {
         clock: match args.backend_clock {
             BackendClock::Lockstep => Clock::Lockstep,
             BackendClock::Realtime => Clock::FreeRunning,
         },
         log: args.can_log.as_deref(),
-        ..common::CanOptions::default()
+        ..can_two_rate::CanOptions::default()
     };
     can.faults.drop_fraction = args.can_drop;
     can.faults.reorder_fraction = args.can_reorder;
     can.faults.delay_frames = args.can_delay;
     can.faults.seed = args.seed;
-    let limits = common::StateLimits {
+    let limits = two_rate::StateLimits {
         reduction: a.design.reduction,
         deflection_rad: args.deflection_limit,
         motor_speed_rad_s: args.speed_limit,
@@ -225,7 +225,7 @@ where
                         .into(),
                 );
             }
-            common::mit::run_two_rate_mit(
+            can_two_rate::run_two_rate_mit(
                 spec,
                 can.clock,
                 a.nominal,
@@ -242,7 +242,7 @@ where
                 },
             )?
         }
-        _ => common::run_two_rate_on_limited(
+        _ => can_two_rate::run_two_rate_on_limited(
             &args.backend,
             &can,
             a.nominal,
@@ -266,8 +266,8 @@ where
             },
         )?,
     };
-    let m = common::step_metrics(&trace.time, &trace.q, args.step, STEP_TIME);
-    let (mean, p99) = common::tick_times_us(&stats);
+    let m = two_rate::step_metrics(&trace.time, &trace.q, args.step, STEP_TIME);
+    let (mean, p99) = two_rate::tick_times_us(&stats);
     let summary = RunSummary {
         name: name.to_string(),
         rise_time_s: m.rise_time_s,
@@ -295,14 +295,14 @@ fn run_mckibben(
     terms: PolicyTerms,
     args: &Args,
 ) -> Result<(RunSummary, Trace), Box<dyn std::error::Error>> {
-    let start = common::MCKIBBEN_REST_ANGLE;
+    let start = two_rate::MCKIBBEN_REST_ANGLE;
     let reference = StepReference {
         before: SVector::from([start]),
         after: SVector::from([start + args.step]),
-        step_knot: (STEP_TIME / common::MCKIBBEN_MPC_DT).round() as usize,
+        step_knot: (STEP_TIME / two_rate::MCKIBBEN_MPC_DT).round() as usize,
     };
     // Both plants start at rest: the biased one held by its own pressures.
-    let x0 = common::mckibben_rest_state(&plant, start)?;
+    let x0 = two_rate::mckibben_rest_state(&plant, start)?;
     let mut trace = Trace {
         time: Vec::new(),
         q: Vec::new(),
@@ -310,10 +310,10 @@ fn run_mckibben(
         current: Vec::new(),
         current2: Vec::new(),
     };
-    let stats = common::run_mckibben(
+    let stats = two_rate::run_mckibben(
         nominal,
         plant,
-        common::mckibben_task(reference),
+        two_rate::mckibben_task(reference),
         terms,
         args.duration,
         x0,
@@ -328,8 +328,8 @@ fn run_mckibben(
         },
     )?;
     let displacement: Vec<f64> = trace.q.iter().map(|q| q - start).collect();
-    let m = common::step_metrics(&trace.time, &displacement, args.step, STEP_TIME);
-    let (mean, p99) = common::tick_times_us(&stats);
+    let m = two_rate::step_metrics(&trace.time, &displacement, args.step, STEP_TIME);
+    let (mean, p99) = two_rate::tick_times_us(&stats);
     let peak = trace
         .current
         .iter()
@@ -385,7 +385,7 @@ where
 }
 
 /// The SEA `M`'s preset, biased plant and estimator model.
-fn actuated<M: common::TwoMassSea>(bias: &mut Bias) -> Actuated<M> {
+fn actuated<M: two_rate::TwoMassSea>(bias: &mut Bias) -> Actuated<M> {
     let nominal = M::preset_model();
     Actuated {
         nominal,
@@ -397,14 +397,14 @@ fn actuated<M: common::TwoMassSea>(bias: &mut Bias) -> Actuated<M> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let mut bias = Bias(args.seed, args.bias);
+    let mut bias = Bias::new(args.seed, args.bias);
     let results = match args.actuator {
         Actuator::ScrewCable | Actuator::Mckibben
             if matches!(args.backend, BackendChoice::Mit(_)) =>
         {
             return Err(format!(
                 "the MIT backend drives --actuator stiff-sea (the simulated motor model {})",
-                common::mit::MIT_MODEL
+                can_two_rate::MIT_MODEL
             )
             .into());
         }
@@ -417,7 +417,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         Actuator::Mckibben => {
             let nominal = McKibbenPair::preset();
-            let biased = common::biased_mckibben(&nominal, &mut bias);
+            let biased = two_rate::biased_mckibben(&nominal, &mut bias);
             let feedforward_only = PolicyTerms {
                 feedforward: true,
                 feedback: false,
@@ -436,15 +436,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (offset, unit, mpc_dt, iterations) = match args.actuator {
         Actuator::Mckibben => (
-            common::MCKIBBEN_REST_ANGLE,
+            two_rate::MCKIBBEN_REST_ANGLE,
             "Pa",
-            common::MCKIBBEN_MPC_DT,
-            common::MCKIBBEN_MPC_ITERATIONS,
+            two_rate::MCKIBBEN_MPC_DT,
+            two_rate::MCKIBBEN_MPC_ITERATIONS,
         ),
         _ if args.deflection_limit.is_some() || args.speed_limit.is_some() => {
-            (0.0, "A", MPC_DT, common::MPC_CONSTRAINED_ITERATIONS)
+            (0.0, "A", MPC_DT, two_rate::MPC_CONSTRAINED_ITERATIONS)
         }
-        _ => (0.0, "A", MPC_DT, common::MPC_ITERATIONS),
+        _ => (0.0, "A", MPC_DT, two_rate::MPC_ITERATIONS),
     };
 
     report::create_dir(&args.out)?;
@@ -463,7 +463,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         println!(
             "  {:13} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} rad  IAE {:.4} rad·s  peak {peak}  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, common::format_time(s.rise_time_s), common::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            s.name, two_rate::format_time(s.rise_time_s), two_rate::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_rad, s.integrated_abs_error_rad_s, s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         if let (Some(d), Some(w)) = (s.max_spring_deflection_rad, s.max_motor_speed_rad_s) {
             println!(

@@ -10,8 +10,6 @@
 //!
 //! Writes `bias_<p>.csv`, `torque.svg`, `current.svg` and `summary.json` to `--out`.
 
-mod common;
-
 use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
@@ -25,7 +23,7 @@ use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBacke
 use sinew::prelude::*;
 use sinew_cli::report::{self, Series, XAxis};
 
-use common::{Bias, HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, Bias, HORIZON, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -155,7 +153,7 @@ struct Actuated<M> {
     biased: Vec<M>,
     linear: M,
     torque_row: SVector<f64, 4>,
-    design: common::Design,
+    design: two_rate::Design,
     /// The MPC's weight on the current (per A²): 1e-3 on the screw-cable SEA; 1 on the stiff
     /// SEA, whose spring gives 50 N·m of torque per motor radian: with 1e-3 its Riccati gains
     /// turn the 12-bit motor encoder's quantisation into current that bangs between the limits
@@ -203,7 +201,7 @@ where
             seed: args.seed,
             ..SimConfig::default()
         };
-        let estimator = common::estimator(
+        let estimator = two_rate::estimator(
             environment(a.linear),
             a.design.reduction,
             a.design.stiffness,
@@ -215,7 +213,7 @@ where
             torque: Vec::new(),
             current: Vec::new(),
         };
-        let stats = common::run_two_rate(
+        let stats = two_rate::run_two_rate(
             environment(a.nominal),
             estimator,
             backend,
@@ -230,8 +228,8 @@ where
                 trace.current.push(sample.current);
             },
         )?;
-        let m = common::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
-        let (mean, p99) = common::tick_times_us(&stats);
+        let m = two_rate::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
+        let (mean, p99) = two_rate::tick_times_us(&stats);
         out.push((
             RunSummary {
                 name: format!("bias_{:.0}", level * 100.0),
@@ -303,7 +301,7 @@ impl PneumaticModel for McKibbenAgainstEnvironment {
 /// trace holds τ − τ₀ and P₁_ref (MPa).
 fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::error::Error>> {
     let nominal = McKibbenPair::preset();
-    let start = common::MCKIBBEN_REST_ANGLE;
+    let start = two_rate::MCKIBBEN_REST_ANGLE;
     let environment = |pair: McKibbenPair| McKibbenAgainstEnvironment {
         pair,
         stiffness: args.environment_stiffness,
@@ -311,14 +309,14 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
     };
     let mut out = Vec::new();
     for level in BIAS_LEVELS {
-        let plant = common::biased_mckibben(&nominal, &mut Bias(args.seed, level));
-        let x0 = common::mckibben_rest_state(&plant, start)?;
+        let plant = two_rate::biased_mckibben(&nominal, &mut Bias::new(args.seed, level));
+        let x0 = two_rate::mckibben_rest_state(&plant, start)?;
         // The model's torque at the start: the reference before the step.
         let held = nominal.gravity_torque(start);
         let reference = StepReference {
             before: SVector::from([held]),
             after: SVector::from([held + args.step()]),
-            step_knot: (STEP_TIME / common::MCKIBBEN_MPC_DT).round() as usize,
+            step_knot: (STEP_TIME / two_rate::MCKIBBEN_MPC_DT).round() as usize,
         };
         let task = McKibbenTorqueTracking::new(nominal, HORIZON, reference);
         let mut trace = Trace {
@@ -327,7 +325,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             current: Vec::new(),
         };
         let true_held = plant.joint_torque(&x0);
-        let stats = common::run_mckibben(
+        let stats = two_rate::run_mckibben(
             environment(nominal),
             environment(plant),
             task,
@@ -344,8 +342,8 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
                 trace.current.push(sample.command[0] * 1e-6);
             },
         )?;
-        let m = common::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
-        let (mean, p99) = common::tick_times_us(&stats);
+        let m = two_rate::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
+        let (mean, p99) = two_rate::tick_times_us(&stats);
         out.push((
             RunSummary {
                 name: format!("bias_{:.0}", level * 100.0),
@@ -367,13 +365,13 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
 }
 
 /// The SEA `M`'s preset, its plants at each bias level and its estimator model.
-fn actuated<M: common::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<M> {
+fn actuated<M: two_rate::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<M> {
     let nominal = M::preset_model();
     Actuated {
         nominal,
         biased: BIAS_LEVELS
             .iter()
-            .map(|&b| nominal.biased(&mut Bias(seed, b)))
+            .map(|&b| nominal.biased(&mut Bias::new(seed, b)))
             .collect(),
         linear: nominal.linear(),
         torque_row: nominal.torque_row(),
@@ -405,7 +403,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (s, trace) in &results {
         println!(
             "  {:9} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} {input_unit}  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, common::format_time(s.rise_time_s), common::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            s.name, two_rate::format_time(s.rise_time_s), two_rate::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
         );
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {

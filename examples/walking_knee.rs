@@ -18,8 +18,6 @@
 //! inside its 0 … 3.8 rad range. The MPC gets the reference every 5 ms (its knot period, 0.5 s
 //! ahead at 200 Hz); the outputs are in knee angles (θ − offset), and `current` is P₁_ref (Pa).
 
-mod common;
-
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -31,7 +29,7 @@ use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew_cli::report::{self, Series, XAxis};
 
-use common::{HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, HORIZON, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -103,13 +101,13 @@ fn knee_trajectory(steps: usize, peak_speed: f64) -> Vec<f64> {
 /// deflection (rad) and motor speed (rad/s).
 type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64), Option<(f64, f64)>);
 
-fn track<M: common::TwoMassSea>(
+fn track<M: two_rate::TwoMassSea>(
     nominal: M,
     reference: &[f64],
     args: &Args,
 ) -> Result<Tracked, Box<dyn std::error::Error>> {
     let linear = nominal.linear();
-    let common::Design {
+    let two_rate::Design {
         reduction,
         stiffness,
         current_limit,
@@ -132,7 +130,7 @@ fn track<M: common::TwoMassSea>(
         seed: args.seed,
         ..SimConfig::default()
     };
-    let mut estimator = common::estimator(linear, reduction, stiffness, &sim)?;
+    let mut estimator = two_rate::estimator(linear, reduction, stiffness, &sim)?;
     // Start at rest at the first keyframe, motor angle consistent with a relaxed spring.
     let q0 = reference[0];
     let backend =
@@ -143,13 +141,13 @@ fn track<M: common::TwoMassSea>(
         SVector::from([q0 * reduction, 0.0, q0, 0.0]),
         SMatrix::identity() * 1e-6,
     )?;
-    let limits = common::StateLimits {
+    let limits = two_rate::StateLimits {
         reduction,
         deflection_rad: args.deflection_limit,
         motor_speed_rad_s: args.speed_limit,
     };
     let mut peaks = (0.0f64, 0.0f64);
-    let stats = common::run_two_rate_limited(
+    let stats = two_rate::run_two_rate_limited(
         nominal,
         estimator,
         backend,
@@ -167,7 +165,13 @@ fn track<M: common::TwoMassSea>(
             peaks.1 = peaks.1.max(x[1].abs());
         },
     )?;
-    Ok((time, q, current, common::tick_times_us(&stats), Some(peaks)))
+    Ok((
+        time,
+        q,
+        current,
+        two_rate::tick_times_us(&stats),
+        Some(peaks),
+    ))
 }
 
 /// The McKibben knee: the reference shifted by `offset` (rad) and sampled at the MPC knots;
@@ -178,17 +182,17 @@ fn track_mckibben(
     args: &Args,
 ) -> Result<Tracked, Box<dyn std::error::Error>> {
     let nominal = McKibbenPair::preset();
-    let stride = (common::MCKIBBEN_MPC_DT / MPC_DT).round() as usize;
+    let stride = (two_rate::MCKIBBEN_MPC_DT / MPC_DT).round() as usize;
     let samples = reference
         .iter()
         .step_by(stride)
         .map(|&q| SVector::from([q + offset]))
         .collect();
-    let task = common::mckibben_task(TrajectoryReference::new(samples));
-    let x0 = common::mckibben_rest_state(&nominal, reference[0] + offset)?;
+    let task = two_rate::mckibben_task(TrajectoryReference::new(samples));
+    let x0 = two_rate::mckibben_rest_state(&nominal, reference[0] + offset)?;
     let duration = reference.len() as f64 * MPC_DT;
     let (mut time, mut q, mut current) = (Vec::new(), Vec::new(), Vec::new());
-    let stats = common::run_mckibben(
+    let stats = two_rate::run_mckibben(
         nominal,
         nominal,
         task,
@@ -203,7 +207,7 @@ fn track_mckibben(
             current.push(sample.command[0]);
         },
     )?;
-    Ok((time, q, current, common::tick_times_us(&stats), None))
+    Ok((time, q, current, two_rate::tick_times_us(&stats), None))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -214,7 +218,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Actuator::StiffSea => track(StiffSea::preset(), &reference, &args)?,
         Actuator::Mckibben => track_mckibben(
             &reference,
-            common::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
+            two_rate::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
             &args,
         )?,
     };
@@ -289,7 +293,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "peak_speed_rad_s": args.peak_speed,
             "range_rad": range,
             "joint_offset_rad": match args.actuator {
-                Actuator::Mckibben => common::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
+                Actuator::Mckibben => two_rate::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
                 _ => 0.0,
             },
             "mean_abs_error_rad": mean_abs,

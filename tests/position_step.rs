@@ -1,15 +1,13 @@
 //! The closed-loop claims on the paper's actuator, with the examples' own set-up
-//! (examples/common: MPC at 1 kHz on 100 knots, board feedback at 5 kHz, Kalman filter, the
+//! (`sinew::executor::two_rate`: MPC at 1 kHz on 100 knots, board feedback at 5 kHz, Kalman filter, the
 //! simulated plant at 20 kHz with quantised encoders and current noise):
 //! - the ideal plant reaches a 0.5 rad step with at most 2 % overshoot and under 1 mrad of
 //!   steady-state error;
 //! - on a plant whose parameters are biased by up to ±50 % (seeded), feedforward + feedback has
 //!   a lower integrated tracking error than feedforward alone and than feedback alone (Fig. 8).
 
-#[path = "../examples/common/mod.rs"]
-mod common;
-
 use sinew::actuators::{tasks, ScrewCableSea};
+use sinew::executor::two_rate;
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 
@@ -18,7 +16,7 @@ const STEP_TIME: f64 = 0.05; // s
 const DURATION: f64 = 0.8; // s
 const SEED: u64 = 7;
 
-fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> common::StepMetrics {
+fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> two_rate::StepMetrics {
     let nominal = ScrewCableSea::paper();
     let mut linear = nominal;
     linear.parameters.coulomb_friction = 0.0; // the filter's linear model: friction as noise
@@ -27,18 +25,18 @@ fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> common::StepMetrics {
         ..SimConfig::default()
     };
     let p = nominal.parameters;
-    let estimator = common::estimator(linear, p.reduction, p.stiffness, &sim).unwrap();
+    let estimator = two_rate::estimator(linear, p.reduction, p.stiffness, &sim).unwrap();
     let reference = StepReference {
         before: SVector::from([0.0]),
         after: SVector::from([STEP]),
-        step_knot: (STEP_TIME / common::MPC_DT).round() as usize,
+        step_knot: (STEP_TIME / two_rate::MPC_DT).round() as usize,
     };
     let (mut time, mut q) = (Vec::new(), Vec::new());
-    let stats = common::run_two_rate(
+    let stats = two_rate::run_two_rate(
         nominal,
         estimator,
         SimBackend::new(plant, sim),
-        tasks::position(&nominal, common::HORIZON, reference),
+        tasks::position(&nominal, two_rate::HORIZON, reference),
         p.current_limit,
         terms,
         DURATION,
@@ -49,7 +47,7 @@ fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> common::StepMetrics {
     )
     .unwrap();
     assert_eq!(stats.mpc_errors, 0);
-    common::step_metrics(&time, &q, STEP, STEP_TIME)
+    two_rate::step_metrics(&time, &q, STEP, STEP_TIME)
 }
 
 #[test]
@@ -67,7 +65,7 @@ fn the_ideal_plant_reaches_the_step_without_overshoot_or_offset() {
 #[test]
 fn on_a_biased_plant_feedforward_plus_feedback_beats_either_alone() {
     let nominal = ScrewCableSea::paper();
-    let biased = common::biased_screw_cable(&nominal, &mut common::Bias(SEED, 0.5));
+    let biased = two_rate::biased_screw_cable(&nominal, &mut two_rate::Bias::new(SEED, 0.5));
     let iae = |feedforward, feedback| {
         step_run(
             biased,

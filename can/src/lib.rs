@@ -60,6 +60,8 @@ mod spec;
 #[cfg(feature = "std")]
 mod transport;
 #[cfg(feature = "std")]
+pub mod two_rate;
+#[cfg(feature = "std")]
 mod udp;
 
 #[cfg(feature = "std")]

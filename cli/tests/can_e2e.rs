@@ -3,17 +3,16 @@
 //! example's MPC at 1 kHz through a `CanBackend`. The step tracks within 10 % of the in-process
 //! simulation's integrated error, and the board's candump log holds the knots the host sent.
 
-#[path = "../../examples/common/mod.rs"]
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-use common::{BackendChoice, HORIZON, MPC_DT};
 use sinew::actuators::tasks;
 use sinew::can::candump::parse_line;
 use sinew::can::protocol::{decode, Message};
+use sinew::can::two_rate as can_two_rate;
+use sinew::can::two_rate::BackendChoice;
 use sinew::costs::StepReference;
+use sinew::executor::two_rate::{self, HORIZON, MPC_DT};
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 
@@ -36,11 +35,11 @@ fn position_step(choice: &BackendChoice) -> f64 {
         seed: 7,
         ..SimConfig::default()
     };
-    let estimator = common::estimator(linear, p.reduction, p.stiffness, &sim).unwrap();
+    let estimator = two_rate::estimator(linear, p.reduction, p.stiffness, &sim).unwrap();
     let (mut time, mut q) = (Vec::new(), Vec::new());
-    common::run_two_rate_on(
+    can_two_rate::run_two_rate_on(
         choice,
-        &common::CanOptions::default(),
+        &can_two_rate::CanOptions::default(),
         nominal,
         estimator,
         SimBackend::new(nominal, sim),
@@ -54,7 +53,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         },
     )
     .unwrap();
-    common::step_metrics(&time, &q, STEP, STEP_TIME).integrated_abs_error
+    two_rate::step_metrics(&time, &q, STEP, STEP_TIME).integrated_abs_error
 }
 
 #[test]

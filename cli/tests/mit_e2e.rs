@@ -4,17 +4,16 @@
 //! policy's stiff-joint projection as impedance commands at 5 kHz. The step tracks within 10 %
 //! of the in-process two-rate run's integrated error.
 
-#[path = "../../examples/common/mod.rs"]
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-use common::{BackendChoice, TwoMassSea, HORIZON, MPC_DT};
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::StiffSea;
+use sinew::can::two_rate as can_two_rate;
+use sinew::can::two_rate::BackendChoice;
 use sinew::can::Clock;
 use sinew::costs::StepReference;
+use sinew::executor::two_rate::{self, TwoMassSea, HORIZON, MPC_DT};
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 
@@ -56,7 +55,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         q.push(joint);
     };
     match choice {
-        BackendChoice::Mit(spec) => common::mit::run_two_rate_mit(
+        BackendChoice::Mit(spec) => can_two_rate::run_two_rate_mit(
             spec,
             Clock::Lockstep,
             nominal,
@@ -67,11 +66,12 @@ fn position_step(choice: &BackendChoice) -> f64 {
             DURATION,
             record,
         ),
-        _ => common::run_two_rate_on(
+        _ => can_two_rate::run_two_rate_on(
             choice,
-            &common::CanOptions::default(),
+            &can_two_rate::CanOptions::default(),
             nominal,
-            common::estimator(nominal.linear(), design.reduction, design.stiffness, &sim).unwrap(),
+            two_rate::estimator(nominal.linear(), design.reduction, design.stiffness, &sim)
+                .unwrap(),
             SimBackend::new(nominal, sim),
             task(),
             design.current_limit,
@@ -81,7 +81,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         ),
     }
     .unwrap();
-    common::step_metrics(&time, &q, STEP, STEP_TIME).integrated_abs_error
+    two_rate::step_metrics(&time, &q, STEP, STEP_TIME).integrated_abs_error
 }
 
 #[test]

@@ -1,117 +1,15 @@
 //! The drive-side Kalman filter on the linear two-mass model of a series-elastic actuator,
 //! x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)], input the motor current (A), measured by
 //! the motor and joint encoders z = [θm, q] (rad): one instance of the generic
-//! [`KalmanFilter`]; and the checks and errors all filters share.
+//! [`KalmanFilter`].
 
-use core::fmt;
-
-use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector4};
+use nalgebra::{Matrix2, Matrix4, SVector, Vector4};
 
 use crate::measurement::two_mass_encoders;
-use crate::{KalmanFilter, LinearSensor, LinearTransition, MeasurementModel};
-
-/// Which model matrix an [`EstimatorError`] is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ModelMatrix {
-    /// The state transition A (NX × NX).
-    Transition,
-    /// The input matrix B (NX × NU).
-    Input,
-    /// The process noise covariance Q (NX × NX).
-    ProcessNoise,
-    /// The measurement noise covariance R (NY × NY).
-    MeasurementNoise,
-    /// The initial state x₀ (NX).
-    InitialState,
-    /// The initial covariance P₀ (NX × NX).
-    InitialCovariance,
-    /// The measurement matrix H (NY × NX) of a sensor model.
-    Measurement,
-    /// The white-noise standard deviations of a sensor model's channels.
-    SensorNoise,
-    /// The quantisation steps of a sensor model's channels.
-    SensorResolution,
-}
-
-/// Why an [`Estimator`] could not be built. Each variant names the offending value.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum EstimatorError {
-    /// An entry is NaN or infinite.
-    NonFinite {
-        /// The matrix.
-        matrix: ModelMatrix,
-        /// Row.
-        row: usize,
-        /// Column.
-        col: usize,
-    },
-    /// A covariance is not symmetric: entry (row, col) ≠ (col, row).
-    NotSymmetric {
-        /// The matrix.
-        matrix: ModelMatrix,
-        /// Row.
-        row: usize,
-        /// Column.
-        col: usize,
-    },
-    /// A covariance has a negative variance on its diagonal.
-    NegativeVariance {
-        /// The matrix.
-        matrix: ModelMatrix,
-        /// The diagonal index.
-        index: usize,
-    },
-    /// R is not positive definite (a pivot of its elimination is ≤ 0).
-    MeasurementNoiseNotPositiveDefinite,
-    /// The sample period (s) of [`Estimator::from_continuous`] is ≤ 0 or not finite.
-    InvalidSamplePeriod {
-        /// The offending period (s).
-        dt: f64,
-    },
-    /// The spring of [`Estimator::with_spring`] needs a finite R ≠ 0 and a finite k > 0.
-    InvalidSpring {
-        /// The transmission ratio R (–).
-        reduction: f64,
-        /// The joint-side stiffness k (N·m/rad).
-        stiffness: f64,
-    },
-}
-
-impl fmt::Display for EstimatorError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NonFinite { matrix, row, col } => {
-                write!(f, "{matrix:?} entry ({row}, {col}) is not finite")
-            }
-            Self::NotSymmetric { matrix, row, col } => write!(
-                f,
-                "{matrix:?} is not symmetric: entry ({row}, {col}) differs from ({col}, {row})"
-            ),
-            Self::NegativeVariance { matrix, index } => {
-                write!(
-                    f,
-                    "{matrix:?} has a negative variance at ({index}, {index})"
-                )
-            }
-            Self::MeasurementNoiseNotPositiveDefinite => {
-                write!(f, "MeasurementNoise R is not positive definite")
-            }
-            Self::InvalidSamplePeriod { dt } => {
-                write!(f, "sample period dt = {dt} s must be finite and > 0")
-            }
-            Self::InvalidSpring {
-                reduction,
-                stiffness,
-            } => write!(
-                f,
-                "spring needs a finite reduction ≠ 0 and a finite stiffness > 0, \
-                 got R = {reduction}, k = {stiffness} N·m/rad"
-            ),
-        }
-    }
-}
-
-impl core::error::Error for EstimatorError {}
+use crate::model_check::{check_covariance, check_finite};
+use crate::{
+    EstimatorError, KalmanFilter, LinearSensor, LinearTransition, MeasurementModel, ModelMatrix,
+};
 
 /// The two-mass Kalman filter: a [`KalmanFilter`] on the linear two-mass actuator model
 ///
@@ -328,48 +226,4 @@ impl Estimator {
     pub fn rejected_currents(&self) -> u64 {
         self.filter.rejected_inputs()
     }
-}
-
-pub(crate) fn check_finite<const R: usize, const C: usize>(
-    matrix: ModelMatrix,
-    m: &SMatrix<f64, R, C>,
-) -> Result<(), EstimatorError> {
-    for row in 0..R {
-        for col in 0..C {
-            if !m[(row, col)].is_finite() {
-                return Err(EstimatorError::NonFinite { matrix, row, col });
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Finite, symmetric to 1e-12 relative, non-negative diagonal.
-pub(crate) fn check_covariance<const N: usize>(
-    matrix: ModelMatrix,
-    m: &SMatrix<f64, N, N>,
-) -> Result<(), EstimatorError> {
-    check_finite(matrix, m)?;
-    let scale = m.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
-    for row in 0..N {
-        if m[(row, row)] < 0.0 {
-            return Err(EstimatorError::NegativeVariance { matrix, index: row });
-        }
-        for col in row + 1..N {
-            if (m[(row, col)] - m[(col, row)]).abs() > 1e-12 * scale {
-                return Err(EstimatorError::NotSymmetric { matrix, row, col });
-            }
-        }
-    }
-    Ok(())
-}
-
-/// R positive definite: every pivot of its elimination (no pivoting) is > 0.
-pub(crate) fn check_positive_definite<const N: usize>(
-    r: &SMatrix<f64, N, N>,
-) -> Result<(), EstimatorError> {
-    if crate::kalman::spd_inverse(r).is_none() {
-        return Err(EstimatorError::MeasurementNoiseNotPositiveDefinite);
-    }
-    Ok(())
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::estimator::{check_covariance, check_finite, check_positive_definite};
+use crate::model_check::{check_covariance, check_finite, check_positive_definite, spd_inverse};
 use crate::{EstimatorError, MeasurementModel, ModelMatrix};
 
 /// The prediction model of a [`KalmanFilter`]: one sample of x⁺ = f(x, u) and its Jacobian.
@@ -213,53 +213,5 @@ where
     /// Input vectors with a component replaced by its last finite value so far (–).
     pub fn rejected_inputs(&self) -> u64 {
         self.rejected_inputs
-    }
-}
-
-/// S⁻¹ of a symmetric positive definite S, or `None` when S is not (a pivot ≤ 0 or not finite).
-/// 1 × 1 and 2 × 2 in closed form; larger by Gauss–Jordan elimination, which needs no
-/// pivoting on a positive definite matrix.
-pub(crate) fn spd_inverse<const N: usize>(s: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    match N {
-        1 => {
-            let v = s[(0, 0)];
-            (v.is_finite() && v > 0.0).then(|| SMatrix::from_element(1.0 / v))
-        }
-        2 => {
-            let det = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
-            if !(det.is_finite() && det > 0.0 && s[(0, 0)] > 0.0) {
-                return None;
-            }
-            let mut inverse = SMatrix::zeros();
-            inverse[(0, 0)] = s[(1, 1)] / det;
-            inverse[(0, 1)] = -s[(0, 1)] / det;
-            inverse[(1, 0)] = -s[(1, 0)] / det;
-            inverse[(1, 1)] = s[(0, 0)] / det;
-            Some(inverse)
-        }
-        _ => {
-            let mut a = *s;
-            let mut inverse = SMatrix::<f64, N, N>::identity();
-            for k in 0..N {
-                let pivot = a[(k, k)];
-                if !(pivot.is_finite() && pivot > 0.0) {
-                    return None;
-                }
-                for c in 0..N {
-                    a[(k, c)] /= pivot;
-                    inverse[(k, c)] /= pivot;
-                }
-                for row in 0..N {
-                    if row != k {
-                        let factor = a[(row, k)];
-                        for c in 0..N {
-                            a[(row, c)] -= factor * a[(k, c)];
-                            inverse[(row, c)] -= factor * inverse[(k, c)];
-                        }
-                    }
-                }
-            }
-            inverse.iter().all(|v| v.is_finite()).then_some(inverse)
-        }
     }
 }

@@ -62,15 +62,18 @@ mod linearized;
 #[cfg(feature = "std")]
 mod mckibben;
 mod measurement;
+mod model_check;
 mod policy;
 #[cfg(feature = "std")]
 mod realtime;
 #[cfg(feature = "std")]
 mod sim;
+#[cfg(feature = "std")]
+pub mod two_rate;
 
 #[cfg(feature = "std")]
 pub use backend::{Backend, BackendError, SensorReading, StateEstimator};
-pub use estimator::{Estimator, EstimatorError, ModelMatrix, TwoMassFilter};
+pub use estimator::{Estimator, TwoMassFilter};
 #[cfg(feature = "std")]
 pub use executor::{
     ComputeDelay, Executor, ExecutorConfig, ExecutorError, PolicyTerms, RunStats, Sample,
@@ -85,6 +88,7 @@ pub use mckibben::{
     McKibbenNoise, McKibbenSim, McKibbenSimConfig, PneumaticModel,
 };
 pub use measurement::{two_mass_encoders, LinearSensor, MeasurementModel, MIN_VARIANCE};
+pub use model_check::{EstimatorError, ModelMatrix};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;

@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::estimator::{check_covariance, check_finite, check_positive_definite};
+use crate::model_check::{check_covariance, check_finite, check_positive_definite};
 use crate::{EstimatorError, ModelMatrix};
 
 /// A sensor model with `NY` channels on a state of `NX` components.

@@ -13,7 +13,7 @@
 //! the step, clipped to that body's friction budget (the budget depends on the effect:
 //! position along the screw, speed, transmitted load).
 
-use super::HiddenEffect;
+use super::effect::HiddenEffect;
 
 /// Eq.-(1)-level parameters of the plant (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +36,23 @@ pub struct PlantParameters {
     pub torque_gain: f64,
     /// |i| ≤ this (A).
     pub current_limit: f64,
+}
+
+impl PlantParameters {
+    /// The plant of the sweep ([`BenchCase::truth`](super::BenchCase::truth)).
+    pub fn sweep_truth() -> Self {
+        Self {
+            motor_inertia: 1.55e-5,
+            load_inertia: 7.6e-4,
+            stiffness: 640.0,
+            reduction: 96.1,
+            motor_damping: 2.6e-3,
+            load_damping: 0.31,
+            coulomb_friction: 0.09,
+            torque_gain: 0.05,
+            current_limit: 10.0,
+        }
+    }
 }
 
 /// The plant's state: angles (rad), velocities (rad/s) and the current in the windings (A).

@@ -1,22 +1,24 @@
 //! The two-rate run against an MIT-protocol motor (e.g. `sinew node --protocol mit`): the MPC
 //! and the Kalman filter on the host, the stiff-joint projection of each policy sent as
-//! impedance commands at 5 kHz (sinew::can::mit::MitBackend), q from the motor's output-encoder
-//! frame.
+//! impedance commands at 5 kHz ([`MitBackend`]), q from the motor's output-encoder frame.
 
 use std::f64::consts::TAU;
 use std::time::Duration;
 
-use sinew::can::mit::{self, MitBackend, MitBackendConfig};
-use sinew::can::{open_transport, Clock, TransportSpec};
-use sinew::executor::{PolicyTerms, RunStats, Sample, SimConfig};
-use sinew::prelude::*;
+use sinew_costs::Cost;
+use sinew_dynamics::ContinuousDynamics;
+use sinew_executor::two_rate::{estimator, run_two_rate, Design};
+use sinew_executor::{PolicyTerms, RunStats, Sample, SimConfig};
 
-use super::{estimator, run_two_rate, Design};
+use super::error::TwoRateOnError;
+use crate::mit::{self, MitBackend, MitBackendConfig};
+use crate::{open_transport, Clock, TransportSpec};
 
 /// The motor model of the simulated stiff-SEA motor (can/mit_motors.toml).
 pub const MIT_MODEL: &str = "sinew-stiff-sea";
-/// Its id, and the id of its output-encoder frame (0x400 + id, as `sinew node` sends it).
+/// Its motor id.
 pub const MOTOR_ID: u8 = 1;
+/// The id of its output-encoder frame (0x400 + id, as `sinew node` sends it).
 pub const JOINT_ENCODER_ID: u16 = 0x401;
 
 /// [`run_two_rate`] with the motor at `spec` as the plant: `nominal` in the MPC, the filter on
@@ -34,7 +36,7 @@ pub fn run_two_rate_mit<M, C>(
     terms: PolicyTerms,
     duration_s: f64,
     mut record: impl FnMut(&Sample<4, 1>, f64),
-) -> Result<RunStats, Box<dyn std::error::Error>>
+) -> Result<RunStats, TwoRateOnError>
 where
     M: ContinuousDynamics<4, 1>,
     C: Cost<4, 1>,
@@ -79,5 +81,5 @@ where
         "  MIT link: {} commands ({} with a field saturated to the {MIT_MODEL} ranges, {} without a valid policy), {} replies, {} frames refused",
         c.commands, c.saturated_commands, c.safe_commands, c.replies, c.refused
     );
-    result
+    Ok(result?)
 }
