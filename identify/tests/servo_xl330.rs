@@ -56,8 +56,9 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
         println!("  {c:?}");
     }
     assert!(!d.effects.is_empty(), "{:?}", d.verdict);
+    // Measured: 42.4 mrad against 72.4 mrad for Coulomb + viscous (README, "Real logs").
     assert!(
-        mean_mae(&diagnosed) < 0.9 * mean_mae(&nominal),
+        mean_mae(&diagnosed) < 0.65 * mean_mae(&nominal) && mean_mae(&diagnosed) < 0.047,
         "diagnosed {} vs nominal {} rad",
         mean_mae(&diagnosed),
         mean_mae(&nominal)

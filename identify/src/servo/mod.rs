@@ -289,16 +289,18 @@ impl Parametric<2, 1> for ServoPendulum {
         }
         let tau_g = -(q + offset).sin() * (mass * GRAVITY * length);
         let inertia = armature + mass * length * length;
+        let drive = tau_m + tau_g;
+        let tau_stop = inertia * dq / dt + drive;
         let context = StepContext {
             velocity: dq,
             motor_torque: tau_m,
+            external_torque: tau_g,
+            stop_torque: tau_stop,
         };
         let mut budget = coulomb;
         for (e, at) in self.offsets() {
             budget += e.friction_budget(&theta[at..], &context);
         }
-        let drive = tau_m + tau_g;
-        let tau_stop = inertia * dq / dt + drive;
         let tau_f = if self.law == FrictionLaw::SmoothStickSlip && budget.re() > 1e-9 {
             let x = tau_stop / budget;
             -budget * x / (S::one() + x.powi(8)).powf(0.125)

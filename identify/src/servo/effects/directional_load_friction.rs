@@ -1,13 +1,17 @@
-//! Directional load-dependent friction: the gearbox loses a share μ_m of the motor torque
-//! when the motor drives the load (τ_m·q̇ > 0) and another share μ_l when the load drives
-//! the motor back.
+//! Directional load-dependent friction: the gear train loses a share of the torque that drives
+//! it, μ_m·|τ_m| when the motor drives the load and μ_l·|τ_ext| when the load (gravity) drives
+//! the motor back (a geared servo is far less efficient backwards). Which one drives is read
+//! from the direction the joint moves, or would move if it slipped (the sign of the stopping
+//! torque): at rest against gravity the motor drives while it pushes the way the joint would
+//! go, and the load drives once the joint is about to be pulled back.
 
 use sinew_dynamics::Scalar;
 
 use super::{Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
-/// Load-dependent friction that differs between motor-driven and load-driven motion.
+/// Load-dependent friction that differs between motor-driven and load-driven motion (adds to
+/// the friction budget).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DirectionalLoadFriction;
 
@@ -39,21 +43,20 @@ impl ServoEffect for DirectionalLoadFriction {
         if theta[0].max(theta[1]) < 1e-3 {
             return Err("both directional friction shares vanish".into());
         }
-        if (theta[0] - theta[1]).abs() < 0.1 * theta[0].max(theta[1]) {
+        if theta[1] < 1e-3 {
             return Err(format!(
-                "motor-driven {:.3} and load-driven {:.3} shares differ by < 10 %: the plain load friction says the same",
-                theta[0], theta[1]
+                "load-driven share {:.2e} vanishes: the plain load friction says the same",
+                theta[1]
             ));
         }
         Ok(())
     }
 
     fn friction_budget<S: Scalar>(theta: &[S], c: &StepContext<S>) -> S {
-        let share = if (c.motor_torque * c.velocity).re() >= 0.0 {
-            theta[0]
+        if (c.motor_torque * c.stop_torque).re() >= 0.0 {
+            theta[0] * c.motor_torque.abs()
         } else {
-            theta[1]
-        };
-        share * c.motor_torque.abs()
+            theta[1] * c.external_torque.abs()
+        }
     }
 }

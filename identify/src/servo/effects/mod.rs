@@ -4,12 +4,16 @@
 
 mod directional_load_friction;
 mod load_friction;
+mod load_stiction;
+mod quadratic_load_friction;
 mod stribeck;
 mod torque_saturation;
 mod voltage_sag;
 
 pub use directional_load_friction::DirectionalLoadFriction;
 pub use load_friction::LoadFriction;
+pub use load_stiction::LoadStiction;
+pub use quadratic_load_friction::QuadraticLoadFriction;
 pub use stribeck::Stribeck;
 pub use torque_saturation::TorqueSaturation;
 pub use voltage_sag::VoltageSag;
@@ -37,6 +41,11 @@ pub struct StepContext<S> {
     pub velocity: S,
     /// Motor torque at the output before friction (N·m).
     pub motor_torque: S,
+    /// The load's torque on the joint (gravity, N·m).
+    pub external_torque: S,
+    /// The torque that would stop the joint within the step, J·q̇/Δt + τ_m + τ_g (N·m): its
+    /// sign is the direction the joint moves, or would move if it slipped.
+    pub stop_torque: S,
 }
 
 /// One effect of the servo library.
@@ -74,6 +83,10 @@ pub enum EffectKind {
     LoadFriction,
     /// [`DirectionalLoadFriction`].
     DirectionalLoadFriction,
+    /// [`LoadStiction`].
+    LoadStiction,
+    /// [`QuadraticLoadFriction`].
+    QuadraticLoadFriction,
     /// [`TorqueSaturation`].
     TorqueSaturation,
     /// [`VoltageSag`].
@@ -95,6 +108,14 @@ macro_rules! dispatch {
                 type $t = DirectionalLoadFriction;
                 $body
             }
+            EffectKind::LoadStiction => {
+                type $t = LoadStiction;
+                $body
+            }
+            EffectKind::QuadraticLoadFriction => {
+                type $t = QuadraticLoadFriction;
+                $body
+            }
             EffectKind::TorqueSaturation => {
                 type $t = TorqueSaturation;
                 $body
@@ -109,10 +130,12 @@ macro_rules! dispatch {
 
 impl EffectKind {
     /// Every effect, in the order candidates are tried.
-    pub const ALL: [EffectKind; 5] = [
+    pub const ALL: [EffectKind; 7] = [
         EffectKind::Stribeck,
         EffectKind::LoadFriction,
         EffectKind::DirectionalLoadFriction,
+        EffectKind::LoadStiction,
+        EffectKind::QuadraticLoadFriction,
         EffectKind::TorqueSaturation,
         EffectKind::VoltageSag,
     ];
