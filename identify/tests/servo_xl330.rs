@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use sinew_identify::generic_fit::{evaluate_model, mean_mae};
+use sinew_identify::generic_fit::{evaluate_model, mean_mae, LogScore};
 use sinew_identify::model::Parametric;
 use sinew_identify::named_log::{ColumnMap, SignalLog};
 use sinew_identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions};
@@ -122,4 +122,43 @@ fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("`screw-cable`"), "{e}");
+}
+
+#[test]
+#[ignore = "four diagnoses, each holding out one trajectory at both gains (about 13 min)"]
+fn by_trajectory() {
+    let trajectories = ["sin_sin", "lift_and_drop", "up_and_down", "sin_time_square"];
+    let (mut all, mut all_nominal): (Vec<LogScore>, Vec<LogScore>) = (Vec::new(), Vec::new());
+    for held in trajectories {
+        let names = |keep: bool| -> Vec<SignalLog> {
+            trajectories
+                .iter()
+                .filter(|&&t| (t == held) != keep)
+                .flat_map(|t| [log(&format!("kp100_{t}")), log(&format!("kp800_{t}"))])
+                .collect()
+        };
+        let (train, test) = (names(true), names(false));
+        let start = Instant::now();
+        let d = diagnose_servo(&train, &ServoDiagnoseOptions::default()).unwrap();
+        let seconds = start.elapsed().as_secs_f64();
+        let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
+        let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
+        println!(
+            "held out {held}: {seconds:.1} s, {:?}; nominal kp100 {:.1} kp800 {:.1}, diagnosed kp100 {:.1} kp800 {:.1} mrad",
+            d.effects,
+            1e3 * n[0].mae,
+            1e3 * n[1].mae,
+            1e3 * f[0].mae,
+            1e3 * f[1].mae
+        );
+        all.extend(f);
+        all_nominal.extend(n);
+    }
+    println!(
+        "mean over the eight held-out logs: diagnosed {:.1} mrad, nominal {:.1} mrad",
+        1e3 * mean_mae(&all),
+        1e3 * mean_mae(&all_nominal)
+    );
+    // Measured: 61.5 against 74.0 mrad (one fold, lift_and_drop held out, is worse).
+    assert!(mean_mae(&all) < mean_mae(&all_nominal));
 }
