@@ -1,11 +1,19 @@
-//! The projected-Newton box-QP equals clarabel (an interior-point solver) on random
-//! positive-definite QPs of 1–4 variables with active and inactive bounds.
+//! The projected-Newton box-QP on random positive-definite QPs of 1–4 variables with active
+//! and inactive bounds, against two truths: the exact minimiser by enumeration of the 3^N faces
+//! of the box (each bound active at its lower side, its upper side or free), and clarabel (an
+//! interior-point solver).
+//!
+//! Against clarabel the test compares objective values, not points: an interior-point method
+//! stops on its duality gap (1e-10 here), and on a weakly active bound (a multiplier of 2e-5, say)
+//! that gap leaves the point 1e-10 / 2e-5 = 5e-6 inside the box although its objective is
+//! within 1e-10 of the optimum. Strong convexity bounds the distance that a gap allows,
+//! ½λ_min(H)‖x − x*‖² ≤ f(x) − f(x*), and the test checks that bound.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use proptest::prelude::*;
 use sinew_ddp::{solve_box_qp, BoxQpOptions};
 
@@ -60,6 +68,73 @@ fn clarabel_box_qp<const N: usize>(
     SVector::from_column_slice(&solver.solution.x)
 }
 
+/// The exact minimiser: on every face of the box (each variable at its lower bound, at its upper
+/// bound or free) solve the free block of H·x = −g with the fixed values, keep the feasible
+/// candidate of least objective (the QP is strictly convex: the minimiser is unique).
+fn exact_box_qp<const N: usize>(
+    h: &SMatrix<f64, N, N>,
+    g: &SVector<f64, N>,
+    lower: &SVector<f64, N>,
+    upper: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    let mut best: Option<(f64, SVector<f64, N>)> = None;
+    for face in 0..3usize.pow(N as u32) {
+        let mut code = face;
+        let mut side = [0usize; N];
+        for s in side.iter_mut() {
+            *s = code % 3;
+            code /= 3;
+        }
+        let mut x = SVector::<f64, N>::zeros();
+        let mut fixable = true;
+        for i in 0..N {
+            match side[i] {
+                1 => x[i] = lower[i],
+                2 => x[i] = upper[i],
+                _ => {}
+            }
+            fixable &= x[i].is_finite();
+        }
+        if !fixable {
+            continue;
+        }
+        let free: Vec<usize> = (0..N).filter(|&i| side[i] == 0).collect();
+        if !free.is_empty() {
+            let block = DMatrix::from_fn(free.len(), free.len(), |a, b| h[(free[a], free[b])]);
+            let rhs = DVector::from_fn(free.len(), |a, _| {
+                -g[free[a]]
+                    - (0..N)
+                        .filter(|&j| side[j] != 0)
+                        .map(|j| h[(free[a], j)] * x[j])
+                        .sum::<f64>()
+            });
+            let solved = block
+                .cholesky()
+                .expect("H is positive definite")
+                .solve(&rhs);
+            for (a, &i) in free.iter().enumerate() {
+                x[i] = solved[a];
+            }
+        }
+        if (0..N).any(|i| x[i] < lower[i] || x[i] > upper[i]) {
+            continue;
+        }
+        let value = objective(h, g, &x);
+        if best.is_none_or(|(v, _)| value < v) {
+            best = Some((value, x));
+        }
+    }
+    best.expect("the box is not empty").1
+}
+
+fn objective<const N: usize>(
+    h: &SMatrix<f64, N, N>,
+    g: &SVector<f64, N>,
+    x: &SVector<f64, N>,
+) -> f64 {
+    g.dot(x) + 0.5 * x.dot(&(h * x))
+}
+
 /// A random QP: H = LLᵀ + 0.1 I, g, and bounds where each side is finite or infinite and may
 /// or may not bind (a box around a random centre).
 fn check<const N: usize>(
@@ -91,13 +166,33 @@ fn check<const N: usize>(
 
     let ours = solve_box_qp(&h, &g, &lower, &upper, &x0, &BoxQpOptions::default());
     assert!(ours.status.is_success(), "status {:?}", ours.status);
-    let reference = clarabel_box_qp(&h, &g, &lower, &upper);
-    let scale = reference.amax().max(1.0);
+    let exact = exact_box_qp(&h, &g, &lower, &upper);
+    let scale = exact.amax().max(1.0);
     assert!(
-        (ours.x - reference).amax() < 1e-6 * scale,
-        "box-QP {} vs clarabel {} (H = {h}, g = {g}, [{lower}, {upper}])",
+        (ours.x - exact).amax() < 1e-9 * scale,
+        "box-QP {} vs exact {} (H = {h}, g = {g}, [{lower}, {upper}])",
         ours.x,
-        reference
+        exact
+    );
+    // clarabel: its objective is no better than ours (beyond its own tolerances), and its point
+    // is as close as that objective gap allows under strong convexity.
+    let reference = clarabel_box_qp(&h, &g, &lower, &upper);
+    let (f_ours, f_reference) = (objective(&h, &g, &ours.x), objective(&h, &g, &reference));
+    let slack = 1e-9 * (1.0 + f_ours.abs());
+    assert!(
+        f_ours <= f_reference + slack,
+        "box-QP objective {f_ours} above clarabel's {f_reference}"
+    );
+    let lambda_min = DMatrix::from_fn(N, N, |i, j| h[(i, j)])
+        .symmetric_eigenvalues()
+        .min();
+    let allowed = (2.0 * (f_reference - f_ours + slack).max(0.0) / lambda_min).sqrt();
+    assert!(
+        (ours.x - reference).norm() <= allowed,
+        "box-QP {} vs clarabel {}: {:e} apart, strong convexity allows {allowed:e}",
+        ours.x,
+        reference,
+        (ours.x - reference).norm()
     );
     // Free dimensions are interior or have a zero gradient; clamped ones sit on a bound.
     let gradient = g + h * ours.x;
@@ -175,4 +270,39 @@ fn indefinite_hessian_is_reported() {
         &BoxQpOptions::default(),
     );
     assert!(!qp.status.is_success());
+}
+
+/// A bound that is active with a multiplier of only 2.2e-5 (x₁ at its lower bound): clarabel
+/// stops 2.3e-6 inside the box with an objective within its gap of the optimum, the box-QP
+/// lands on the bound, as the exact solution does. Comparing points with clarabel to 1e-6 failed
+/// here; the objective and strong-convexity checks hold.
+#[test]
+fn weakly_active_bound() {
+    let entries = [
+        1.3434258319414423,
+        0.9596572410846401,
+        -1.6050081211990883,
+        0.0,
+        0.4146823453789321,
+        1.7561991081700319,
+        0.9354305657856459,
+        0.0,
+        -0.89349766312057,
+        1.5235210855642682,
+        -0.12073637441477503,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let g = [-1.2915113740574127, 4.495612892094934, 0.0, 0.0];
+    let centre = [0.0, 0.34602309480659044, -0.8581896894678066, 0.0];
+    let width = [
+        1.7480834301941481,
+        1.787193897744384,
+        1.4585806303057438,
+        0.05,
+    ];
+    check::<3>(&entries, &g, &centre, &width, &[0, 2, 0, 0], &[0.0; 4]);
 }
