@@ -40,6 +40,8 @@ import numpy as np
 
 import crocoddyl
 
+import constrained
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 
@@ -391,7 +393,7 @@ def machine_info(binary):
         date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         cpu_model=cpu, cpus=os.cpu_count(), memory=mem, kernel=platform.release(),
         python=platform.python_version(), crocoddyl=crocoddyl.__version__,
-        numpy=np.__version__, croc_nthreads=NTHREADS,
+        numpy=np.__version__, croc_nthreads=NTHREADS, **constrained.versions(),
         sinew_bin=os.path.abspath(binary), sinew_version=sh([binary, "--version"]),
         sinew_bin_sha256=digest, sinew_bin_mtime=mtime,
         git_head=sh(["git", "rev-parse", "--short", "HEAD"]),
@@ -489,7 +491,10 @@ def main():
                     help="interleaved rounds per case (default 5, --quick 2)")
     ap.add_argument("--cases", default=None,
                     help="comma-separated subset of: unicycle-20, unicycle-boxed-20, unicycle-100, "
-                         "unicycle-boxed-100, lqr-100, actuator-b, actuator-c")
+                         "unicycle-boxed-100, lqr-100, actuator-b, actuator-c, "
+                         "point-mass-constrained, actuator-b-deflection")
+    ap.add_argument("--deflection-limit", type=float, default=5e-4,
+                    help="D (rad) of actuator-b-deflection (default 5e-4)")
     ap.add_argument("--out-dir", default=HERE, help="where results.md/json go (default: here)")
     args = ap.parse_args()
     binary = args.sinew_bin
@@ -498,8 +503,12 @@ def main():
                  f"--bin sinew` or pass --sinew-bin)")
     rounds = args.rounds or (2 if args.quick else 5)
     cases = make_cases(args.quick, args.with_c or (args.cases and "actuator-c" in args.cases))
+    constrained_keys = {c["key"] for c in constrained.make_cases(args.quick, 1.0)}
+    want_constrained = constrained_keys
     if args.cases:
         want = set(args.cases.split(","))
+        want_constrained = want & constrained_keys
+        want -= constrained_keys
         unknown = want - {c["key"] for c in cases}
         if unknown:
             sys.exit(f"compare.py: unknown case(s) {sorted(unknown)}")
@@ -536,6 +545,11 @@ def main():
             if not s["deterministic_across_blocks"]:
                 notes.append(f"{case['key']}: sinew {s['mode']} iterations/cost differ between "
                              "blocks")
+    constrained_rows, constrained_raw = constrained.run(binary, args.quick, want_constrained,
+                                                        args.deflection_limit)
+    for r in constrained_rows:
+        if r["max_violation"] > 1e-6:
+            notes.append(f"{r['case']}: {r['solver']} max violation {r['max_violation']:.1e}")
     info["loadavg_end"] = " ".join(open("/proc/loadavg").read().split()[:3]) \
         if os.path.exists("/proc/loadavg") else ""
     info["total_wall_s"] = time.perf_counter() - t_start
@@ -546,14 +560,15 @@ def main():
             notes.append(f"{r['case']}: sinew {r['sinew_mode']} cost {g(r['sinew_cost'], 12)} is "
                          f"{better} than crocoddyl {r['croc_solver']} {g(r['croc_cost'], 12)} by "
                          f"{r['rel_cost_diff']:+.2e} relative")
-    md = render(info, rows, notes, argv)
+    md = render(info, rows, notes, argv) + "\n" + constrained.render(constrained_rows)
     os.makedirs(args.out_dir, exist_ok=True)
     with open(os.path.join(args.out_dir, "results.md"), "w") as f:
         f.write(md)
     raw = dict(machine=info, argv=argv, quick=args.quick, rows=rows, notes=notes,
                cases=[dict(key=c["key"], T=c["T"], rounds=c["rounds"], wall_s=c["wall_s"],
                            crocoddyl=c["croc_results"], sinew=c["sinew_results"])
-                      for c in cases])
+                      for c in cases],
+               constrained_rows=constrained_rows, constrained_cases=constrained_raw)
     with open(os.path.join(args.out_dir, "results.json"), "w") as f:
         json.dump(raw, f, indent=1)
     print(md)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Reproduce the Sinew vs crocoddyl comparison (see README.md):
-#   1. bench-compare/.venv with crocoddyl 3.2.1 + numpy from PyPI (created once);
+#   1. bench-compare/.venv with crocoddyl 3.2.1, mim-solvers 0.3.0, casadi, clarabel, scipy and
+#      numpy from PyPI (created once);
 #   2. `cargo build --release --bin sinew` at the repository root (skipped with --sinew-bin);
 #   3. compare.py with all arguments passed through (--quick, --with-c, --sinew-bin PATH, ...).
 set -euo pipefail
@@ -18,6 +19,11 @@ if ! "$VENV/bin/python" -c 'import crocoddyl, numpy' 2>/dev/null; then
     echo "run.sh: crocoddyl==3.2.1 is not available, installing the latest crocoddyl" >&2
     "$VENV/bin/pip" install crocoddyl numpy
   fi
+fi
+# mim_solvers' and crocoddyl's C++ libraries live in the cmeel prefix of the wheels.
+export LD_LIBRARY_PATH="$VENV/lib/python3.11/site-packages/cmeel.prefix/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+if ! "$VENV/bin/python" -c 'import mim_solvers, casadi, clarabel, scipy' 2>/dev/null; then
+  "$VENV/bin/pip" install "mim-solvers==0.3.0" casadi clarabel scipy
 fi
 CROC_VERSION="$("$VENV/bin/python" -c 'import crocoddyl; print(crocoddyl.__version__)')"
 echo "run.sh: crocoddyl $CROC_VERSION" >&2
