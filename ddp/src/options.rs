@@ -63,8 +63,16 @@ pub struct ConstraintOptions {
     pub tolerance: f64,
     /// Penalty ρ of a cold start (1/(constraint unit)² in cost units), 1.
     pub penalty_initial: f64,
-    /// Factor ρ grows by after an outer iteration that did not reach `tolerance`, 10.
+    /// Factor ρ grows by after an outer iteration that did not reach `tolerance` and did not
+    /// cut the violation below `violation_decrease` times the previous one, 10.
     pub penalty_factor: f64,
+    /// An outer iteration whose violation is at most this fraction of the previous one keeps ρ
+    /// and only moves the multipliers (the multiplier update is working; a larger ρ would only
+    /// stiffen the inner problem), 0: ρ grows after every outer iteration. 0.25 with
+    /// `penalty_factor` 100 saves a quarter of the iterations on the point mass and a tenth on
+    /// actuator B but leaves the point mass's trajectory and multipliers less converged
+    /// (`docs/constraints.md`).
+    pub violation_decrease: f64,
     /// Largest ρ, 1e12: at this penalty a least violation that stops improving (by 1 % over
     /// five outer iterations) means the problem is infeasible ([`SolveError::Infeasible`](crate::SolveError::Infeasible)).
     pub penalty_max: f64,
@@ -80,6 +88,7 @@ impl Default for ConstraintOptions {
             tolerance: 1e-8,
             penalty_initial: 1.0,
             penalty_factor: 10.0,
+            violation_decrease: 0.0,
             penalty_max: 1e12,
             penalty_mpc: 1e3,
         }
@@ -220,6 +229,13 @@ impl Options {
                 name: "constraints.penalty_factor",
                 value: c.penalty_factor,
                 reason: "must be > 1",
+            });
+        }
+        if !(0.0..1.0).contains(&c.violation_decrease) {
+            return Err(ProblemError::InvalidOption {
+                name: "constraints.violation_decrease",
+                value: c.violation_decrease,
+                reason: "must be in [0, 1)",
             });
         }
         if c.penalty_max.is_nan() || c.penalty_max < c.penalty_initial {

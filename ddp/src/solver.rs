@@ -231,6 +231,7 @@ where
     ) -> Result<(), SolveError> {
         let settings = self.options.constraints;
         let mut least_violation = f64::INFINITY;
+        let mut previous_violation = f64::INFINITY;
         let mut stalled = 0;
         loop {
             self.iterate(x0, started)?;
@@ -276,10 +277,14 @@ where
                 &mut self.solution.multipliers,
             );
             // An inner solve cut short by the iteration limit (an MPC tick) only moves λ: the
-            // penalty would otherwise grow every tick.
-            if status.converged() && !self.fixed_penalty {
+            // penalty would otherwise grow every tick. A violation cut by `violation_decrease`
+            // keeps ρ too: the multiplier update is doing the work.
+            let multipliers_working = previous_violation.is_finite()
+                && violation <= settings.violation_decrease * previous_violation;
+            if status.converged() && !self.fixed_penalty && !multipliers_working {
                 al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
             }
+            previous_violation = violation;
             // The merit of the held trajectory under the new λ and ρ.
             let rows = al.rows;
             let mut merit = self.plain_cost;
