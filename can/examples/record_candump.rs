@@ -18,6 +18,7 @@ use sinew_actuators::ScrewCableSea;
 use sinew_can::candump::{parse_line, CandumpWriter};
 use sinew_can::dbc::field_values;
 use sinew_can::node::{Node, NodeConfig};
+use sinew_can::profile::FrameProfile;
 use sinew_can::protocol::{decode, Message, NodeId};
 use sinew_can::{CanBackend, CanBackendConfig, InProcess, Logged};
 use sinew_executor::{
@@ -44,6 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap();
         let mut node = Node::new(
             NodeConfig::new(id),
+            FrameProfile::two_mass(),
             law,
             estimator,
             SimBackend::new(plant, sim),
@@ -53,7 +55,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap();
     });
     let link = Logged::new(host_end, CandumpWriter::create(&log_path, "can0")?);
-    let mut can = CanBackend::connect(CanBackendConfig::new("knee", id), link)?;
+    let mut can = CanBackend::connect(
+        CanBackendConfig::new("knee", id),
+        FrameProfile::two_mass(),
+        link,
+    )?;
     let mut policies = Vec::new();
     for n in 0..3u32 {
         let t0 = n as f64 * 1e-3;

@@ -1,12 +1,13 @@
 //! The host side: [`CanBackend`], a [`Backend`] whose board runs the feedback law. The
 //! executor's MPC publishes policies; the backend sends their first knots as knot frames and
-//! reads the board's state frames back.
+//! reads the board's state frames back, both through the board's [`FrameProfile`].
 
 use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use sinew_executor::{Backend, BackendError, Command, CommandMode, Policy, StateEstimator};
 
+use crate::profile::{state_frame_slots, FrameProfile, SLOTS};
 use crate::protocol::{
     self, decode, encode, ControlCommand, ControlFrame, FaultFrame, Frame, HeartbeatFrame,
     KnotFrame, Message, ModeCode, NodeId, StateFrame, Status, SyncFrame, MAX_KNOTS,
@@ -56,54 +57,45 @@ impl CanBackendConfig {
     }
 }
 
-/// One state frame as the host reads it.
+/// One state frame as the host reads it, through the board's [`FrameProfile`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BoardSample {
+pub struct BoardSample<const NX: usize> {
     /// Board time of the sample (s).
     pub time: f64,
-    /// Motor encoder θm (rad).
-    pub motor_angle: f64,
-    /// Joint encoder q (rad).
-    pub joint_angle: f64,
-    /// Motor velocity estimate θ̇m (rad/s).
-    pub motor_velocity: f64,
-    /// Joint velocity estimate q̇ (rad/s).
-    pub joint_velocity: f64,
-    /// The current the board commanded (A).
-    pub current: f64,
+    /// The board's state x̂ as its slots report it (state units; for the two-mass profile the
+    /// θm and q encoders and the θ̇m and q̇ estimates).
+    pub state: SVector<f64, NX>,
+    /// The frame's four value slots as sent (profile units; unused slots 0).
+    pub slots: [f64; SLOTS],
+    /// The input the board commanded (input units: A for a current; ±1 mU resolution).
+    pub input: f64,
     /// Its status bits.
     pub status: Status,
 }
 
-impl BoardSample {
-    fn from_frame(s: &StateFrame) -> Self {
+impl<const NX: usize> BoardSample<NX> {
+    fn from_frame(s: &StateFrame, profile: &FrameProfile<NX>) -> Self {
+        let slots = state_frame_slots(s);
         Self {
             time: protocol::seconds(s.time_us),
-            motor_angle: s.motor_angle as f64,
-            joint_angle: s.joint_angle as f64,
-            motor_velocity: s.motor_velocity as f64,
-            joint_velocity: s.joint_velocity as f64,
-            current: s.current_ma as f64 * 1e-3,
+            state: profile.estimate_from_slots(slots),
+            slots,
+            input: s.current_ma as f64 * 1e-3,
             status: s.status,
         }
     }
 }
 
-/// The host's state estimate from the board's frames: x̂ = [θm encoder, θ̇m estimate, q
-/// encoder, q̇ estimate]. The Kalman filter runs on the board; the host only reads it.
+/// The host's state estimate from the board's frames: x̂ = the [`BoardSample::state`] its
+/// profile reads from the slots. The estimator runs on the board; the host only reads it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BoardEstimate;
 
-impl StateEstimator<4, 1> for BoardEstimate {
-    type Measurement = BoardSample;
+impl<const NX: usize> StateEstimator<NX, 1> for BoardEstimate {
+    type Measurement = BoardSample<NX>;
 
-    fn update(&mut self, m: &BoardSample, _last_command: &SVector<f64, 1>) -> SVector<f64, 4> {
-        SVector::from([
-            m.motor_angle,
-            m.motor_velocity,
-            m.joint_angle,
-            m.joint_velocity,
-        ])
+    fn update(&mut self, m: &BoardSample<NX>, _last_command: &SVector<f64, 1>) -> SVector<f64, NX> {
+        m.state
     }
 }
 
@@ -131,6 +123,7 @@ pub struct HostCounters {
 /// use nalgebra::SVector;
 /// use sinew_actuators::ScrewCableSea;
 /// use sinew_can::node::{Node, NodeConfig};
+/// use sinew_can::profile::FrameProfile;
 /// use sinew_can::{protocol::NodeId, CanBackend, CanBackendConfig, InProcess};
 /// use sinew_executor::{sim_estimator, Backend, FeedbackLaw, SafeMode, SimBackend, SimConfig};
 ///
@@ -141,34 +134,42 @@ pub struct HostCounters {
 /// let id = NodeId::new(1).unwrap();
 /// let (host_end, mut board_end) = InProcess::pair();
 /// let board = std::thread::spawn(move || {
-///     let mut node = Node::new(NodeConfig::new(id), law, estimator, SimBackend::new(plant, SimConfig::default())).unwrap();
+///     let sim = SimBackend::new(plant, SimConfig::default());
+///     let mut node = Node::new(NodeConfig::new(id), FrameProfile::two_mass(), law, estimator, sim).unwrap();
 ///     node.run_lockstep(&mut board_end, Duration::from_millis(200)).unwrap();
 ///     node.time()
 /// });
-/// let mut can = CanBackend::connect(CanBackendConfig::new("knee", id), host_end).unwrap();
+/// let mut can = CanBackend::connect(CanBackendConfig::new("knee", id), FrameProfile::two_mass(), host_end).unwrap();
 /// can.advance_to(1e-3).unwrap(); // five board ticks
 /// let sample = can.read().unwrap();
 /// assert!((sample.time - 1e-3).abs() < 1e-9 && sample.status.enabled);
 /// drop(can);
 /// assert!(board.join().unwrap() > 1e-3);
 /// ```
-pub struct CanBackend<T> {
+pub struct CanBackend<T, const NX: usize> {
     config: CanBackendConfig,
+    profile: FrameProfile<NX>,
     transport: T,
     target: f64,
     synced_to: Option<u32>,
-    latest: Option<BoardSample>,
+    latest: Option<BoardSample<NX>>,
     heartbeat: Option<HeartbeatFrame>,
     last_fault: Option<FaultFrame>,
     counters: HostCounters,
 }
 
-impl<T: Transport> CanBackend<T> {
-    /// Enables the board (setting its watchdog) and waits for its first state frame.
-    pub fn connect(config: CanBackendConfig, transport: T) -> Result<Self, BackendError> {
+impl<T: Transport, const NX: usize> CanBackend<T, NX> {
+    /// Enables the board (setting its watchdog) and waits for its first state frame; the
+    /// frames are laid out by `profile`, the board's.
+    pub fn connect(
+        config: CanBackendConfig,
+        profile: FrameProfile<NX>,
+        transport: T,
+    ) -> Result<Self, BackendError> {
         let knots = config.knots;
         let mut backend = Self {
             config,
+            profile,
             transport,
             target: 0.0,
             synced_to: None,
@@ -202,7 +203,7 @@ impl<T: Transport> CanBackend<T> {
     }
 
     /// The newest state the board reported.
-    pub fn latest(&self) -> Option<&BoardSample> {
+    pub fn latest(&self) -> Option<&BoardSample<NX>> {
         self.latest.as_ref()
     }
 
@@ -224,6 +225,11 @@ impl<T: Transport> CanBackend<T> {
     /// The settings.
     pub fn config(&self) -> &CanBackendConfig {
         &self.config
+    }
+
+    /// The frame layout.
+    pub fn profile(&self) -> &FrameProfile<NX> {
+        &self.profile
     }
 
     /// Disables the board (zero current).
@@ -265,7 +271,7 @@ impl<T: Transport> CanBackend<T> {
         };
         match message {
             Message::State(state) => {
-                let sample = BoardSample::from_frame(&state);
+                let sample = BoardSample::from_frame(&state, &self.profile);
                 if self.latest.is_some_and(|l| l.time >= sample.time) {
                     self.counters.stale_states += 1;
                 } else {
@@ -285,7 +291,7 @@ impl<T: Transport> CanBackend<T> {
 
     /// Receives until the newest state is at least `time` (s) old, or the timeout: then the
     /// actuator is lost.
-    fn wait_for_state(&mut self, time: f64) -> Result<BoardSample, BackendError> {
+    fn wait_for_state(&mut self, time: f64) -> Result<BoardSample<NX>, BackendError> {
         let deadline = Instant::now() + self.config.timeout;
         // Take whatever already arrived first: the newest state wins.
         loop {
@@ -335,10 +341,10 @@ impl<T: Transport> CanBackend<T> {
     }
 }
 
-impl<T: Transport> Backend<4, 1> for CanBackend<T> {
-    type Measurement = BoardSample;
+impl<T: Transport, const NX: usize> Backend<NX, 1> for CanBackend<T, NX> {
+    type Measurement = BoardSample<NX>;
 
-    fn read(&mut self) -> Result<BoardSample, BackendError> {
+    fn read(&mut self) -> Result<BoardSample<NX>, BackendError> {
         self.sync()?;
         let sample = self.wait_for_state(self.target)?;
         if sample.status.fault {
@@ -376,7 +382,7 @@ impl<T: Transport> Backend<4, 1> for CanBackend<T> {
     /// horizon is the terminal state, with the last feedforward and gain).
     fn send_policy<const CAP: usize>(
         &mut self,
-        policy: &Policy<4, 1, CAP>,
+        policy: &Policy<NX, 1, CAP>,
     ) -> Result<(), BackendError> {
         let start_time_us = protocol::micros(policy.start_time()).ok_or_else(|| {
             self.link(format!(
@@ -400,7 +406,7 @@ impl<T: Transport> Backend<4, 1> for CanBackend<T> {
             } else {
                 *policy.terminal_state()
             };
-            let gain = policy.gains()[k];
+            let gain = policy.gains()[k].transpose();
             let knot = KnotFrame {
                 sequence: policy.sequence(),
                 start_time_us,
@@ -408,8 +414,8 @@ impl<T: Transport> Backend<4, 1> for CanBackend<T> {
                 index: index as u8,
                 count: count as u8,
                 feedforward: policy.feedforward()[k][0] as f32,
-                state: core::array::from_fn(|i| state[i] as f32),
-                gain: core::array::from_fn(|i| gain[(0, i)] as f32),
+                state: self.profile.to_knot_slots(&state),
+                gain: self.profile.to_knot_slots(&gain),
             };
             self.send(&Message::Knot(knot))?;
         }
@@ -420,7 +426,7 @@ impl<T: Transport> Backend<4, 1> for CanBackend<T> {
     fn board_command(&self) -> Option<Command<1>> {
         let l = self.latest?;
         Some(Command {
-            current: SVector::from([l.current]),
+            current: SVector::from([l.input]),
             mode: if !l.status.enabled || l.status.fault {
                 CommandMode::NoPolicy
             } else {

@@ -13,7 +13,10 @@
 //! - Transports (`std`) behind [`Transport`]: [`InProcess`], [`UdpTransport`],
 //!   `SocketCan` (feature `socketcan`, Linux), with [`Faulty`] (loss, delay, reordering) and
 //!   [`Logged`] (a [`candump`] traffic log) around any of them.
-//! - [`node`]: the board, a virtual actuator speaking the protocol ([`node::Node`]).
+//! - [`profile`] (`no_std`): [`profile::FrameProfile`], which state of a model travels in
+//!   which frame slot (the two-mass actuators and a joint-only model ship as profiles).
+//! - [`node`]: the board, a virtual actuator speaking the protocol ([`node::Node`]), for any
+//!   estimator and plant whose frames a profile lays out.
 //! - [`CanBackend`]: the host side, a [`sinew_executor::Backend`] whose board runs the
 //!   feedback law, for the [`sinew_executor::Executor`].
 //! - [`mit`]: the MIT mini-cheetah protocol of off-the-shelf quasi-direct-drive motors
@@ -21,8 +24,9 @@
 //!   `std` the motor-model table, a simulated MIT motor and its node, and `MitBackend`, the
 //!   host side that turns MPC policies into impedance commands.
 //!
-//! Only the two-mass actuators (x = [θm, θ̇m, q, q̇], one current) fit the frames; the
-//! McKibben pair (two inputs) does not.
+//! The frames carry one input and up to four states: the two-mass actuators (x = [θm, θ̇m, q,
+//! q̇], one current) and any other one-input model of ≤ 4 states through its
+//! [`profile::FrameProfile`]; the McKibben pair (two inputs) does not fit.
 //!
 //! ```
 //! use sinew_can::busload::{actuator_load, Traffic};
@@ -39,6 +43,7 @@
 
 pub mod busload;
 pub mod mit;
+pub mod profile;
 pub mod protocol;
 
 #[cfg(feature = "std")]

@@ -10,6 +10,7 @@ use std::time::Duration;
 use common::{board, estimator, law, mpc, node_id, Board, DURATION, HORIZON, STEP};
 use nalgebra::{SMatrix, SVector};
 use sinew_actuators::ScrewCableSea;
+use sinew_can::profile::FrameProfile;
 use sinew_can::protocol::{
     decode, encode, ControlCommand, ControlFrame, FaultCode, Frame, Function, KnotFrame, Message,
     ModeCode, NodeId,
@@ -54,13 +55,18 @@ fn simulated() -> f64 {
 
 struct CanRun<T> {
     result: Result<f64, ExecutorError>,
-    backend: CanBackend<T>,
+    backend: CanBackend<T, 4>,
     safe_commands: u64,
 }
 
 /// The same run with the board behind `host_link`; q is the board's joint encoder.
 fn over_can<T: Transport>(host_link: T, name: &str, duration: f64) -> CanRun<T> {
-    let backend = CanBackend::connect(CanBackendConfig::new(name, node_id()), host_link).unwrap();
+    let backend = CanBackend::connect(
+        CanBackendConfig::new(name, node_id()),
+        FrameProfile::two_mass(),
+        host_link,
+    )
+    .unwrap();
     let config = ExecutorConfig {
         compute_delay: ComputeDelay::Fixed(2e-4),
         ..ExecutorConfig::default()
@@ -307,7 +313,12 @@ fn sent_policies_arrive_as_sent_up_to_f32() {
         }
         node
     });
-    let mut can = CanBackend::connect(CanBackendConfig::new("knee", node_id()), host).unwrap();
+    let mut can = CanBackend::connect(
+        CanBackendConfig::new("knee", node_id()),
+        FrameProfile::two_mass(),
+        host,
+    )
+    .unwrap();
     let u: Vec<_> = (0..5)
         .map(|k| SVector::from([0.3 * k as f64 - 0.7]))
         .collect();
@@ -448,11 +459,9 @@ fn a_silent_board_stops_the_executor_with_an_error_naming_the_actuator() {
 fn the_board_estimate_is_the_boards_state_frame() {
     let sample = sinew_can::BoardSample {
         time: 0.1,
-        motor_angle: 1.0,
-        joint_angle: 0.01,
-        motor_velocity: 2.0,
-        joint_velocity: 0.02,
-        current: 0.5,
+        state: SVector::from([1.0, 2.0, 0.01, 0.02]),
+        slots: [1.0, 0.01, 2.0, 0.02],
+        input: 0.5,
         status: sinew_can::protocol::Status {
             mode: ModeCode::Tracking,
             enabled: true,

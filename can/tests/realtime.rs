@@ -7,6 +7,7 @@ mod common;
 use std::time::Duration;
 
 use nalgebra::SVector;
+use sinew_can::profile::FrameProfile;
 use sinew_can::protocol::{
     encode, ControlCommand, ControlFrame, KnotFrame, Message, ModeCode, NodeId,
 };
@@ -36,7 +37,12 @@ fn the_realtime_executor_drives_a_realtime_board_over_udp() {
         clock: Clock::FreeRunning,
         ..CanBackendConfig::new("hip", NodeId::new(1).unwrap())
     };
-    let can = CanBackend::connect(config, UdpTransport::connect(&addr).unwrap()).unwrap();
+    let can = CanBackend::connect(
+        config,
+        FrameProfile::two_mass(),
+        UdpTransport::connect(&addr).unwrap(),
+    )
+    .unwrap();
     let mut ex: Executor<_, _, _, { common::HORIZON }, BoardEstimate, 4, 1> = Executor::new(
         common::mpc(),
         common::law(),
@@ -77,7 +83,12 @@ fn a_silent_host_trips_the_realtime_boards_watchdog_within_two_policy_periods() 
         knots: 8,
         ..CanBackendConfig::new("hip", NodeId::new(1).unwrap())
     };
-    let mut can = CanBackend::connect(config, UdpTransport::connect(&addr).unwrap()).unwrap();
+    let mut can = CanBackend::connect(
+        config,
+        FrameProfile::two_mass(),
+        UdpTransport::connect(&addr).unwrap(),
+    )
+    .unwrap();
     // A policy of 7 ms from now; then silence.
     let now = can.time();
     let u = [SVector::from([0.1]); 8];
@@ -98,7 +109,7 @@ fn a_silent_host_trips_the_realtime_boards_watchdog_within_two_policy_periods() 
         }
         if s.status.watchdog && tripped_at.is_none() {
             tripped_at = Some(s.time);
-            assert!(s.status.safe_mode() && s.current == 0.0, "{s:?}");
+            assert!(s.status.safe_mode() && s.input == 0.0, "{s:?}");
         }
     }
     let (applied, tripped) = (

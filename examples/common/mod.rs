@@ -489,7 +489,11 @@ where
             if let Some(path) = options.log {
                 link = Box::new(Logged::new(link, CandumpWriter::create(path, "can0")?));
             }
-            let mut can = CanBackend::connect(config, Faulty::new(link, options.faults))?;
+            let mut can = CanBackend::connect(
+                config,
+                sinew::can::profile::FrameProfile::two_mass(),
+                Faulty::new(link, options.faults),
+            )?;
             // The executor borrows the backend, so that it can report the link afterwards.
             let result = run_two_rate_limited(
                 nominal,
@@ -501,7 +505,7 @@ where
                 duration_s,
                 limits,
                 |sample, b| {
-                    let q = b.latest().map_or(f64::NAN, |l| l.joint_angle);
+                    let q = b.latest().map_or(f64::NAN, |l| l.state[2]);
                     record(sample, q, None)
                 },
             );

@@ -9,6 +9,7 @@ use sinew::actuators::{FrictionLaw, ScrewCableSea, StiffSea};
 use sinew::benchmarks::{self, BenchProblem};
 use sinew::can::candump::CandumpWriter;
 use sinew::can::node::{Node, NodeConfig};
+use sinew::can::profile::FrameProfile;
 use sinew::can::protocol::NodeId;
 use sinew::can::{open_transport, Logged, Transport, TransportSpec, UdpTransport};
 use sinew::ddp::{Mode, Options};
@@ -337,7 +338,13 @@ where
     let config = NodeConfig::new(node);
     let estimator = sim_estimator(linear, reduction, stiffness, &sim, config.feedback_rate_hz)?;
     let law = FeedbackLaw::symmetric(SVector::from([current_limit]), SafeMode::ZeroCurrent)?;
-    let mut board = Node::new(config, law, estimator, SimBackend::new(plant, sim))?;
+    let mut board = Node::new(
+        config,
+        FrameProfile::two_mass(),
+        law,
+        estimator,
+        SimBackend::new(plant, sim),
+    )?;
     let idle = Duration::from_secs_f64(args.idle_exit);
     match args.clock {
         NodeClock::Lockstep => board.run_lockstep(&mut link, idle)?,

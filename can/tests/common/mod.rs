@@ -4,6 +4,7 @@
 use nalgebra::SVector;
 use sinew_actuators::{tasks, ScrewCableSea};
 use sinew_can::node::{Node, NodeConfig};
+use sinew_can::profile::FrameProfile;
 use sinew_can::protocol::NodeId;
 use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
@@ -18,7 +19,7 @@ pub const DURATION: f64 = 0.3; // s
 
 pub type Task = tasks::OutputTracking<4, 1, StepReference<1>>;
 pub type Dyn = Discretized<ScrewCableSea, Rk4>;
-pub type Board = Node<TwoMassSim<ScrewCableSea>>;
+pub type Board = Node<Estimator, TwoMassSim<ScrewCableSea>, 4, 2>;
 
 pub fn node_id() -> NodeId {
     NodeId::new(1).unwrap()
@@ -60,5 +61,12 @@ pub fn law<const CAP: usize>() -> FeedbackLaw<4, 1, CAP> {
 
 pub fn board() -> Board {
     let plant = SimBackend::new(ScrewCableSea::paper(), SimConfig::default());
-    Node::new(NodeConfig::new(node_id()), law(), estimator(), plant).unwrap()
+    Node::new(
+        NodeConfig::new(node_id()),
+        FrameProfile::two_mass(),
+        law(),
+        estimator(),
+        plant,
+    )
+    .unwrap()
 }
