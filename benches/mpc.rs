@@ -75,7 +75,7 @@ fn feedback_tick(c: &mut Criterion) {
     let s = mpc.initialize(0.0, &SVector::zeros()).unwrap();
     let policy = Policy::<4, 1, HORIZON>::from_slices(0.0, DT, 1, &s.u, &s.x, &s.gains).unwrap();
     let mut law =
-        FeedbackLaw::<4, 1, HORIZON>::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent)
+        FeedbackLaw::<4, 1, HORIZON>::symmetric(SVector::from([10.0]), SafeMode::ZeroInput)
             .unwrap();
     law.set_policy(policy).unwrap();
     // The board's filter on the model linearised at rest, encoders quantised to 2¹⁴ counts.
@@ -98,7 +98,7 @@ fn feedback_tick(c: &mut Criterion) {
                 t = 0.0; // stay inside the policy's horizon
             }
             let x_hat = *estimator.update(black_box([3.0 * t, 0.03 * t]), current);
-            current = law.command(t, &x_hat).current[0];
+            current = law.command(t, &x_hat).input[0];
             current
         })
     });

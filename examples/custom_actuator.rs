@@ -367,7 +367,7 @@ pub fn deploy(
     let mpc = Mpc::new(problem, MPC_DT, options, 1)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([CURRENT_LIMIT]),
-        SafeMode::ZeroCurrent,
+        SafeMode::ZeroInput,
     )?;
     let config = ExecutorConfig {
         feedback_rate_hz: 1.0 / FEEDBACK_DT,

@@ -238,7 +238,7 @@ where
                     trace.time.push(sample.time);
                     trace.q.push(q);
                     trace.q_hat.push(sample.estimate[2]);
-                    trace.current.push(sample.current);
+                    trace.current.push(sample.command[0]);
                 },
             )?
         }
@@ -257,7 +257,7 @@ where
                 trace.time.push(sample.time);
                 trace.q.push(q);
                 trace.q_hat.push(sample.estimate[2]);
-                trace.current.push(sample.current);
+                trace.current.push(sample.command[0]);
                 if let Some(x) = truth {
                     let deflection = (x[0] / a.design.reduction - x[2]).abs();
                     max_deflection = Some(max_deflection.unwrap_or(0.0).max(deflection));

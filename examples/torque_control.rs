@@ -227,7 +227,7 @@ where
                 trace.time.push(sample.time);
                 // The true spring torque: the nominal torque row on the true state.
                 trace.torque.push(a.torque_row.dot(backend.true_state()));
-                trace.current.push(sample.current);
+                trace.current.push(sample.command[0]);
             },
         )?;
         let m = common::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);

@@ -162,7 +162,7 @@ fn track<M: common::TwoMassSea>(
             let x = backend.true_state();
             time.push(sample.time);
             q.push(x[2]);
-            current.push(sample.current);
+            current.push(sample.command[0]);
             peaks.0 = peaks.0.max((x[0] / reduction - x[2]).abs());
             peaks.1 = peaks.1.max(x[1].abs());
         },

@@ -41,8 +41,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let p = plant.parameters;
         let sim = SimConfig::default();
         let estimator = sim_estimator(plant, p.reduction, p.stiffness, &sim, 5000.0).unwrap();
-        let law = FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent)
-            .unwrap();
+        let law =
+            FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroInput).unwrap();
         let mut node = Node::new(
             NodeConfig::new(id),
             FrameProfile::two_mass(),

@@ -93,6 +93,7 @@ pub struct BoardEstimate;
 
 impl<const NX: usize> StateEstimator<NX, 1> for BoardEstimate {
     type Measurement = BoardSample<NX>;
+    type Disturbance = ();
 
     fn update(&mut self, m: &BoardSample<NX>, _last_command: &SVector<f64, 1>) -> SVector<f64, NX> {
         m.state
@@ -130,7 +131,7 @@ pub struct HostCounters {
 /// let plant = ScrewCableSea::paper();
 /// let p = plant.parameters;
 /// let estimator = sim_estimator(plant, p.reduction, p.stiffness, &SimConfig::default(), 5000.0).unwrap();
-/// let law = FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
+/// let law = FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroInput).unwrap();
 /// let id = NodeId::new(1).unwrap();
 /// let (host_end, mut board_end) = InProcess::pair();
 /// let board = std::thread::spawn(move || {
@@ -426,7 +427,7 @@ impl<T: Transport, const NX: usize> Backend<NX, 1> for CanBackend<T, NX> {
     fn board_command(&self) -> Option<Command<1>> {
         let l = self.latest?;
         Some(Command {
-            current: SVector::from([l.input]),
+            input: SVector::from([l.input]),
             mode: if !l.status.enabled || l.status.fault {
                 CommandMode::NoPolicy
             } else {

@@ -233,7 +233,7 @@ fn iae(trace: &[f64]) -> f64 {
 fn in_process() -> f64 {
     let p = plant().parameters;
     let law =
-        FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
+        FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroInput).unwrap();
     let backend = SimBackend::new(plant(), SimConfig::default());
     let mut ex: Executor<_, _, _, HORIZON, _, 4, 1> =
         Executor::new(mpc(), law, estimator(4096), backend, executor_config()).unwrap();
@@ -264,7 +264,7 @@ fn over_mit<T: Transport>(host_link: T) -> (f64, sinew_can::mit::MitHostCounters
     };
     let backend = MitBackend::connect(config, host_link).unwrap();
     let law =
-        FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
+        FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroInput).unwrap();
     // The filter's motor-encoder variance from the MIT position step (N·step on θm).
     let counts = (TAU / (p.reduction * limits.position.step() as f64)).round() as u32;
     let mut ex: Executor<_, _, _, HORIZON, _, 4, 1> =

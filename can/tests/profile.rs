@@ -55,7 +55,7 @@ fn filter() -> Filter {
 }
 
 fn law<const CAP: usize>() -> FeedbackLaw<2, 1, CAP> {
-    FeedbackLaw::symmetric(SVector::from([LIMIT]), SafeMode::ZeroCurrent).unwrap()
+    FeedbackLaw::symmetric(SVector::from([LIMIT]), SafeMode::ZeroInput).unwrap()
 }
 
 type Cost = TrackingCost<2, 1, SVector<f64, 2>, SVector<f64, 1>>;

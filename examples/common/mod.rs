@@ -323,7 +323,7 @@ where
     let mpc = Mpc::new(problem, MPC_DT, options, iterations)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
-        SafeMode::ZeroCurrent,
+        SafeMode::ZeroInput,
     )?;
     // A fixed 0.2 ms compute latency keeps runs reproducible; the measured tick times are
     // reported separately.
@@ -635,8 +635,8 @@ where
     };
     let mut executor = Executor::new(mpc, law, estimator, backend, config)?;
     if offset_free {
-        executor = executor
-            .with_disturbance_input(|dynamics, torque| dynamics.model.set_external_torque(torque));
+        executor =
+            executor.with_disturbance_input(|dynamics, d| dynamics.model.set_external_torque(d[0]));
     }
     Ok(executor.run_simulated(duration_s, record)?)
 }

@@ -143,10 +143,15 @@ pub trait StateEstimator<const NX: usize, const NU: usize> {
         last_command: &SVector<f64, NU>,
     ) -> SVector<f64, NX>;
 
-    /// The estimated joint disturbance torque (N·m) the model misses, if this estimator has a
-    /// disturbance state (default: none). The [`Executor`](crate::Executor) feeds it to the
-    /// MPC's model when given a [`with_disturbance_input`](crate::Executor::with_disturbance_input).
-    fn disturbance_torque(&self) -> Option<f64> {
+    /// The disturbance this estimator estimates, in whatever form the model takes it (e.g. a
+    /// joint torque (N·m) as `SVector<f64, 1>`); `()` for an estimator without disturbance
+    /// states.
+    type Disturbance: Copy + Send;
+
+    /// The estimated disturbance the model misses, if this estimator has disturbance states
+    /// (default: none). The [`Executor`](crate::Executor) feeds it to the MPC's model when
+    /// given a [`with_disturbance_input`](crate::Executor::with_disturbance_input).
+    fn disturbance(&self) -> Option<Self::Disturbance> {
         None
     }
 }
@@ -155,6 +160,7 @@ pub trait StateEstimator<const NX: usize, const NU: usize> {
 /// current command.
 impl StateEstimator<4, 1> for Estimator {
     type Measurement = SensorReading<2, 1>;
+    type Disturbance = ();
 
     fn update(
         &mut self,
@@ -178,6 +184,7 @@ where
     H: MeasurementModel<NX, NY>,
 {
     type Measurement = SensorReading<NY, NU>;
+    type Disturbance = ();
 
     fn update(
         &mut self,

@@ -106,8 +106,6 @@ pub struct Sample<const NX: usize, const NU: usize> {
     pub estimate: SVector<f64, NX>,
     /// The command u (input units: A, Pa).
     pub command: SVector<f64, NU>,
-    /// The first command component u₀ (A: the motor current of a single-current actuator).
-    pub current: f64,
     /// How the feedback law computed it.
     pub mode: CommandMode,
 }
@@ -135,7 +133,10 @@ pub struct RunStats {
 /// [`SimBackend`](crate::SimBackend) with the same sensor model (the two-mass
 /// [`Estimator`](crate::Estimator) is one), or the McKibben pair's [`McKibbenEstimator`](crate::McKibbenEstimator). `CAP` is
 /// the policy capacity in knots (≥ the MPC horizon to publish it whole).
-pub struct Executor<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize> {
+pub struct Executor<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
+where
+    E: StateEstimator<NX, NU>,
+{
     pub(crate) mpc: Mpc<D, C, NX, NU>,
     pub(crate) law: FeedbackLaw<NX, NU, CAP>,
     pub(crate) estimator: E,
@@ -149,8 +150,8 @@ pub struct Executor<D, C, B, const CAP: usize, E, const NX: usize, const NU: usi
     mpc_started: bool,
     /// Simulated time (s) until which the MPC is busy with its last update.
     mpc_busy_until: f64,
-    /// Sets the estimated disturbance torque (N·m) on the MPC's model before each update.
-    pub(crate) disturbance_input: Option<fn(&mut D, f64)>,
+    /// Sets the estimated disturbance on the MPC's model before each update.
+    pub(crate) disturbance_input: Option<fn(&mut D, &E::Disturbance)>,
 }
 
 impl<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize>
@@ -194,13 +195,13 @@ where
     }
 
     /// Offset-free MPC: before each update of the full scheme (feedforward + feedback), the
-    /// estimator's [`disturbance_torque`](StateEstimator::disturbance_torque) (N·m), when it
-    /// has one, is written into the MPC's model by `set`, so the plan cancels a constant torque
-    /// error (biased force scale, gravity, load) instead of leaving a steady-state offset.
-    /// With one term alone the MPC plans from its own prediction and gets no disturbance.
-    /// For a discretised McKibben pair: `|dynamics, torque| dynamics.model.external_torque =
-    /// torque`.
-    pub fn with_disturbance_input(mut self, set: fn(&mut D, f64)) -> Self {
+    /// estimator's [`disturbance`](StateEstimator::disturbance), when it has one, is written
+    /// into the MPC's model by `set`, so the plan cancels a constant error (biased force
+    /// scale, gravity, load) instead of leaving a steady-state offset. With one term alone
+    /// the MPC plans from its own prediction and gets no disturbance. For a discretised
+    /// McKibben pair (a joint torque d (N·m)): `|dynamics, d| dynamics.model.external_torque =
+    /// d[0]`.
+    pub fn with_disturbance_input(mut self, set: fn(&mut D, &E::Disturbance)) -> Self {
         self.disturbance_input = Some(set);
         self
     }
@@ -264,13 +265,12 @@ where
             if remote {
                 let command = board_command(&self.backend);
                 board_safe_commands += u64::from(command.mode != CommandMode::Tracking);
-                last_command = command.current;
+                last_command = command.input;
                 observe(
                     &Sample {
                         time: t,
                         estimate,
                         command: last_command,
-                        current: last_command[0],
                         mode: command.mode,
                     },
                     &self.backend,
@@ -288,14 +288,13 @@ where
                 let _ = self.law.set_policy(policy);
             }
             let command = self.law.command(t, &estimate);
-            last_command = command.current;
+            last_command = command.input;
             self.backend.write_command(&last_command)?;
             observe(
                 &Sample {
                     time: t,
                     estimate,
                     command: last_command,
-                    current: last_command[0],
                     mode: command.mode,
                 },
                 &self.backend,
@@ -330,7 +329,7 @@ where
         feed_disturbance(
             &mut self.mpc,
             self.disturbance_input,
-            self.estimator.disturbance_torque(),
+            self.estimator.disturbance(),
             terms,
         );
         if self.mpc.update(t, &start).is_err() {
@@ -373,7 +372,7 @@ pub(crate) fn board_command<B: Backend<NX, NU>, const NU: usize, const NX: usize
     backend: &B,
 ) -> Command<NU> {
     backend.board_command().unwrap_or(Command {
-        current: SVector::zeros(),
+        input: SVector::zeros(),
         mode: CommandMode::NoPolicy,
         clamped: false,
     })
@@ -381,17 +380,17 @@ pub(crate) fn board_command<B: Backend<NX, NU>, const NU: usize, const NX: usize
 
 /// Writes the estimated disturbance torque (N·m) into the MPC's model with `set`, in the full
 /// scheme only (with one term the MPC plans from its own prediction).
-pub(crate) fn feed_disturbance<D, C, const NX: usize, const NU: usize>(
+pub(crate) fn feed_disturbance<D, C, W, const NX: usize, const NU: usize>(
     mpc: &mut Mpc<D, C, NX, NU>,
-    set: Option<fn(&mut D, f64)>,
-    torque: Option<f64>,
+    set: Option<fn(&mut D, &W)>,
+    disturbance: Option<W>,
     terms: PolicyTerms,
 ) where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
 {
-    if let (Some(set), Some(torque), true) = (set, torque, terms.feedforward && terms.feedback) {
-        set(mpc.problem_mut().dynamics_mut(), torque);
+    if let (Some(set), Some(d), true) = (set, disturbance, terms.feedforward && terms.feedback) {
+        set(mpc.problem_mut().dynamics_mut(), &d);
     }
 }
 

@@ -1,5 +1,5 @@
 //! The drive-side feedback law: evaluates the held [`Policy`] at the actuator rate, clamps the
-//! current, and falls back to a [`SafeMode`] when it cannot track.
+//! input, and falls back to a [`SafeMode`] when it cannot track.
 
 use core::fmt;
 
@@ -9,14 +9,14 @@ use crate::policy::Policy;
 
 /// What the drive commands when it cannot track a policy (no policy, stale policy, bad input).
 ///
-/// The default is [`SafeMode::ZeroCurrent`]: it needs no tuning and is always finite. Damping
+/// The default is [`SafeMode::ZeroInput`]: it needs no tuning and is always finite. Damping
 /// is used only when the user provides the gains, typically on the motor velocity alone
 /// ([`SafeMode::motor_velocity_damping`]: kp = 0, kd > 0, docs/reference.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum SafeMode<const NX: usize, const NU: usize> {
-    /// u = 0 (A).
+    /// u = 0 (input units: zero current, zero torque, …).
     #[default]
-    ZeroCurrent,
+    ZeroInput,
     /// u = −gains·x̂, clamped to the limits; u = 0 instead whenever that product is not finite
     /// (non-finite x̂ or gains).
     Damping {
@@ -37,9 +37,9 @@ impl SafeMode<4, 1> {
 
 impl<const NX: usize, const NU: usize> SafeMode<NX, NU> {
     /// The safe command for `x_hat`, unclamped but always finite.
-    fn current(&self, x_hat: &SVector<f64, NX>) -> SVector<f64, NU> {
+    fn input(&self, x_hat: &SVector<f64, NX>) -> SVector<f64, NU> {
         match self {
-            Self::ZeroCurrent => SVector::zeros(),
+            Self::ZeroInput => SVector::zeros(),
             Self::Damping { gains } => {
                 let u = -(gains * x_hat);
                 if all_finite(&u) {
@@ -68,8 +68,9 @@ pub enum CommandMode {
 /// One output of [`FeedbackLaw::command`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command<const NU: usize> {
-    /// The commanded input (A for a motor current), finite and within the limits.
-    pub current: SVector<f64, NU>,
+    /// The commanded input u (input units: A for a motor current, Pa for pressures), finite
+    /// and within the limits.
+    pub input: SVector<f64, NU>,
     /// How it was computed.
     pub mode: CommandMode,
     /// True if at least one component was clamped to a limit.
@@ -137,7 +138,7 @@ impl core::error::Error for SequenceError {}
 /// let x_hat = SVector::from([0.0, 30.0, 0.0, 0.0]);
 /// let braking = law.command(0.0, &x_hat);
 /// assert_eq!(braking.mode, CommandMode::NoPolicy);
-/// assert!((braking.current[0] + 0.3).abs() < 1e-12);
+/// assert!((braking.input[0] + 0.3).abs() < 1e-12);
 ///
 /// let k = [SMatrix::<f64, 1, 4>::from_row_slice(&[0.0, -0.02, 0.0, 0.0]); 2];
 /// let x = [SVector::zeros(); 2];
@@ -146,7 +147,7 @@ impl core::error::Error for SequenceError {}
 /// // Halfway between the knots: 1.25 − 0.02·30 = 0.65 A.
 /// let tracking = law.command(0.5e-3, &x_hat);
 /// assert_eq!(tracking.mode, CommandMode::Tracking);
-/// assert!((tracking.current[0] - 0.65).abs() < 1e-12);
+/// assert!((tracking.input[0] - 0.65).abs() < 1e-12);
 /// // Past the horizon (2 knots of 1 ms) the law brakes again.
 /// assert_eq!(law.command(2e-3, &x_hat).mode, CommandMode::Stale);
 /// ```
@@ -161,7 +162,7 @@ pub struct FeedbackLaw<const NX: usize, const NU: usize, const CAP: usize> {
 
 impl<const NX: usize, const NU: usize, const CAP: usize> FeedbackLaw<NX, NU, CAP> {
     /// A law with no policy yet, input limits `lower` ≤ u ≤ `upper` (input units, e.g. A;
-    /// finite, lower ≤ 0 ≤ upper so that zero current is admissible) and a safe mode.
+    /// finite, lower ≤ 0 ≤ upper so that zero input is admissible) and a safe mode.
     pub fn new(
         lower: SVector<f64, NU>,
         upper: SVector<f64, NU>,
@@ -255,29 +256,29 @@ impl<const NX: usize, const NU: usize, const CAP: usize> FeedbackLaw<NX, NU, CAP
     /// `Tracking` uses the safe mode. The result is clamped to the limits, and is always finite.
     pub fn command(&mut self, t: f64, x_hat: &SVector<f64, NX>) -> Command<NU> {
         let (mode, raw) = if !(t.is_finite() && all_finite(x_hat)) {
-            (CommandMode::BadInput, self.safe_mode.current(x_hat))
+            (CommandMode::BadInput, self.safe_mode.input(x_hat))
         } else {
             match &self.policy {
-                None => (CommandMode::NoPolicy, self.safe_mode.current(x_hat)),
+                None => (CommandMode::NoPolicy, self.safe_mode.input(x_hat)),
                 Some(policy) => match policy.evaluate(t, x_hat) {
-                    None => (CommandMode::Stale, self.safe_mode.current(x_hat)),
+                    None => (CommandMode::Stale, self.safe_mode.input(x_hat)),
                     Some(u) if all_finite(&u) => (CommandMode::Tracking, u),
-                    Some(_) => (CommandMode::BadInput, self.safe_mode.current(x_hat)),
+                    Some(_) => (CommandMode::BadInput, self.safe_mode.input(x_hat)),
                 },
             }
         };
         if mode != CommandMode::Tracking {
             self.safe_commands = self.safe_commands.wrapping_add(1);
         }
-        let mut current = raw;
+        let mut input = raw;
         let mut clamped = false;
         for i in 0..NU {
             let value = raw[i].clamp(self.lower[i], self.upper[i]);
             clamped |= value != raw[i];
-            current[i] = value;
+            input[i] = value;
         }
         Command {
-            current,
+            input,
             mode,
             clamped,
         }

@@ -39,7 +39,7 @@
 //! let mut current = 0.0;
 //! let x_hat = *estimator.update([0.01, 0.0], current);
 //! let command = law.command(dt, &x_hat);
-//! current = command.current[0];
+//! current = command.input[0];
 //! assert_eq!(command.mode, CommandMode::Tracking);
 //! assert!(current < 0.0 && current >= -1.0);
 //! ```

@@ -349,6 +349,8 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
 
 impl<M: PneumaticModel> StateEstimator<4, 2> for McKibbenEstimator<M> {
     type Measurement = SensorReading<3, 2>;
+    /// The joint disturbance torque d (N·m).
+    type Disturbance = SVector<f64, 1>;
 
     fn update(
         &mut self,
@@ -359,7 +361,8 @@ impl<M: PneumaticModel> StateEstimator<4, 2> for McKibbenEstimator<M> {
         self.state()
     }
 
-    fn disturbance_torque(&self) -> Option<f64> {
-        (self.noise.disturbance_rate_intensity > 0.0).then_some(self.filter.state()[4])
+    fn disturbance(&self) -> Option<SVector<f64, 1>> {
+        (self.noise.disturbance_rate_intensity > 0.0)
+            .then_some(SVector::from([self.filter.state()[4]]))
     }
 }

@@ -63,7 +63,7 @@ where
         let mpc_period = 1.0 / self.config.mpc_rate_hz;
         let ticks = (duration_s * self.config.feedback_rate_hz).round() as usize;
         let t_start = self.backend.time();
-        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros(), None::<f64>));
+        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros(), None::<E::Disturbance>));
         let policies = TripleBuffer::new(None::<Policy<NX, NU, CAP>>);
         let stop = AtomicBool::new(false);
         let (mut estimate_writer, mut estimate_reader) = estimates.split();
@@ -152,7 +152,7 @@ where
                     let t = t_start + tick as f64 * feedback_period;
                     let m = backend.read()?;
                     let estimate = estimator.update(&m, &last_command);
-                    estimate_writer.publish(&(t, estimate, estimator.disturbance_torque()));
+                    estimate_writer.publish(&(t, estimate, estimator.disturbance()));
                     let fresh = policy_reader.take().flatten();
                     let command = if remote {
                         if let Some(policy) = fresh {
@@ -169,16 +169,15 @@ where
                             }
                         }
                         let command = law.command(t, &estimate);
-                        backend.write_command(&command.current)?;
+                        backend.write_command(&command.input)?;
                         command
                     };
-                    last_command = command.current;
+                    last_command = command.input;
                     observe(
                         &Sample {
                             time: t,
                             estimate,
                             command: last_command,
-                            current: last_command[0],
                             mode: command.mode,
                         },
                         backend,

@@ -65,7 +65,7 @@ fn executor(
         SMatrix::from_diagonal(&SVector::from([1e-7, 1e-11])),
     )
     .unwrap();
-    let law = FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent).unwrap();
+    let law = FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroInput).unwrap();
     Executor::new(
         mpc,
         law,
@@ -101,7 +101,7 @@ fn step_is_tracked_within_the_physical_speed_limit() {
     let mut samples = Vec::new();
     let stats = ex
         .run_simulated(0.6, |s, backend| {
-            samples.push((s.time, backend.true_state()[2], s.current))
+            samples.push((s.time, backend.true_state()[2], s.command[0]))
         })
         .unwrap();
     let p = ScrewCableSea::paper().parameters;
@@ -131,7 +131,7 @@ fn stale_policies_put_the_board_in_safe_mode() {
     };
     let mut ex = executor(ScrewCableSea::paper(), config);
     let mut modes = Vec::new();
-    ex.run_simulated(0.3, |s, _| modes.push((s.mode, s.current)))
+    ex.run_simulated(0.3, |s, _| modes.push((s.mode, s.command[0])))
         .unwrap();
     assert!(modes
         .iter()

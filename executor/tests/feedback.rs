@@ -37,7 +37,7 @@ fn policy(sequence: u32, terminal: bool) -> Policy<4, 1, 8> {
 }
 
 fn law() -> FeedbackLaw<4, 1, 8> {
-    FeedbackLaw::symmetric(SVector::from([1.0]), SafeMode::ZeroCurrent).unwrap()
+    FeedbackLaw::symmetric(SVector::from([1.0]), SafeMode::ZeroInput).unwrap()
 }
 
 /// u + Σ_j K_j (x̂_j − x*_j) on plain arrays.
@@ -53,7 +53,7 @@ fn tracked(law: &mut FeedbackLaw<4, 1, 8>, t: f64) -> f64 {
     let command = law.command(t, &SVector::from(X_HAT));
     assert_eq!(command.mode, CommandMode::Tracking, "t = {t}");
     assert!(!command.clamped);
-    command.current[0]
+    command.input[0]
 }
 
 #[test]
@@ -116,7 +116,7 @@ fn the_command_is_clamped_per_input() {
     let mut law: FeedbackLaw<2, 2, 4> = FeedbackLaw::new(
         SVector::from([-1.0, -2.0]),
         SVector::from([1.0, 3.0]),
-        SafeMode::ZeroCurrent,
+        SafeMode::ZeroInput,
     )
     .unwrap();
     law.set_policy(Policy::from_slices(0.0, 0.1, 0, &u, &x, &k).unwrap())
@@ -124,19 +124,19 @@ fn the_command_is_clamped_per_input() {
     let within = law.command(0.0, &SVector::from([0.02, 0.1]));
     assert_eq!(within.mode, CommandMode::Tracking);
     assert!(!within.clamped);
-    assert!((within.current - SVector::from([0.7, 0.5])).norm() < 1e-12);
+    assert!((within.input - SVector::from([0.7, 0.5])).norm() < 1e-12);
     // Input 0 above its upper limit, input 1 below its lower one.
     let both = law.command(0.05, &SVector::from([1.0, -1.0]));
     assert_eq!(both.mode, CommandMode::Tracking);
     assert!(both.clamped);
-    assert_eq!(both.current, SVector::from([1.0, -2.0]));
+    assert_eq!(both.input, SVector::from([1.0, -2.0]));
     // Just inside the asymmetric box, then one input clamped: enough to report it.
     let inside = law.command(0.05, &SVector::from([0.0, 0.3]));
     assert!(!inside.clamped);
-    assert!((inside.current - SVector::from([0.5, 2.5])).norm() < 1e-12);
+    assert!((inside.input - SVector::from([0.5, 2.5])).norm() < 1e-12);
     let one = law.command(0.05, &SVector::from([0.0, 0.4]));
     assert!(one.clamped);
-    assert_eq!(one.current, SVector::from([0.5, 3.0]));
+    assert_eq!(one.input, SVector::from([0.5, 3.0]));
 }
 
 fn damping_law(kd: f64) -> FeedbackLaw<4, 1, 8> {
@@ -146,7 +146,7 @@ fn damping_law(kd: f64) -> FeedbackLaw<4, 1, 8> {
 fn safe(command: Command<1>, mode: CommandMode, current: f64) {
     assert_eq!(command.mode, mode);
     assert!(
-        (command.current[0] - current).abs() < 1e-15,
+        (command.input[0] - current).abs() < 1e-15,
         "{command:?} ≠ {current}"
     );
 }
@@ -190,7 +190,7 @@ fn non_finite_input_gives_a_finite_safe_command() {
             x_hat[j] = bad;
             let command = law.command(T0, &x_hat);
             assert_eq!(command.mode, CommandMode::BadInput);
-            assert!(command.current[0].is_finite());
+            assert!(command.input[0].is_finite());
             // The damping meets the bad value (0 · NaN is NaN too): zero current.
             safe(command, CommandMode::BadInput, 0.0);
         }
@@ -202,7 +202,7 @@ fn non_finite_input_gives_a_finite_safe_command() {
     safe(law.command(f64::NAN, &good), CommandMode::BadInput, 0.0);
     safe(law.command(100.0, &good), CommandMode::Stale, 0.0);
     // An estimate so large that the affine law overflows (finite but absurd) is bad input.
-    law.set_safe_mode(SafeMode::ZeroCurrent);
+    law.set_safe_mode(SafeMode::ZeroInput);
     let huge = SVector::from([f64::MAX, f64::MAX, -f64::MAX, 0.0]);
     safe(law.command(T0, &huge), CommandMode::BadInput, 0.0);
 }
@@ -258,7 +258,7 @@ fn limits_must_be_finite_and_admit_zero() {
         FeedbackLaw::<4, 1, 2>::new(
             SVector::from([lower]),
             SVector::from([upper]),
-            SafeMode::ZeroCurrent,
+            SafeMode::ZeroInput,
         )
         .map(|_| ())
     };
@@ -294,7 +294,7 @@ fn limits_must_be_finite_and_admit_zero() {
         .unwrap();
     law.set_policy(policy(1, false)).unwrap();
     let command = law.command(T0 + DT, &SVector::from(X_HAT));
-    assert!(command.clamped && command.current[0] == 0.2);
+    assert!(command.clamped && command.input[0] == 0.2);
 }
 
 /// Any f64, with the special values and huge magnitudes much more often than uniform.
@@ -340,7 +340,7 @@ proptest! {
         let lower = SVector::from([-limits[0], -limits[1]]);
         let upper = SVector::from([limits[2], limits[3]]);
         let safe_mode = match damping {
-            None => SafeMode::ZeroCurrent,
+            None => SafeMode::ZeroInput,
             Some(g) => SafeMode::Damping { gains: SMatrix::from_column_slice(&g) },
         };
         let mut law: FeedbackLaw<4, 2, 3> = FeedbackLaw::new(lower, upper, safe_mode).unwrap();
@@ -354,7 +354,7 @@ proptest! {
         for t in times {
             let command = law.command(t, &SVector::from(x_hat));
             for i in 0..2 {
-                let c = command.current[i];
+                let c = command.input[i];
                 prop_assert!(c.is_finite(), "{command:?}");
                 prop_assert!(lower[i] <= c && c <= upper[i], "{command:?}");
             }

@@ -143,7 +143,7 @@ fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -
     let backend = mckibben_sim(plant, sim_config).with_state(start_state(&plant));
     let executor = Executor::new(mpc, law, estimator, backend, config).unwrap();
     if offset_free {
-        executor.with_disturbance_input(|dynamics, torque| dynamics.model.external_torque = torque)
+        executor.with_disturbance_input(|dynamics, d| dynamics.model.external_torque = d[0])
     } else {
         executor
     }
@@ -242,7 +242,7 @@ fn the_disturbance_state_converges_to_an_unmodelled_constant_torque() {
     assert!((d - 1.5).abs() < 0.1, "d̂ = {d} N·m after 0.3 s");
     // Without a disturbance state the estimate stays 0 and is not reported.
     let plain = McKibbenEstimator::new(nominal, FEEDBACK_DT, McKibbenNoise::for_sim(&sim_config));
-    assert_eq!(StateEstimator::disturbance_torque(&plain), None);
+    assert_eq!(StateEstimator::disturbance(&plain), None);
 }
 
 #[test]

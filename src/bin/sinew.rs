@@ -337,7 +337,7 @@ where
     };
     let config = NodeConfig::new(node);
     let estimator = sim_estimator(linear, reduction, stiffness, &sim, config.feedback_rate_hz)?;
-    let law = FeedbackLaw::symmetric(SVector::from([current_limit]), SafeMode::ZeroCurrent)?;
+    let law = FeedbackLaw::symmetric(SVector::from([current_limit]), SafeMode::ZeroInput)?;
     let mut board = Node::new(
         config,
         FrameProfile::two_mass(),

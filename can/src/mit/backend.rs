@@ -441,7 +441,7 @@ impl<T: Transport> Backend<4, 1> for MitBackend<T> {
         let r = self.latest?;
         let (_, saturation, mode) = self.last;
         Some(BoardCommand {
-            current: SVector::from([
+            input: SVector::from([
                 r.torque as f64 / (self.config.reduction * self.config.torque_constant)
             ]),
             mode,

@@ -37,7 +37,7 @@ pub use config::{KnotLimits, NodeConfig, NodeError};
 /// let plant = ScrewCableSea::paper();
 /// let p = plant.parameters;
 /// let estimator = sim_estimator(plant, p.reduction, p.stiffness, &SimConfig::default(), 5000.0).unwrap();
-/// let law = FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroCurrent).unwrap();
+/// let law = FeedbackLaw::symmetric(SVector::from([p.current_limit]), SafeMode::ZeroInput).unwrap();
 /// let id = NodeId::new(1).unwrap();
 /// let sim = SimBackend::new(plant, SimConfig::default());
 /// let mut node = Node::new(NodeConfig::new(id), FrameProfile::two_mass(), law, estimator, sim).unwrap();
@@ -268,7 +268,7 @@ where
         }
         let (input, mode, clamped) = if self.enabled && self.fault.is_none() {
             let command = self.law.command(now, &x_hat);
-            (command.current[0], command.mode, command.clamped)
+            (command.input[0], command.mode, command.clamped)
         } else {
             (0.0, CommandMode::NoPolicy, false)
         };

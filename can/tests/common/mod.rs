@@ -56,7 +56,7 @@ pub fn estimator() -> Estimator {
 }
 
 pub fn law<const CAP: usize>() -> FeedbackLaw<4, 1, CAP> {
-    FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroCurrent).unwrap()
+    FeedbackLaw::symmetric(SVector::from([10.0]), SafeMode::ZeroInput).unwrap()
 }
 
 pub fn board() -> Board {
