@@ -74,9 +74,9 @@ pub use error::TransportError;
 #[cfg(feature = "std")]
 pub use logged::Logged;
 #[cfg(feature = "socketcan")]
-pub use socketcan::{from_socketcan, to_socketcan, SocketCan};
+pub use socketcan::{from_socketcan, to_socketcan, to_socketcan_as, SocketCan};
 #[cfg(feature = "std")]
-pub use spec::{open_transport, TransportSpec};
+pub use spec::{open_transport, open_transport_with, FrameFormat, TransportSpec};
 #[cfg(feature = "std")]
 pub use transport::{FaultConfig, FaultCounts, Faulty, InProcess, Transport};
 #[cfg(feature = "std")]

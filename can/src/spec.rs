@@ -29,17 +29,41 @@ impl std::str::FromStr for TransportSpec {
     }
 }
 
-/// Opens the transport of `spec`: the board listens (`listen` true) on a UDP address, the host
-/// connects to it; SocketCAN is the same for both.
+/// The CAN frame format a protocol needs on a real bus.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FrameFormat {
+    /// CAN FD with the bit-rate switch (the Sinew protocol: frames up to 64 bytes).
+    #[default]
+    Fd,
+    /// Classic CAN 2.0 data frames, 0–8 bytes (the MIT protocol: motors that only speak
+    /// classic CAN ignore or reject FD frames).
+    Classic,
+}
+
+/// Opens the transport of `spec` for CAN FD frames (the Sinew protocol): the board listens
+/// (`listen` true) on a UDP address, the host connects to it; SocketCAN is the same for both.
 pub fn open_transport(
     spec: &TransportSpec,
     listen: bool,
 ) -> Result<Box<dyn Transport>, TransportError> {
+    open_transport_with(spec, listen, FrameFormat::Fd)
+}
+
+/// [`open_transport`] with the frame format on a SocketCAN bus ([`FrameFormat::Classic`] for
+/// the MIT protocol); UDP carries either format unchanged.
+pub fn open_transport_with(
+    spec: &TransportSpec,
+    listen: bool,
+    format: FrameFormat,
+) -> Result<Box<dyn Transport>, TransportError> {
+    let _ = format; // only SocketCAN distinguishes the formats
     match spec {
         TransportSpec::Udp(addr) if listen => Ok(Box::new(UdpTransport::listen(addr)?)),
         TransportSpec::Udp(addr) => Ok(Box::new(UdpTransport::connect(addr)?)),
         #[cfg(feature = "socketcan")]
-        TransportSpec::SocketCan(iface) => Ok(Box::new(crate::SocketCan::open(iface)?)),
+        TransportSpec::SocketCan(iface) => {
+            Ok(Box::new(crate::SocketCan::open_with(iface, format)?))
+        }
         #[cfg(not(feature = "socketcan"))]
         TransportSpec::SocketCan(iface) => Err(TransportError::BadSpec {
             spec: format!("can:{iface}"),

@@ -7,7 +7,7 @@ use std::f64::consts::TAU;
 use std::time::Duration;
 
 use sinew::can::mit::{self, MitBackend, MitBackendConfig};
-use sinew::can::{open_transport, Clock, TransportSpec};
+use sinew::can::{open_transport_with, Clock, FrameFormat, TransportSpec};
 use sinew::executor::{PolicyTerms, RunStats, Sample, SimConfig};
 use sinew::prelude::*;
 
@@ -54,7 +54,8 @@ where
         safe_kd: 0.1 * limits.kd.max,
         timeout: Duration::from_secs(2),
     };
-    let mut backend = MitBackend::connect(config, open_transport(spec, false)?)?;
+    let link = open_transport_with(spec, false, FrameFormat::Classic)?;
+    let mut backend = MitBackend::connect(config, link)?;
     // The host sees θm = N·p through the 16-bit position: its step, not the motor's encoder,
     // sets the filter's measurement variance.
     let sim = SimConfig {

@@ -63,7 +63,8 @@ where
         let mpc_period = 1.0 / self.config.mpc_rate_hz;
         let ticks = (duration_s * self.config.feedback_rate_hz).round() as usize;
         let t_start = self.backend.time();
-        let estimates = TripleBuffer::new((t_start, SVector::<f64, NX>::zeros(), None::<E::Disturbance>));
+        let estimates =
+            TripleBuffer::new((t_start, SVector::<f64, NX>::zeros(), None::<E::Disturbance>));
         let policies = TripleBuffer::new(None::<Policy<NX, NU, CAP>>);
         let stop = AtomicBool::new(false);
         let (mut estimate_writer, mut estimate_reader) = estimates.split();

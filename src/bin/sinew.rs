@@ -11,7 +11,9 @@ use sinew::can::candump::CandumpWriter;
 use sinew::can::node::{Node, NodeConfig};
 use sinew::can::profile::FrameProfile;
 use sinew::can::protocol::NodeId;
-use sinew::can::{open_transport, Logged, Transport, TransportSpec, UdpTransport};
+use sinew::can::{
+    open_transport_with, FrameFormat, Logged, Transport, TransportSpec, UdpTransport,
+};
 use sinew::ddp::{Mode, Options};
 use sinew::diagnosis::{diagnose_to_dir, verdict_text};
 use sinew::executor::{
@@ -304,7 +306,12 @@ fn board_link(args: &NodeArgs) -> Result<Box<dyn Transport>, Box<dyn std::error:
             Box::new(udp)
         }
         other => {
-            let link = open_transport(other, true)?;
+            // The MIT protocol is classic CAN; the Sinew protocol CAN FD.
+            let format = match args.protocol {
+                NodeProtocol::Mit => FrameFormat::Classic,
+                NodeProtocol::Sinew => FrameFormat::Fd,
+            };
+            let link = open_transport_with(other, true, format)?;
             println!("listening on {}", args.transport);
             link
         }
