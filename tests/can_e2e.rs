@@ -5,11 +5,10 @@
 
 #[path = "../examples/common/mod.rs"]
 mod common;
-
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+mod node_process;
 
 use common::{BackendChoice, HORIZON, MPC_DT};
+use node_process::NodeProcess;
 use sinew::actuators::tasks;
 use sinew::can::candump::parse_line;
 use sinew::can::protocol::{decode, Message};
@@ -60,27 +59,9 @@ fn position_step(choice: &BackendChoice) -> f64 {
 #[test]
 fn two_processes_over_udp_track_the_step_like_the_in_process_simulation() {
     let log = std::env::temp_dir().join(format!("sinew_can_e2e_{}.log", std::process::id()));
-    let mut node = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(["node", "--transport", "udp:127.0.0.1:0", "--idle-exit", "1"])
-        .arg("--log")
-        .arg(&log)
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("sinew node starts");
-    let mut stdout = BufReader::new(node.stdout.take().unwrap());
-    let mut first = String::new();
-    stdout.read_line(&mut first).unwrap();
-    let addr = first
-        .strip_prefix("listening on ")
-        .expect("the node says where it listens")
-        .trim()
-        .to_string();
-
-    let over_can = position_step(&format!("can-udp:{addr}").parse().unwrap());
-    let status = node.wait().unwrap();
-    let mut summary = String::new();
-    stdout.read_line(&mut summary).unwrap();
-    assert!(status.success(), "sinew node failed: {summary}");
+    let node = NodeProcess::spawn([std::ffi::OsStr::new("--log"), log.as_os_str()]);
+    let over_can = position_step(&format!("can-udp:{}", node.addr).parse().unwrap());
+    let summary = node.finish();
     assert!(summary.contains("policies applied"), "{summary}");
 
     let in_process = position_step(&BackendChoice::Sim);

@@ -6,11 +6,10 @@
 
 #[path = "../examples/common/mod.rs"]
 mod common;
-
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+mod node_process;
 
 use common::{BackendChoice, TwoMassSea, HORIZON, MPC_DT};
+use node_process::NodeProcess;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::StiffSea;
 use sinew::can::Clock;
@@ -86,35 +85,9 @@ fn position_step(choice: &BackendChoice) -> f64 {
 
 #[test]
 fn an_mit_motor_in_another_process_tracks_the_step_like_the_in_process_run() {
-    let mut node = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args([
-            "node",
-            "--protocol",
-            "mit",
-            "--actuator",
-            "stiff-sea",
-            "--transport",
-            "udp:127.0.0.1:0",
-            "--idle-exit",
-            "1",
-        ])
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("sinew node starts");
-    let mut stdout = BufReader::new(node.stdout.take().unwrap());
-    let mut first = String::new();
-    stdout.read_line(&mut first).unwrap();
-    let addr = first
-        .strip_prefix("listening on ")
-        .expect("the node says where it listens")
-        .trim()
-        .to_string();
-
-    let over_udp = position_step(&format!("mit-udp:{addr}").parse().unwrap());
-    let status = node.wait().unwrap();
-    let mut summary = String::new();
-    stdout.read_line(&mut summary).unwrap();
-    assert!(status.success(), "sinew node failed: {summary}");
+    let node = NodeProcess::spawn(["--protocol", "mit", "--actuator", "stiff-sea"]);
+    let over_udp = position_step(&format!("mit-udp:{}", node.addr).parse().unwrap());
+    let summary = node.finish();
     let ticks = (DURATION / 2e-4).round() as usize;
     assert!(
         summary.contains(&format!("{ticks} commands applied")),
