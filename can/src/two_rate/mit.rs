@@ -12,7 +12,7 @@ use sinew_executor::{PolicyTerms, RunStats, Sample, SimConfig};
 
 use super::error::TwoRateOnError;
 use crate::mit::{self, MitBackend, MitBackendConfig};
-use crate::{open_transport, Clock, TransportSpec};
+use crate::{open_transport_with, Clock, FrameFormat, TransportSpec};
 
 /// The motor model of the simulated stiff-SEA motor (can/mit_motors.toml).
 pub const MIT_MODEL: &str = "sinew-stiff-sea";
@@ -56,7 +56,8 @@ where
         safe_kd: 0.1 * limits.kd.max,
         timeout: Duration::from_secs(2),
     };
-    let mut backend = MitBackend::connect(config, open_transport(spec, false)?)?;
+    let link = open_transport_with(spec, false, FrameFormat::Classic)?;
+    let mut backend = MitBackend::connect(config, link)?;
     // The host sees θm = N·p through the 16-bit position: its step, not the motor's encoder,
     // sets the filter's measurement variance.
     let sim = SimConfig {

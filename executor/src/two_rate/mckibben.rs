@@ -116,7 +116,7 @@ where
     let mut executor = Executor::new(mpc, law, estimator, backend, config)?;
     if offset_free {
         executor = executor
-            .with_disturbance_input(|dynamics, torque| dynamics.model.set_external_torque(torque));
+            .with_disturbance_input(|dynamics, d| dynamics.model.set_external_torque(d[0]));
     }
     Ok(executor.run_simulated(duration_s, record)?)
 }

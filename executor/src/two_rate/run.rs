@@ -104,7 +104,7 @@ where
     let mpc = Mpc::new(problem, MPC_DT, options, iterations)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
-        SafeMode::ZeroCurrent,
+        SafeMode::ZeroInput,
     )?;
     // A fixed 0.2 ms compute latency keeps runs reproducible; the measured tick times are
     // reported separately.

@@ -2,6 +2,7 @@
 //! simulated plant.
 
 use sinew::can::node::{Node, NodeConfig};
+use sinew::can::profile::FrameProfile;
 use sinew::can::protocol::NodeId;
 use sinew::executor::{
     sim_estimator, ExternalTorqueInput, FeedbackLaw, SafeMode, SimBackend, SimConfig,
@@ -34,8 +35,14 @@ where
     };
     let config = NodeConfig::new(node);
     let estimator = sim_estimator(linear, reduction, stiffness, &sim, config.feedback_rate_hz)?;
-    let law = FeedbackLaw::symmetric(SVector::from([current_limit]), SafeMode::ZeroCurrent)?;
-    let mut board = Node::new(config, law, estimator, SimBackend::new(plant, sim))?;
+    let law = FeedbackLaw::symmetric(SVector::from([current_limit]), SafeMode::ZeroInput)?;
+    let mut board = Node::new(
+        config,
+        FrameProfile::two_mass(),
+        law,
+        estimator,
+        SimBackend::new(plant, sim),
+    )?;
     match args.clock {
         NodeClock::Lockstep => board.run_lockstep(&mut link, idle)?,
         NodeClock::Realtime => board.run_realtime(&mut link, None, idle)?,

@@ -1,9 +1,11 @@
 //! The board's end of `--transport`.
 
 use sinew::can::candump::CandumpWriter;
-use sinew::can::{open_transport, Logged, Transport, TransportSpec, UdpTransport};
+use sinew::can::{
+    open_transport_with, FrameFormat, Logged, Transport, TransportSpec, UdpTransport,
+};
 
-use super::args::NodeArgs;
+use super::args::{NodeArgs, NodeProtocol};
 use crate::error::CliError;
 
 /// The board's end of `--transport` (a UDP socket listening, SocketCAN), logged with
@@ -18,7 +20,12 @@ pub(crate) fn board_link(args: &NodeArgs) -> Result<Box<dyn Transport>, CliError
             Box::new(udp)
         }
         other => {
-            let link = open_transport(other, true)?;
+            // The MIT protocol is classic CAN; the Sinew protocol CAN FD.
+            let format = match args.protocol {
+                NodeProtocol::Mit => FrameFormat::Classic,
+                NodeProtocol::Sinew => FrameFormat::Fd,
+            };
+            let link = open_transport_with(other, true, format)?;
             println!("listening on {}", args.transport);
             link
         }
