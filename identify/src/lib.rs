@@ -26,6 +26,7 @@ mod evaluation;
 mod excitation;
 mod fit;
 pub mod generic_fit;
+mod lm;
 mod log;
 pub mod model;
 pub mod named_log;
@@ -40,8 +41,9 @@ mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};
 pub use diagnose::{
-    diagnose, CandidateScore, ConditionBin, DiagnoseError, DiagnoseOptions, Diagnosis,
-    EffectEvidence, FoundEffect, Localisation, Report, RevealingPlot, StepTiming, Verdict,
+    diagnose, Balance as EffectBalance, CandidateScore, ConditionBin, DiagnoseError,
+    DiagnoseOptions, Diagnosis, EffectEvidence, FoundEffect, Localisation, Report, RevealingPlot,
+    StepTiming, Verdict,
 };
 pub use excitation::{prbs_period, Excitation};
 pub use fit::{

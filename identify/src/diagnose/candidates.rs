@@ -15,29 +15,14 @@ use crate::fit::{
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
 
+use super::effects::EffectKind;
+use super::options::{DiagnoseOptions, BOUND_FACTOR};
 use super::report::{self, CandidateScore};
-use super::{screening, DiagnoseOptions, Scored};
-
-/// The eq. (1) parameters an effect trades off against: a nominal fit absorbs part of a
-/// missing effect into them (a Stribeck bump into C_f, a current lag into J_M and d_M), so
-/// the effect's start values are profiled with them refitted.
-fn partners(name: &str) -> &'static [ScrewCableParameter] {
-    use ScrewCableParameter as P;
-    match name {
-        "position_dependent_friction" | "stribeck_friction" | "load_dependent_friction" => {
-            &[P::CoulombFriction, P::MotorDamping]
-        }
-        "load_coulomb_friction" => &[P::LoadDamping],
-        "cogging_torque" => &[],
-        "asymmetric_stiffness" | "hardening_spring" | "backlash" => &[P::Stiffness],
-        "current_lag" => &[P::MotorInertia, P::MotorDamping, P::TorqueConstant],
-        _ => &[],
-    }
-}
+use super::screening;
 
 /// `with_effect` moved back to the nested point: eq. (1) parameters as in `current`, the
 /// effect's amplitudes at 1 % (shape parameters and phases kept).
-fn nested(name: &str, with_effect: &ScrewCableSea, current: &ScrewCableSea) -> ScrewCableSea {
+fn nested(kind: EffectKind, with_effect: &ScrewCableSea, current: &ScrewCableSea) -> ScrewCableSea {
     let mut model = *with_effect;
     for p in with_effect.available_parameters() {
         let Some(value) = with_effect.parameter(p) else {
@@ -46,7 +31,9 @@ fn nested(name: &str, with_effect: &ScrewCableSea, current: &ScrewCableSea) -> S
         let target = match p.effect() {
             None => current.parameter(p),
             Some(effect)
-                if effect == name && !is_shape(p) && p != ScrewCableParameter::CoggingPhase =>
+                if effect == kind.name()
+                    && !kind.is_shape(p)
+                    && p != ScrewCableParameter::CoggingPhase =>
             {
                 Some(0.01 * value)
             }
@@ -60,6 +47,16 @@ fn nested(name: &str, with_effect: &ScrewCableSea, current: &ScrewCableSea) -> S
     model
 }
 
+/// A scored candidate fit.
+pub(crate) struct Scored {
+    pub(crate) kind: EffectKind,
+    pub(crate) fit: Fit,
+    pub(crate) heldout: Evaluation,
+    /// The current model's held-out errors on the candidate's integration grid.
+    pub(crate) heldout_before: Evaluation,
+    pub(crate) score: CandidateScore,
+}
+
 /// A candidate whose start needs more than this many times the nominal RK4 steps per sample
 /// is rejected without a refit.
 const MAX_SUBSTEP_RATIO: usize = 8;
@@ -69,25 +66,48 @@ const MAX_SUBSTEP_RATIO: usize = 8;
 pub(super) fn bounds(nominal: &ScrewCableSea) -> Bounds {
     Bounds {
         reference: *nominal,
-        factor: super::BOUND_FACTOR,
+        factor: BOUND_FACTOR,
     }
 }
 
-/// Shape parameters: held at each trial's grid value while the trial is profiled.
-fn is_shape(parameter: ScrewCableParameter) -> bool {
-    use ScrewCableParameter as P;
-    matches!(
-        parameter,
-        P::StribeckVelocity | P::BacklashHalfWidth | P::CurrentTimeConstant
+/// The cost on the profile `windows` of `model` with only `partners` refitted by the same
+/// short fit as a profile: the baseline a profile's gain is measured from, so that an effect
+/// is not credited with what refitting its partners on a subset of windows alone gains.
+pub(super) fn partner_baseline(
+    partners: &[ScrewCableParameter],
+    model: &ScrewCableSea,
+    log: &BenchLog,
+    windows: &Windows,
+    fit_options: &FitOptions,
+    iterations: usize,
+    nominal: &ScrewCableSea,
+) -> Option<f64> {
+    if partners.is_empty() {
+        return None;
+    }
+    let options = FitOptions {
+        max_iterations: iterations,
+        ..*fit_options
+    };
+    fit_on_windows(
+        model,
+        log,
+        windows,
+        partners,
+        &options,
+        Some(&bounds(nominal)),
     )
+    .ok()
+    .map(|f| f.report.training.weighted_rss)
 }
 
 /// Picks an effect's shape and start values by profiling (docs/reference.md §5, "grid plus refit"):
 /// each of the best shapes of the equation-error screening, started at a small amplitude in
 /// the regression's direction, gets a short fit of its amplitudes and its
-/// [partners](partners) on a few training windows; the shape with the lowest cost wins.
+/// [partners](super::effects::Effect::PARTNERS) on a few training windows; the shape with
+/// the lowest cost wins.
 pub(super) fn profile(
-    name: &str,
+    kind: EffectKind,
     trials: Vec<screening::Trial>,
     log: &BenchLog,
     windows: &Windows,
@@ -95,10 +115,8 @@ pub(super) fn profile(
     iterations: usize,
     nominal: &ScrewCableSea,
 ) -> Option<screening::Screened> {
-    let keep = match name {
-        "position_dependent_friction" | "cogging_torque" | "stribeck_friction" => 3,
-        _ => usize::MAX,
-    };
+    let name = kind.name();
+    let keep = kind.profiled_shapes();
     let options = FitOptions {
         max_iterations: iterations,
         ..*fit_options
@@ -119,9 +137,9 @@ pub(super) fn profile(
         let mut free: Vec<_> = start
             .available_parameters()
             .into_iter()
-            .filter(|p| p.effect() == Some(name) && !is_shape(*p))
+            .filter(|p| p.effect() == Some(name) && !kind.is_shape(*p))
             .collect();
-        free.extend_from_slice(partners(name));
+        free.extend_from_slice(kind.partners());
         let Ok(profiled) = fit_on_windows(
             &start,
             log,
@@ -155,6 +173,8 @@ pub(super) fn profile(
                     model,
                     explained: trial.explained,
                     shape: trial.shape.clone(),
+                    profile_cost: cost,
+                    profile_gain: 0.0,
                 },
             ));
         }
@@ -162,10 +182,36 @@ pub(super) fn profile(
     best.map(|(_, s)| s)
 }
 
+/// The score of a candidate whose profile ranked `rank` (0: best) at `step`, below the
+/// refitted ones: reported with its screening and profile, not refitted.
+pub(super) fn unrefitted(
+    kind: EffectKind,
+    step: usize,
+    screened: &screening::Screened,
+    rank: usize,
+) -> CandidateScore {
+    CandidateScore {
+        step,
+        name: kind.name(),
+        shape: screened.shape.clone(),
+        screening_explained: screened.explained,
+        profile_gain: screened.profile_gain,
+        criterion_gain: f64::NEG_INFINITY,
+        heldout_improvement: 0.0,
+        parameters: kind.parameters_in(&screened.model),
+        rejection: Some(format!(
+            "not refitted: its profile ranked {} (gain {:.1} %)",
+            rank + 1,
+            100.0 * screened.profile_gain
+        )),
+        accepted: false,
+    }
+}
+
 /// Refits `screened` (the current model plus one effect) and scores it against `current`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn score(
-    name: &'static str,
+    kind: EffectKind,
     step: usize,
     screened: &screening::Screened,
     current: &Fit,
@@ -178,9 +224,10 @@ pub(super) fn score(
 ) -> Result<Scored, Box<CandidateScore>> {
     let mut score = CandidateScore {
         step,
-        name,
+        name: kind.name(),
         shape: screened.shape.clone(),
         screening_explained: screened.explained,
+        profile_gain: screened.profile_gain,
         criterion_gain: f64::NEG_INFINITY,
         heldout_improvement: 0.0,
         parameters: BTreeMap::new(),
@@ -234,7 +281,7 @@ pub(super) fn score(
     } else {
         match (
             profiled,
-            refit(&nested(name, &screened.model, &current.model)),
+            refit(&nested(kind, &screened.model, &current.model)),
         ) {
             (Ok(a), Ok(b)) => Ok(
                 if a.report.training.weighted_rss <= b.report.training.weighted_rss {
@@ -260,7 +307,12 @@ pub(super) fn score(
         return Err(Box::new(score));
     };
     // Both models on the same integration grid: a finer one for the candidate (a stiff
-    // effect) would otherwise count its smaller integration error as evidence.
+    // effect) would otherwise count its smaller integration error as evidence. And the
+    // current model at its best: a model fitted on a coarse grid can be worse on a finer one
+    // (a stick–slip step's impulse depends on the step; its parameters absorbed that), which
+    // would count as evidence for any effect that only needs the finer grid. The candidate
+    // is compared with the better of the current model's two evaluations.
+    let native = (current.report.training.weighted_rss, *current_heldout);
     let (current_training, current_heldout) = if substeps == current.report.substeps {
         (current.report.training.weighted_rss, *current_heldout)
     } else {
@@ -277,8 +329,14 @@ pub(super) fn score(
             heldout_of(&current.model, substeps),
         ) {
             (Some(t), Some(h)) => (t.weighted_rss, h),
-            _ => (current.report.training.weighted_rss, *current_heldout),
+            _ => native,
         }
+    };
+    let current_training = current_training.min(native.0);
+    let current_heldout = if native.1.weighted_rss < current_heldout.weighted_rss {
+        native.1
+    } else {
+        current_heldout
     };
     // ΔBIC with the effective N of the candidate's residuals (docs/reference.md §5 caveat).
     let n = 2.0 * candidate.report.training.samples as f64;
@@ -289,7 +347,7 @@ pub(super) fn score(
         - extra * n_eff.ln();
     score.heldout_improvement =
         1.0 - (heldout.weighted_rss / current_heldout.weighted_rss.max(f64::MIN_POSITIVE)).sqrt();
-    score.parameters = report::effect_parameters(name, &candidate.model);
+    score.parameters = kind.parameters_in(&candidate.model);
     let strong = score.criterion_gain > options.bic_threshold;
     score.rejection = if !strong {
         Some(format!(
@@ -303,9 +361,10 @@ pub(super) fn score(
             100.0 * options.heldout_improvement
         ))
     } else {
-        report::implausible(name, &candidate, nominal)
+        report::implausible(kind, &candidate, nominal)
     };
     Ok(Scored {
+        kind,
         fit: candidate,
         heldout,
         heldout_before: current_heldout,

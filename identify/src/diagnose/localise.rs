@@ -10,10 +10,11 @@ use crate::log::BenchLog;
 use crate::smoothing::smoothed_derivative;
 use crate::windows::Windows;
 
+use super::effects::{EffectKind, Revealing, RevealingResidual, RevealingSignal};
 pub use super::localisation::{ConditionBin, Localisation, RevealingPlot};
+use super::options::DiagnoseOptions;
 use super::report::FoundEffect;
 use super::screening::Operating;
-use super::DiagnoseOptions;
 
 /// Per-sample output errors (θm, q) of `model` on all windows (NaN where no window).
 fn output_errors(
@@ -156,83 +157,40 @@ pub(crate) fn localise(
     let samples = &points.samples;
     let revealing = effects
         .iter()
-        .map(|effect| {
-            let e = &final_model.effects;
+        .filter_map(|effect| {
             let tau = std::f64::consts::TAU;
-            let (signal, residual, x_of, equation): (_, _, Box<dyn Fn(usize) -> f64 + '_>, usize) =
-                match effect.name {
-                    "position_dependent_friction" => {
-                        let f = e.position_dependent_friction;
-                        let scale = f.map_or(1.0, |f| f.harmonic as f64 / f.screw_ratio);
-                        (
-                            "n·φ mod 2π (rad)",
-                            "motor torque residual × sgn(θ̇m) (N·m)",
-                            Box::new(move |i| (states[i][0] * scale).rem_euclid(tau)),
-                            2,
-                        )
-                    }
-                    "cogging_torque" => {
-                        let n = e
-                            .cogging_torque
-                            .map_or(1.0, |c| c.cycles_per_revolution as f64);
-                        (
-                            "N_c·θm mod 2π (rad)",
-                            "motor torque residual (N·m)",
-                            Box::new(move |i| (states[i][0] * n).rem_euclid(tau)),
-                            0,
-                        )
-                    }
-                    "stribeck_friction" => (
-                        "θ̇m (rad/s)",
-                        "motor torque residual (N·m)",
-                        Box::new(move |i| states[i][1]),
-                        0,
-                    ),
-                    "load_coulomb_friction" => (
-                        "q̇ (rad/s)",
-                        "load torque residual (N·m)",
-                        Box::new(move |i| states[i][3]),
-                        1,
-                    ),
-                    "load_dependent_friction" => {
-                        let k = nominal.parameters.stiffness;
-                        (
-                            "|τ_s| = k·|δ| (N·m)",
-                            "motor torque residual × sgn(θ̇m) (N·m)",
-                            Box::new(move |i| (k * (states[i][0] / r - states[i][2])).abs()),
-                            2,
-                        )
-                    }
-                    "current_lag" => (
-                        "di/dt (A/s)",
-                        "motor torque residual (N·m)",
-                        Box::new(move |i| current_rate[samples[i]]),
-                        0,
-                    ),
-                    _ => (
-                        "δ = θm/R − q (rad)",
-                        "load torque residual (N·m)",
-                        Box::new(move |i| states[i][0] / r - states[i][2]),
-                        1,
-                    ),
-                };
-            let y = |res: &[[f64; 2]], i: usize| match equation {
-                0 => res[i][0],
-                1 => res[i][1],
-                _ => res[i][0] * states[i][1].signum(),
+            let kind = EffectKind::from_name(effect.name)?;
+            let Revealing {
+                signal,
+                residual,
+                x,
+                y: shown,
+            } = kind.revealing(final_model, nominal);
+            let x_of = |i: usize| match x {
+                RevealingSignal::MotorPhase(scale) => (states[i][0] * scale).rem_euclid(tau),
+                RevealingSignal::MotorVelocity => states[i][1],
+                RevealingSignal::JointVelocity => states[i][3],
+                RevealingSignal::SpringTorque(k) => (k * (states[i][0] / r - states[i][2])).abs(),
+                RevealingSignal::CurrentRate => current_rate[samples[i]],
+                RevealingSignal::Deflection => states[i][0] / r - states[i][2],
+            };
+            let y = |res: &[[f64; 2]], i: usize| match shown {
+                RevealingResidual::Motor => res[i][0],
+                RevealingResidual::Load => res[i][1],
+                RevealingResidual::MotorAgainstMotion => res[i][0] * states[i][1].signum(),
             };
             let collect = |res: &[[f64; 2]]| {
                 (0..res.len())
                     .map(|i| (x_of(i), y(res, i)))
                     .collect::<Vec<_>>()
             };
-            RevealingPlot {
+            Some(RevealingPlot {
                 effect: effect.name,
                 signal,
                 residual,
                 before: collect(&eq_before),
                 after: collect(&eq_after),
-            }
+            })
         })
         .collect();
     (

@@ -3,126 +3,38 @@
 //! that effect, add effects greedily while one passes the acceptance rules, and give a
 //! verdict — `effects_found`, `no_missing_effect` or `unexplained` (never a forced name).
 
+mod backward;
 mod candidates;
+mod effects;
+mod error;
 mod floor;
 mod localisation;
 mod localise;
+mod nominal;
+mod options;
 mod report;
 mod screening;
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
-use sinew_actuators::{Effects, FrictionLaw, ScrewCableSea};
+use sinew_actuators::ScrewCableSea;
 
-use crate::fit::{
-    default_free_parameters, evaluate, fit_on_windows, Evaluation, Fit, FitError, FitOptions,
-    Signals,
-};
+use crate::fit::{evaluate, Evaluation, FitError, FitOptions, Signals};
 use crate::log::BenchLog;
-use crate::sensors::SensorModel;
 use crate::windows::{WindowSet, Windows};
 
+pub use effects::Balance;
 pub use localisation::{ConditionBin, Localisation, RevealingPlot};
 pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, StepTiming, Verdict};
 
+use backward::still_pays;
+use candidates::Scored;
+use effects::EffectKind;
+pub use error::DiagnoseError;
+use nominal::{fit_nominal, head, resolve_sensors};
+use options::check;
+pub use options::DiagnoseOptions;
 use screening::{screen, Operating};
-
-/// Every fit of the workflow keeps the eq. (1) parameters within this factor of the nominal
-/// model's values (–); a candidate that ends pinned at the bound is rejected as degenerate.
-pub(crate) const BOUND_FACTOR: f64 = 3.0;
-
-/// Settings of [`diagnose`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct DiagnoseOptions {
-    /// The output-error fits (window, hold-out split, iterations); its `weights` are set by
-    /// the workflow (the nominal fit's, so that all candidates' RSS compare).
-    pub fit: FitOptions,
-    /// Length of log the fits use (s, from its start); held-out errors use the whole log.
-    /// Keeps the run fast on long logs.
-    pub fit_duration: f64,
-    /// ΔBIC (effective N) an effect must gain (–); > 10 is very strong evidence.
-    pub bic_threshold: f64,
-    /// Relative improvement of the held-out weighted RMS error an effect must bring (–).
-    pub heldout_improvement: f64,
-    /// The model is complete when its held-out RMSE of both signals is within this factor of
-    /// the noise floor (–).
-    pub noise_floor_factor: f64,
-    /// At most this many effects are added.
-    pub max_effects: usize,
-    /// Standard deviation of the current measurement noise (A), e.g. from the sensor's data
-    /// sheet; `None`: estimated from the log ([`SensorModel::estimate`]).
-    pub current_noise: Option<f64>,
-    /// Motor encoder counts per motor revolution (0: none); `None`: from the log's steps.
-    pub motor_encoder_counts: Option<u32>,
-    /// Joint encoder counts per joint revolution (0: none); `None`: from the log's steps.
-    pub joint_encoder_counts: Option<u32>,
-    /// The dry-friction laws tried for the nominal fit; the one that explains the log best
-    /// (training RSS at equal weights) is used by every later model.
-    pub friction_laws: Vec<FrictionLaw>,
-    /// Motor revolutions per screw revolution (–), for position-dependent friction.
-    pub screw_ratio: f64,
-    /// Harmonic numbers (per screw revolution) tried for position-dependent friction.
-    pub harmonics: Vec<u32>,
-    /// Cycles per motor revolution tried for cogging.
-    pub cogging_cycles: Vec<u32>,
-    /// Stribeck velocities tried (rad/s, motor side).
-    pub stribeck_velocities: Vec<f64>,
-    /// Backlash half-widths tried (rad, joint side).
-    pub backlash_widths: Vec<f64>,
-    /// Smoothing width of the backlash dead zone (rad).
-    pub backlash_smoothing: f64,
-    /// Current-loop time constants tried (s).
-    pub current_time_constants: Vec<f64>,
-    /// Training windows used to profile each candidate's shape and start values.
-    pub profile_windows: usize,
-    /// Levenberg–Marquardt iteration limit of each profile fit (one per shape tried).
-    pub profile_iterations: usize,
-    /// Levenberg–Marquardt iteration limit of each candidate's refit.
-    pub candidate_iterations: usize,
-    /// Every `screening_stride`-th sample enters the equation-error screening.
-    pub screening_stride: usize,
-    /// Seed of the synthetic noise of the noise-floor estimate (its realisations use `seed`,
-    /// `seed + 1`, …).
-    pub seed: u64,
-    /// Print progress on stderr.
-    pub progress: bool,
-}
-
-impl Default for DiagnoseOptions {
-    /// Sensors estimated from the log, both friction laws tried, 6 s of fitting, ΔBIC > 10,
-    /// 5 % held-out gain.
-    fn default() -> Self {
-        Self {
-            fit: FitOptions {
-                max_iterations: 40,
-                ..FitOptions::default()
-            },
-            fit_duration: 6.0,
-            bic_threshold: 10.0,
-            heldout_improvement: 0.05,
-            noise_floor_factor: 2.0,
-            max_effects: 3,
-            current_noise: None,
-            motor_encoder_counts: None,
-            joint_encoder_counts: None,
-            friction_laws: vec![FrictionLaw::Smooth, FrictionLaw::StickSlip],
-            screw_ratio: 1.0,
-            harmonics: (1..=6).collect(),
-            cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
-            stribeck_velocities: vec![0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0],
-            backlash_widths: vec![2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3],
-            backlash_smoothing: 1e-5,
-            current_time_constants: vec![2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2],
-            candidate_iterations: 30,
-            profile_windows: 48,
-            profile_iterations: 10,
-            screening_stride: 2,
-            seed: 11,
-            progress: false,
-        }
-    }
-}
 
 /// The outcome of [`diagnose`]: the report and what the figures need.
 #[derive(Clone, Debug)]
@@ -141,43 +53,6 @@ pub struct Diagnosis {
     pub revealing: Vec<RevealingPlot>,
 }
 
-/// A failure of the workflow.
-#[derive(Debug, thiserror::Error)]
-pub enum DiagnoseError {
-    /// The nominal fit failed.
-    #[error("nominal fit: {0}")]
-    Fit(#[from] FitError),
-    /// An option is out of range.
-    #[error("diagnose option `{option}` = {value}: {reason}")]
-    BadOption {
-        /// The option.
-        option: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        reason: &'static str,
-    },
-    /// The log has no held-out window.
-    #[error("{file}: no held-out window (log too short for the hold-out split)")]
-    NoHeldout {
-        /// The log.
-        file: String,
-    },
-}
-
-/// The first `duration` s of `log`.
-fn head(log: &BenchLog, duration: f64) -> BenchLog {
-    let n = ((duration / log.sample_period()).round() as usize).clamp(1, log.len());
-    BenchLog {
-        t: log.t[..n].to_vec(),
-        current: log.current[..n].to_vec(),
-        theta_m: log.theta_m[..n].to_vec(),
-        q: log.q[..n].to_vec(),
-        tau_ext: log.tau_ext.as_ref().map(|c| c[..n].to_vec()),
-        source: log.source.clone(),
-    }
-}
-
 /// Every parameter value of `model` by name.
 pub(crate) fn parameter_map(model: &ScrewCableSea) -> BTreeMap<String, f64> {
     model
@@ -185,15 +60,6 @@ pub(crate) fn parameter_map(model: &ScrewCableSea) -> BTreeMap<String, f64> {
         .into_iter()
         .filter_map(|p| model.parameter(p).map(|v| (p.name().to_string(), v)))
         .collect()
-}
-
-/// A scored candidate fit.
-pub(crate) struct Scored {
-    pub(crate) fit: Fit,
-    pub(crate) heldout: Evaluation,
-    /// The current model's held-out errors on the candidate's integration grid.
-    pub(crate) heldout_before: Evaluation,
-    pub(crate) score: CandidateScore,
 }
 
 /// Runs the workflow on `log` from `nominal` (its effects, if any, are kept as part of the
@@ -335,9 +201,19 @@ pub fn diagnose(
         nominal_floor.q,
         nominal_floor.theta_m
     ));
-    let at_floor = |e: &Evaluation, floor: &Signals| {
-        e.rmse.q <= options.noise_floor_factor * floor.q
-            && e.rmse.theta_m <= options.noise_floor_factor * floor.theta_m
+    let within = |e: &Evaluation, floor: &Signals, factor: f64| {
+        e.rmse.q <= factor * floor.q && e.rmse.theta_m <= factor * floor.theta_m
+    };
+    let at_floor = |e: &Evaluation, floor: &Signals| within(e, floor, options.noise_floor_factor);
+    // The first effect is looked for whenever the nominal model is not right at its floor;
+    // further ones only while the model is not complete by the verdict's rule.
+    let search = |e: &Evaluation, floor: &Signals, found: usize| {
+        let factor = if found == 0 {
+            options.search_floor_factor.min(options.noise_floor_factor)
+        } else {
+            options.noise_floor_factor
+        };
+        !within(e, floor, factor)
     };
     let points = Operating::new(
         &fit_log,
@@ -366,16 +242,33 @@ pub fn diagnose(
     let mut candidates = Vec::new();
     let mut removed: Vec<&'static str> = Vec::new();
     let mut step = 0;
-    while effects.len() < options.max_effects && !at_floor(&current_heldout, &current_floor) {
+    while effects.len() < options.max_effects
+        && search(&current_heldout, &current_floor, effects.len())
+    {
         step += 1;
         let mut best: Option<Scored> = None;
-        for name in Effects::NAMES {
-            if current.model.effects.enabled().contains(&name) || removed.contains(&name) {
+        // Screening and profiles are cheap; a refit of the whole model is not. Every effect
+        // is profiled, and only the ones whose profile lowers the cost on the profile windows
+        // most are refitted and scored.
+        let profile_before = evaluate(
+            &current.model,
+            &fit_log,
+            &profile_windows,
+            WindowSet::Training,
+            weights,
+            current.report.substeps,
+        )
+        .map_or(f64::INFINITY, |e| e.weighted_rss);
+        let mut profiled = Vec::new();
+        let mut baselines: Vec<(&'static [sinew_actuators::ScrewCableParameter], f64)> = Vec::new();
+        for kind in EffectKind::ALL {
+            let name = kind.name();
+            if kind.is_on(&current.model.effects) || removed.contains(&name) {
                 continue;
             }
-            let trials = screen(name, &current.model, &fit_log, &points, options);
-            let Some(screened) = candidates::profile(
-                name,
+            let trials = screen(kind, &current.model, &fit_log, &points, options);
+            let Some(mut screened) = candidates::profile(
+                kind,
                 trials,
                 &fit_log,
                 &profile_windows,
@@ -385,14 +278,50 @@ pub fn diagnose(
             ) else {
                 continue;
             };
+            let partners = kind.partners();
+            let baseline = match baselines.iter().find(|(p, _)| *p == partners) {
+                Some(&(_, cost)) => cost,
+                None => {
+                    let cost = candidates::partner_baseline(
+                        partners,
+                        &current.model,
+                        &fit_log,
+                        &profile_windows,
+                        &fit_options,
+                        options.profile_iterations,
+                        nominal,
+                    )
+                    .map_or(profile_before, |c| c.min(profile_before));
+                    baselines.push((partners, cost));
+                    cost
+                }
+            };
+            screened.profile_gain = 1.0 - screened.profile_cost / baseline;
             progress(format!(
-                "step {step}: {name} ({}) explains {:.1} % of the equation error; refitting from {:?}",
+                "step {step}: {name} ({}) explains {:.1} % of the equation error, its profile \
+                 {:.1} % of the output error",
                 screened.shape,
                 100.0 * screened.explained,
-                report::effect_parameters(name, &screened.model)
+                100.0 * screened.profile_gain
+            ));
+            profiled.push((kind, screened));
+        }
+        profiled.sort_by(|a, b| b.1.profile_gain.total_cmp(&a.1.profile_gain));
+        let best_gain = profiled.first().map_or(0.0, |(_, s)| s.profile_gain);
+        for (rank, (kind, screened)) in profiled.into_iter().enumerate() {
+            let name = kind.name();
+            if rank >= options.refits_per_step
+                || (rank > 0 && screened.profile_gain < options.refit_gain_fraction * best_gain)
+            {
+                candidates.push(candidates::unrefitted(kind, step, &screened, rank));
+                continue;
+            }
+            progress(format!(
+                "step {step}: refitting {name} from {:?}",
+                kind.parameters_in(&screened.model)
             ));
             let scored = candidates::score(
-                name,
+                kind,
                 step,
                 &screened,
                 &current,
@@ -445,6 +374,7 @@ pub fn diagnose(
         }
         progress(format!("step {step}: adding {}", best.score.name));
         effects.push(report::found_effect(
+            best.kind,
             &best.score,
             &best.fit,
             &best.heldout_before,
@@ -457,8 +387,12 @@ pub fn diagnose(
         let mut i = 0;
         while effects.len() >= 2 && i + 1 < effects.len() {
             let name = effects[i].name;
+            let Some(kind) = EffectKind::from_name(name) else {
+                i += 1;
+                continue;
+            };
             match still_pays(
-                name,
+                kind,
                 &current,
                 &current_heldout,
                 &fit_log,
@@ -555,218 +489,4 @@ pub fn diagnose(
         substeps: current.report.substeps,
         revealing,
     })
-}
-
-/// The sensors of the run: each one given in `options`, the others estimated from `log`;
-/// with the names of the estimated ones.
-fn resolve_sensors(log: &BenchLog, options: &DiagnoseOptions) -> (SensorModel, Vec<&'static str>) {
-    let estimate = SensorModel::estimate(log);
-    let mut estimated = Vec::new();
-    let mut pick = |given: Option<u32>, value: u32, name: &'static str| {
-        given.unwrap_or_else(|| {
-            estimated.push(name);
-            value
-        })
-    };
-    let motor_encoder_counts = pick(
-        options.motor_encoder_counts,
-        estimate.motor_encoder_counts,
-        "motor_encoder_counts",
-    );
-    let joint_encoder_counts = pick(
-        options.joint_encoder_counts,
-        estimate.joint_encoder_counts,
-        "joint_encoder_counts",
-    );
-    let current_noise = options.current_noise.unwrap_or_else(|| {
-        estimated.push("current_noise");
-        estimate.current_noise
-    });
-    (
-        SensorModel {
-            motor_encoder_counts,
-            joint_encoder_counts,
-            current_noise,
-        },
-        estimated,
-    )
-}
-
-/// The nominal fit under each friction law of `options` (bounded: an unmodelled effect can
-/// pull an unbounded fit into a degenerate corner — a motor-side friction ripple drove J_M up
-/// ×1e5, making θm ballistic), the best kept: lowest training weighted RSS with the first
-/// law's signal weights. Returns it with each law's cost.
-fn fit_nominal(
-    nominal: &ScrewCableSea,
-    fit_log: &BenchLog,
-    options: &DiagnoseOptions,
-    progress: &dyn Fn(String),
-) -> Result<(Fit, BTreeMap<String, f64>), DiagnoseError> {
-    let windows = Windows::from_options(fit_log, &options.fit);
-    let mut costs = BTreeMap::new();
-    let mut best: Option<(f64, Fit)> = None;
-    let mut weights = None;
-    let mut last_error = None;
-    for &law in &options.friction_laws {
-        let mut start = *nominal;
-        start.friction = law;
-        let fitted = match fit_on_windows(
-            &start,
-            fit_log,
-            &windows,
-            &default_free_parameters(&start),
-            &options.fit,
-            Some(&candidates::bounds(&start)),
-        ) {
-            Ok(f) => f,
-            Err(e) => {
-                progress(format!("nominal fit with {} friction: {e}", law.name()));
-                last_error = Some(e);
-                continue;
-            }
-        };
-        let w = *weights.get_or_insert(fitted.report.signal_weights);
-        let cost = evaluate(
-            &fitted.model,
-            fit_log,
-            &windows,
-            WindowSet::Training,
-            w,
-            fitted.report.substeps,
-        )
-        .map_or(f64::INFINITY, |e| e.weighted_rss);
-        progress(format!(
-            "nominal fit with {} friction: training weighted RSS {cost:.4e}",
-            law.name()
-        ));
-        costs.insert(law.name().to_string(), cost);
-        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((cost, fitted));
-        }
-    }
-    match (best, last_error) {
-        (Some((_, fit)), _) => Ok((fit, costs)),
-        (None, Some(e)) => Err(DiagnoseError::Fit(e)),
-        (None, None) => Err(DiagnoseError::BadOption {
-            option: "friction_laws",
-            value: 0.0,
-            reason: "must name at least one friction law",
-        }),
-    }
-}
-
-/// Whether effect `name` of `current` still pays given its other effects: the model without
-/// it refitted, and the ΔBIC and held-out gain of `current` over that (on the same RK4 grid).
-/// None when the reduced model cannot be fitted.
-#[allow(clippy::too_many_arguments)]
-fn still_pays(
-    name: &'static str,
-    current: &Fit,
-    current_heldout: &Evaluation,
-    fit_log: &BenchLog,
-    fit_options: &FitOptions,
-    heldout_of: &dyn Fn(&ScrewCableSea, usize) -> Option<Evaluation>,
-    nominal: &ScrewCableSea,
-) -> Option<(f64, f64, Fit, Evaluation)> {
-    let mut effects = current.model.effects;
-    switch_off(&mut effects, name);
-    let start = current.model.with_effects(effects).ok()?;
-    let reduced_options = FitOptions {
-        substeps: current.report.substeps,
-        ..*fit_options
-    };
-    let without = fit_on_windows(
-        &start,
-        fit_log,
-        &Windows::from_options(fit_log, &reduced_options),
-        &default_free_parameters(&start),
-        &reduced_options,
-        Some(&candidates::bounds(nominal)),
-    )
-    .ok()?;
-    let without_heldout = heldout_of(&without.model, current.report.substeps)?;
-    let n = 2.0 * current.report.training.samples as f64;
-    let rho = current.report.residual_autocorrelation.clamp(0.0, 0.999);
-    let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(2.0);
-    let extra = current.report.parameter_count as f64 - without.report.parameter_count as f64;
-    let gain = n_eff
-        * (without.report.training.weighted_rss / current.report.training.weighted_rss).ln()
-        - extra * n_eff.ln();
-    let heldout_gain = 1.0
-        - (current_heldout.weighted_rss / without_heldout.weighted_rss.max(f64::MIN_POSITIVE))
-            .sqrt();
-    Some((gain, heldout_gain, without, without_heldout))
-}
-
-/// Switches effect `name` off.
-fn switch_off(effects: &mut Effects, name: &str) {
-    match name {
-        "position_dependent_friction" => effects.position_dependent_friction = None,
-        "stribeck_friction" => effects.stribeck_friction = None,
-        "load_coulomb_friction" => effects.load_coulomb_friction = None,
-        "load_dependent_friction" => effects.load_dependent_friction = None,
-        "cogging_torque" => effects.cogging_torque = None,
-        "asymmetric_stiffness" => effects.asymmetric_stiffness = None,
-        "hardening_spring" => effects.hardening_spring = None,
-        "backlash" => effects.backlash = None,
-        "current_lag" => effects.current_lag = None,
-        _ => {}
-    }
-}
-
-fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
-    let bad = |option, value, reason| {
-        Err(DiagnoseError::BadOption {
-            option,
-            value,
-            reason,
-        })
-    };
-    if !(options.fit_duration.is_finite() && options.fit_duration > 0.0) {
-        return bad(
-            "fit_duration",
-            options.fit_duration,
-            "must be finite and > 0 s",
-        );
-    }
-    if !(options.noise_floor_factor.is_finite() && options.noise_floor_factor >= 1.0) {
-        return bad(
-            "noise_floor_factor",
-            options.noise_floor_factor,
-            "must be finite and ≥ 1",
-        );
-    }
-    if !(options.screw_ratio.is_finite() && options.screw_ratio > 0.0) {
-        return bad("screw_ratio", options.screw_ratio, "must be finite and > 0");
-    }
-    if let Some(noise) = options.current_noise {
-        if !(noise.is_finite() && noise >= 0.0) {
-            return bad("current_noise", noise, "must be finite and ≥ 0 A");
-        }
-    }
-    if options.friction_laws.is_empty() {
-        return bad("friction_laws", 0.0, "must name at least one friction law");
-    }
-    if options
-        .stribeck_velocities
-        .iter()
-        .any(|&v| v.is_nan() || v <= 0.0)
-        || options
-            .backlash_widths
-            .iter()
-            .any(|&v| v.is_nan() || v < 0.0)
-        || options
-            .current_time_constants
-            .iter()
-            .any(|&v| v.is_nan() || v <= 0.0)
-        || options.harmonics.contains(&0)
-        || options.cogging_cycles.contains(&0)
-    {
-        return bad(
-            "grids",
-            f64::NAN,
-            "harmonics and cycles must be ≥ 1, velocities and time constants > 0, widths ≥ 0",
-        );
-    }
-    Ok(())
 }

@@ -8,8 +8,9 @@ use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
 use crate::fit::{Evaluation, Fit, Signals};
 use crate::sensors::SensorModel;
 
+use super::effects::{Balance, EffectKind};
 use super::localisation::Localisation;
-use super::DiagnoseOptions;
+use super::options::{DiagnoseOptions, BOUND_FACTOR};
 
 /// The workflow's conclusion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -50,6 +51,8 @@ pub struct EffectEvidence {
 pub struct FoundEffect {
     /// Its name ([`Effects::NAMES`](sinew_actuators::Effects::NAMES)).
     pub name: &'static str,
+    /// The balance of eq. (1) it enters.
+    pub enters: Balance,
     /// Its parameters after the final refit of the step (SI units of the effect's fields).
     pub parameters: BTreeMap<String, f64>,
     /// Why it was accepted.
@@ -67,6 +70,10 @@ pub struct CandidateScore {
     pub shape: String,
     /// Share of the equation-error residual it explained in the screening (–).
     pub screening_explained: f64,
+    /// Share of the output error on the profile windows its profile fit removed beyond what
+    /// refitting its partner parameters alone removes (–): the rank that decides which
+    /// candidates are refitted.
+    pub profile_gain: f64,
     /// ΔBIC (effective N) of its refit (–).
     pub criterion_gain: f64,
     /// Held-out improvement (–).
@@ -140,45 +147,9 @@ pub struct StepTiming {
     pub seconds: f64,
 }
 
-/// The effect's parameters in `model`: the fitted ones and its structural numbers.
-pub(crate) fn effect_parameters(name: &str, model: &ScrewCableSea) -> BTreeMap<String, f64> {
-    let mut map: BTreeMap<String, f64> = model
-        .available_parameters()
-        .into_iter()
-        .filter(|p| p.effect() == Some(name))
-        .filter_map(|p| {
-            let field = p.name().split_once('.').map_or(p.name(), |(_, f)| f);
-            model.parameter(p).map(|v| (field.to_string(), v))
-        })
-        .collect();
-    let e = &model.effects;
-    let mut put = |k: &str, v: f64| {
-        map.insert(k.to_string(), v);
-    };
-    match name {
-        "position_dependent_friction" => {
-            if let Some(f) = &e.position_dependent_friction {
-                put("harmonic", f.harmonic as f64);
-                put("screw_ratio", f.screw_ratio);
-            }
-        }
-        "cogging_torque" => {
-            if let Some(c) = &e.cogging_torque {
-                put("cycles_per_revolution", c.cycles_per_revolution as f64);
-            }
-        }
-        "backlash" => {
-            if let Some(b) = &e.backlash {
-                put("smoothing", b.smoothing);
-            }
-        }
-        _ => {}
-    }
-    map
-}
-
 /// The record of an accepted candidate.
 pub(crate) fn found_effect(
+    kind: EffectKind,
     score: &CandidateScore,
     fit: &Fit,
     before: &Evaluation,
@@ -186,6 +157,7 @@ pub(crate) fn found_effect(
 ) -> FoundEffect {
     FoundEffect {
         name: score.name,
+        enters: kind.enters(),
         parameters: score.parameters.clone(),
         evidence: EffectEvidence {
             criterion: "delta_bic_effective_n",
@@ -214,7 +186,8 @@ pub(crate) fn found_effect(
 /// values, not the nominal fit's, which may have absorbed the effect): a refit that moves them
 /// further compensates the effect by a degenerate direction (e.g. the whole motor
 /// equation scaled up, which makes θm a position source), not by physics.
-pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Option<String> {
+pub(crate) fn implausible(kind: EffectKind, fit: &Fit, nominal: &ScrewCableSea) -> Option<String> {
+    let name = kind.name();
     let model = &fit.model;
     for p in ScrewCableParameter::ALL
         .into_iter()
@@ -224,7 +197,7 @@ pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Opt
             let ratio = (now / before).abs();
             // Refits are bounded at ×BOUND_FACTOR of the current model: one pinned near the
             // bound (or beyond it from the nominal) left the plausible range.
-            let limit = 0.98 * super::BOUND_FACTOR;
+            let limit = 0.98 * BOUND_FACTOR;
             if before != 0.0 && !(1.0 / limit..=limit).contains(&ratio) {
                 return Some(format!(
                     "`{p}` moved ×{ratio:.2} from the nominal model (degenerate refit)"
@@ -232,7 +205,6 @@ pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Opt
             }
         }
     }
-    let p = &model.parameters;
     let estimates: Vec<_> = fit
         .report
         .parameters
@@ -256,44 +228,7 @@ pub(crate) fn implausible(name: &str, fit: &Fit, nominal: &ScrewCableSea) -> Opt
             format!("amplitude {size:.3e} not distinct from 0 (standard error {error:.3e})")
         })
     };
-    // The motor's torque capacity bounds any friction or ripple on the motor side (N·m).
-    let motor_capacity = p.current_limit * p.efficiency * p.torque_constant;
-    let e = &model.effects;
-    let out_of_range = match name {
-        "position_dependent_friction" => e.position_dependent_friction.and_then(|f| {
-            (f.sin_amplitude.hypot(f.cos_amplitude) > motor_capacity)
-                .then(|| "ripple beyond the motor's torque".to_string())
-        }),
-        "stribeck_friction" => e.stribeck_friction.and_then(|f| {
-            (f.stiction_excess > motor_capacity || f.stribeck_velocity > 1e3)
-                .then(|| "stiction or Stribeck velocity beyond physical range".to_string())
-        }),
-        "cogging_torque" => e.cogging_torque.and_then(|c| {
-            (c.amplitude > motor_capacity).then(|| "cogging beyond the motor's torque".to_string())
-        }),
-        "load_coulomb_friction" => e.load_coulomb_friction.and_then(|f| {
-            (f.coulomb > motor_capacity * p.reduction.abs())
-                .then(|| "joint friction beyond the actuator's torque".to_string())
-        }),
-        "backlash" => e
-            .backlash
-            .and_then(|b| (b.half_width > 0.05).then(|| "backlash wider than 3°".to_string())),
-        "current_lag" => e.current_lag.and_then(|l| {
-            (l.time_constant > 0.05).then(|| "current loop slower than 50 ms".to_string())
-        }),
-        _ => None,
-    };
-    let fields: &[&str] = match name {
-        "position_dependent_friction" => &["sin_amplitude", "cos_amplitude"],
-        "stribeck_friction" => &["stiction_excess"],
-        "load_coulomb_friction" => &["coulomb"],
-        "load_dependent_friction" => &["coefficient"],
-        "cogging_torque" => &["amplitude"],
-        "asymmetric_stiffness" => &["stiffness_difference"],
-        "hardening_spring" => &["cubic_stiffness"],
-        "backlash" => &["half_width"],
-        "current_lag" => &["time_constant"],
-        _ => &[],
-    };
+    let out_of_range = kind.out_of_range(model);
+    let fields = kind.amplitudes();
     out_of_range.or_else(|| undetermined(fields))
 }

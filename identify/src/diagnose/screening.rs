@@ -6,17 +6,14 @@
 //! output-error refit its start values.
 
 use nalgebra::{DMatrix, DVector, SVector};
-use sinew_actuators::effects::{
-    AsymmetricStiffness, Backlash, CoggingTorque, CurrentLag, HardeningSpring, LoadCoulombFriction,
-    LoadDependentFriction, PositionDependentFriction, StribeckFriction,
-};
 use sinew_actuators::ScrewCableSea;
 use sinew_dynamics::ContinuousDynamics;
 
 use crate::log::BenchLog;
 use crate::smoothing::smoothed_derivative;
 
-use super::DiagnoseOptions;
+use super::effects::EffectKind;
+use super::options::DiagnoseOptions;
 
 /// The measured operating points of a stretch of log, every `stride`-th sample.
 pub(crate) struct Operating {
@@ -264,6 +261,11 @@ pub(crate) struct Screened {
     pub explained: f64,
     /// The shape chosen, in words (e.g. `harmonic 2`).
     pub shape: String,
+    /// Weighted RSS of the profile fit on the profile windows (–).
+    pub profile_cost: f64,
+    /// 1 − profile cost / the cost of the current model with only the effect's partners
+    /// refitted on the same windows (–).
+    pub profile_gain: f64,
 }
 
 /// Builds the start model from a trial's coefficients.
@@ -283,194 +285,24 @@ pub(crate) struct Trial {
     pub explained: f64,
 }
 
-/// The trials of effect `name` on top of `model`.
-fn trials(name: &str, model: &ScrewCableSea, options: &DiagnoseOptions) -> Vec<Trial> {
-    let base = *model;
-    let p = base.parameters;
-    let on = move |set: &dyn Fn(&mut sinew_actuators::Effects)| -> Option<ScrewCableSea> {
-        let mut effects = base.effects;
-        set(&mut effects);
-        base.with_effects(effects).ok()
-    };
-    let mut out = Vec::new();
-    // A friction scale for unit amplitudes (N·m): any positive number, the regression is linear.
-    let friction = p.coulomb_friction.max(1e-3);
-    match name {
-        "position_dependent_friction" => {
-            for &harmonic in &options.harmonics {
-                let ratio = options.screw_ratio;
-                let make = move |a: f64, b: f64| PositionDependentFriction {
-                    harmonic,
-                    sin_amplitude: a,
-                    cos_amplitude: b,
-                    screw_ratio: ratio,
-                };
-                let columns = [(friction, 0.0), (0.0, friction)]
-                    .iter()
-                    .filter_map(|&(a, b)| on(&|e| e.position_dependent_friction = Some(make(a, b))))
-                    .collect();
-                out.push(Trial {
-                    coefficients: Vec::new(),
-                    explained: 0.0,
-                    shape: format!("harmonic {harmonic} per screw revolution"),
-                    columns,
-                    build: Box::new(move |s| {
-                        on(&|e| {
-                            e.position_dependent_friction =
-                                Some(make(s[0] * friction, s[1] * friction))
-                        })
-                    }),
-                });
-            }
+impl Trial {
+    /// A trial of shape `shape` (in words) with one model per linear coefficient (the effect
+    /// at unit amplitude) and the map from coefficients to the start model.
+    pub(crate) fn new(shape: String, columns: Vec<ScrewCableSea>, build: Build) -> Self {
+        Self {
+            shape,
+            columns,
+            build,
+            coefficients: Vec::new(),
+            explained: 0.0,
         }
-        "stribeck_friction" => {
-            for &velocity in &options.stribeck_velocities {
-                let make = move |excess: f64| StribeckFriction {
-                    stiction_excess: excess,
-                    stribeck_velocity: velocity,
-                };
-                out.push(Trial {
-                    coefficients: Vec::new(),
-                    explained: 0.0,
-                    shape: format!("v_s = {velocity} rad/s"),
-                    columns: on(&|e| e.stribeck_friction = Some(make(friction)))
-                        .into_iter()
-                        .collect(),
-                    build: Box::new(move |s| {
-                        on(&|e| e.stribeck_friction = Some(make((s[0] * friction).max(1e-4))))
-                    }),
-                });
-            }
-        }
-        "load_coulomb_friction" => {
-            let unit = 0.1;
-            let make = move |coulomb: f64| LoadCoulombFriction { coulomb };
-            out.push(Trial {
-                coefficients: Vec::new(),
-                explained: 0.0,
-                shape: String::new(),
-                columns: on(&|e| e.load_coulomb_friction = Some(make(unit)))
-                    .into_iter()
-                    .collect(),
-                build: Box::new(move |s| {
-                    on(&|e| e.load_coulomb_friction = Some(make((s[0] * unit).max(1e-4))))
-                }),
-            });
-        }
-        "load_dependent_friction" => {
-            let unit = 0.1;
-            let make = move |coefficient: f64| LoadDependentFriction { coefficient };
-            out.push(Trial {
-                coefficients: Vec::new(),
-                explained: 0.0,
-                shape: String::new(),
-                columns: on(&|e| e.load_dependent_friction = Some(make(unit)))
-                    .into_iter()
-                    .collect(),
-                build: Box::new(move |s| {
-                    on(&|e| e.load_dependent_friction = Some(make((s[0] * unit).clamp(1e-4, 0.9))))
-                }),
-            });
-        }
-        "cogging_torque" => {
-            for &cycles in &options.cogging_cycles {
-                let make = move |amplitude: f64, phase: f64| CoggingTorque {
-                    amplitude,
-                    cycles_per_revolution: cycles,
-                    phase,
-                };
-                let columns = [0.0, std::f64::consts::FRAC_PI_2]
-                    .iter()
-                    .filter_map(|&phase| on(&|e| e.cogging_torque = Some(make(friction, phase))))
-                    .collect();
-                out.push(Trial {
-                    coefficients: Vec::new(),
-                    explained: 0.0,
-                    shape: format!("{cycles} cycles per motor revolution"),
-                    columns,
-                    build: Box::new(move |s| {
-                        // a·sin x + b·cos x = A·sin(x + ψ), A = √(a² + b²), ψ = atan2(b, a).
-                        let amplitude = s[0].hypot(s[1]) * friction;
-                        on(&|e| {
-                            e.cogging_torque = Some(make(amplitude.max(1e-5), s[1].atan2(s[0])))
-                        })
-                    }),
-                });
-            }
-        }
-        "asymmetric_stiffness" => {
-            let unit = 0.1 * p.stiffness;
-            let make = move |stiffness_difference: f64| AsymmetricStiffness {
-                stiffness_difference,
-            };
-            out.push(Trial {
-                coefficients: Vec::new(),
-                explained: 0.0,
-                shape: String::new(),
-                columns: on(&|e| e.asymmetric_stiffness = Some(make(unit)))
-                    .into_iter()
-                    .collect(),
-                build: Box::new(move |s| {
-                    let value = (s[0] * unit).clamp(-1.5 * p.stiffness, 1.5 * p.stiffness);
-                    on(&|e| e.asymmetric_stiffness = Some(make(value)))
-                }),
-            });
-        }
-        "hardening_spring" => {
-            // k₃ such that k₃δ³ = 10 % of kδ at δ = 0.01 rad.
-            let unit = 0.1 * p.stiffness / 1e-4;
-            let make = move |cubic_stiffness: f64| HardeningSpring { cubic_stiffness };
-            out.push(Trial {
-                coefficients: Vec::new(),
-                explained: 0.0,
-                shape: String::new(),
-                columns: on(&|e| e.hardening_spring = Some(make(unit)))
-                    .into_iter()
-                    .collect(),
-                build: Box::new(move |s| {
-                    on(&|e| e.hardening_spring = Some(make((s[0] * unit).max(1e-3 * unit))))
-                }),
-            });
-        }
-        "backlash" => {
-            let smoothing = options.backlash_smoothing;
-            for &half_width in &options.backlash_widths {
-                let make = move |half_width: f64| Backlash {
-                    half_width,
-                    smoothing,
-                };
-                out.push(Trial {
-                    coefficients: Vec::new(),
-                    explained: 0.0,
-                    shape: format!("β = {half_width:.1e} rad"),
-                    columns: on(&|e| e.backlash = Some(make(half_width)))
-                        .into_iter()
-                        .collect(),
-                    build: Box::new(move |_| on(&|e| e.backlash = Some(make(half_width)))),
-                });
-            }
-        }
-        "current_lag" => {
-            for &time_constant in &options.current_time_constants {
-                let make = move || CurrentLag { time_constant };
-                out.push(Trial {
-                    coefficients: Vec::new(),
-                    explained: 0.0,
-                    shape: format!("τ_c = {time_constant:.1e} s"),
-                    columns: on(&|e| e.current_lag = Some(make())).into_iter().collect(),
-                    build: Box::new(move |_| on(&|e| e.current_lag = Some(make()))),
-                });
-            }
-        }
-        _ => {}
     }
-    out
 }
 
-/// Screens effect `name` on top of `model`: every trial with its equation-error regression,
+/// Screens effect `kind` on top of `model`: every trial with its equation-error regression,
 /// best first (empty when the effect cannot be built).
 pub(crate) fn screen(
-    name: &str,
+    kind: EffectKind,
     model: &ScrewCableSea,
     log: &BenchLog,
     points: &Operating,
@@ -496,7 +328,7 @@ pub(crate) fn screen(
     );
     let base_acc = points.model_accelerations(model, log);
     let mut out = Vec::new();
-    for mut trial in trials(name, model, options) {
+    for mut trial in kind.trials(model, options) {
         if trial.columns.is_empty() {
             continue;
         }
@@ -530,6 +362,7 @@ pub(crate) fn screen(
 mod tests {
     use super::*;
     use crate::bench::{simulate_bench, BenchConfig};
+    use sinew_actuators::effects::LoadCoulombFriction;
     use sinew_actuators::Effects;
 
     fn rms(residuals: &[[f64; 2]], j: usize) -> f64 {

@@ -10,15 +10,14 @@ use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
 
 use crate::evaluation::{evaluation, lag1_autocorrelation};
 pub use crate::evaluation::{Evaluation, Signals};
+use crate::lm::{levenberg_marquardt, LmPass, StepTolerance, Stopping};
 use crate::log::BenchLog;
 use crate::problem::{Problem, Transform};
 use crate::windows::{WindowSet, WindowTrace, Windows};
 
-mod lm;
 pub(crate) mod options;
 mod substeps;
 
-use lm::levenberg_marquardt;
 use options::check_options;
 pub use options::{FitError, FitOptions};
 pub use substeps::{stable_substeps, stable_substeps_for_log};
@@ -291,12 +290,12 @@ pub(crate) fn fit_on_windows(
             windows: &warm_up_windows,
             ..problem.clone()
         };
-        levenberg_marquardt(&warm_up, phi, &box_bounds, options)?
+        pass(&warm_up, phi, &box_bounds, options)?
     } else {
-        levenberg_marquardt(&problem, phi, &box_bounds, options)?
+        pass(&problem, phi, &box_bounds, options)?
     };
     let r = problem
-        .residuals(&first.phi, WindowSet::Training, None)
+        .residuals(&first.theta, WindowSet::Training, None)
         .ok_or_else(|| FitError::Diverged {
             t: log.t[0],
             what: "the model of the first (warm-up) pass diverges on the full training windows"
@@ -305,14 +304,14 @@ pub(crate) fn fit_on_windows(
     if options.weights.is_none() {
         problem.weights = rms_weights(&r, problem.weights);
     }
-    let second = levenberg_marquardt(&problem, first.phi, &box_bounds, options)?;
+    let second = pass(&problem, first.theta, &box_bounds, options)?;
     if !second.converged {
         warnings.push(format!(
             "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
             options.max_iterations, options.tolerance
         ));
     }
-    let phi = second.phi;
+    let phi = second.theta;
     let model = problem.model_at(&phi).ok_or_else(|| FitError::Diverged {
         t: log.t[0],
         what: "the fitted parameters left the model's valid range".into(),
@@ -458,6 +457,37 @@ pub(crate) fn fit_on_windows(
         options: *options,
     };
     Ok(Fit { model, report })
+}
+
+/// One Levenberg–Marquardt pass of `problem` on its training windows from `phi`.
+fn pass(
+    problem: &Problem<'_>,
+    phi: DVector<f64>,
+    bounds: &[(f64, f64)],
+    options: &FitOptions,
+) -> Result<LmPass, FitError> {
+    levenberg_marquardt(
+        |phi, jacobian| {
+            problem
+                .residuals(phi, WindowSet::Training, jacobian)
+                .ok_or_else(|| FitError::Diverged {
+                    t: problem.log.t[0],
+                    what: "the model diverges or has non-finite sensitivities on the training \
+                           windows at the start of a Levenberg–Marquardt pass or after an \
+                           accepted step"
+                        .into(),
+                })
+        },
+        phi,
+        bounds,
+        &Stopping {
+            max_iterations: options.max_iterations,
+            tolerance: options.tolerance,
+            step: StepTolerance::RelativeToParameters,
+            stalls: 1,
+            max_damping: f64::INFINITY,
+        },
+    )
 }
 
 /// New signal weights: the RMS of each signal's residual, given residuals weighted by `old`.

@@ -3,7 +3,6 @@
 //! own constants, bounded Levenberg–Marquardt with Jacobians from dual numbers (one forward
 //! pass per parameter), and scores (MAE, RMSE) on logs the fit did not see.
 
-mod lm;
 mod simulate;
 
 use std::path::PathBuf;
@@ -14,6 +13,7 @@ use sinew_dynamics::num_dual::DualSVec64;
 /// Parameters per dual-number pass of the Jacobian.
 const CHUNK: usize = 4;
 
+use crate::lm::{levenberg_marquardt, StepTolerance, Stopping};
 use crate::model::{ParameterInfo, Parametric};
 use crate::named_log::SignalLog;
 
@@ -313,12 +313,17 @@ where
     }
     let infos = check_theta(model, start)?;
     let bounds: Vec<(f64, f64)> = infos.iter().map(|i| (i.lower, i.upper)).collect();
-    let pass = lm::levenberg_marquardt(
+    let pass = levenberg_marquardt(
         |theta, jac| residuals(model, logs, options.loss, theta, jac),
         DVector::from_column_slice(start),
         &bounds,
-        options.max_iterations,
-        options.tolerance,
+        &Stopping {
+            max_iterations: options.max_iterations,
+            tolerance: options.tolerance,
+            step: StepTolerance::RelativeToBounds,
+            stalls: 3,
+            max_damping: 1e12,
+        },
     )?;
     let mut jac = DMatrix::zeros(0, 0);
     let r = residuals(model, logs, options.loss, &pass.theta, Some(&mut jac))?;
