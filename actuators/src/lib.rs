@@ -25,6 +25,8 @@ mod mckibben;
 mod params;
 mod reference_csv;
 mod screw_cable;
+mod screw_cable_access;
+mod screw_cable_dynamics;
 mod screw_cable_parameter;
 pub mod smooth;
 mod stiff_sea;

@@ -142,7 +142,7 @@ where
         return None;
     }
     let mut ad = Linearization::default();
-    crate::autodiff::linearize(&Rate(model), x, u, &mut ad);
+    crate::dynamics::linearize(&Rate(model), x, u, &mut ad);
     Some(
         max_relative_error(analytic.f.as_slice(), ad.f.as_slice())
             .max(max_relative_error(

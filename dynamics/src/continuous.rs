@@ -350,7 +350,7 @@ where
         let n = self.substeps.max(1);
         let h = self.dt / n as f64;
         if !self.integrator.linearize(&self.model, x, u, h, out) {
-            return crate::autodiff::linearize(self, x, u, out);
+            return crate::dynamics::linearize(self, x, u, out);
         }
         let mut sub = Linearization::default();
         for _ in 1..n {
@@ -359,7 +359,7 @@ where
                 .integrator
                 .linearize(&self.model, &state, u, h, &mut sub)
             {
-                return crate::autodiff::linearize(self, x, u, out);
+                return crate::dynamics::linearize(self, x, u, out);
             }
             out.f_u = sub.f_x * out.f_u + sub.f_u;
             out.f_x = sub.f_x * out.f_x;

@@ -28,7 +28,7 @@ pub enum ModelMatrix {
     SensorResolution,
 }
 
-/// Why an [`Estimator`] could not be built. Each variant names the offending value.
+/// Why an [`Estimator`](crate::Estimator) could not be built. Each variant names the offending value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EstimatorError {
     /// An entry is NaN or infinite.
@@ -58,12 +58,12 @@ pub enum EstimatorError {
     },
     /// R is not positive definite (a pivot of its elimination is ≤ 0).
     MeasurementNoiseNotPositiveDefinite,
-    /// The sample period (s) of [`Estimator::from_continuous`] is ≤ 0 or not finite.
+    /// The sample period (s) of [`Estimator::from_continuous`](crate::Estimator::from_continuous) is ≤ 0 or not finite.
     InvalidSamplePeriod {
         /// The offending period (s).
         dt: f64,
     },
-    /// The spring of [`Estimator::with_spring`] needs a finite R ≠ 0 and a finite k > 0.
+    /// The spring of [`Estimator::with_spring`](crate::Estimator::with_spring) needs a finite R ≠ 0 and a finite k > 0.
     InvalidSpring {
         /// The transmission ratio R (–).
         reduction: f64,

@@ -1,5 +1,7 @@
 //! The subcommands of `sinew`, one module each: its arguments (clap) and its run, which prints
-//! a short summary on stdout and returns a [`CliError`](crate::CliError) on failure.
+//! a short summary on stdout and returns a [`CliError`] on failure.
+// The doc comments of the arguments are the `--help` texts, which write units as `[s]`.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod bench;
 pub mod diagnose;

@@ -49,7 +49,6 @@
 //! let metrics = step_metrics(&t, &q, 0.2, 0.02);
 //! assert!(metrics.settling_time_s.is_some_and(|s| s < 0.38), "{:?}", metrics.settling_time_s);
 //! ```
-//! ```
 
 mod bias;
 mod error;

@@ -7,7 +7,7 @@ use sinew_dynamics::ContinuousDynamics;
 use super::bias::{biased_screw_cable, biased_stiff_sea, Bias};
 use crate::{sim_estimator, Estimator, EstimatorError, ExternalTorqueInput, SimConfig};
 
-/// The two-mass SEAs (x = [θm, ωm, q, q̇], u = [i]) the examples run side by side: what a
+/// The two-mass SEAs (x = \[θm, ωm, q, q̇\], u = \[i\]) the examples run side by side: what a
 /// two-rate run needs of each, so that its set-up is written once, generically.
 pub trait TwoMassSea:
     ContinuousDynamics<4, 1> + ExternalTorqueInput + Copy + Send + 'static

@@ -1,6 +1,6 @@
 //! The effects the independent bench hides in its plant, one at a time.
 
-use super::plant::PlantParameters;
+use super::parameters::PlantParameters;
 
 /// One effect hidden in the plant (N·m, rad, s; motor side unless said).
 #[derive(Clone, Copy, Debug, PartialEq)]

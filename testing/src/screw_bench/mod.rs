@@ -16,11 +16,13 @@
 //! ```
 
 mod effect;
+mod parameters;
 mod plant;
 mod signals;
 
 pub use effect::HiddenEffect;
-pub use plant::{stick_slip_friction, Plant, PlantParameters, PlantState};
+pub use parameters::PlantParameters;
+pub use plant::{stick_slip_friction, Plant, PlantState};
 pub use signals::{Multisine, Normal};
 
 /// Encoder and current-sensor specification.
