@@ -51,8 +51,8 @@ fn unicycle(c: &mut Criterion) {
         fn running<S: Scalar>(&self, k: usize, x: &SVector<S, 3>, u: &SVector<S, 2>) -> S {
             self.0.running(k, x, u)
         }
-        fn terminal<S: Scalar>(&self, x: &SVector<S, 3>) -> S {
-            self.0.terminal(x)
+        fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, 3>) -> S {
+            self.0.terminal(k, x)
         }
     }
     let analytic = unicycle_cost();

@@ -27,7 +27,7 @@ fn mpc_for<I: Integrator + Copy>(
         after: SVector::from([0.5]),
         step_knot: 20,
     };
-    let task = tasks::position(&sea, HORIZON, reference);
+    let task = tasks::position(&sea, reference);
     let dynamics = Discretized::new(sea, integrator, DT).with_substeps(substeps);
     let problem = Problem::new(dynamics, task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
@@ -35,7 +35,7 @@ fn mpc_for<I: Integrator + Copy>(
         exact_policy,
         ..Options::default()
     };
-    Mpc::new(problem, DT, options, iterations).unwrap()
+    Mpc::new(problem, options, iterations).unwrap()
 }
 
 fn tick<D: Dynamics<4, 1>, C: Cost<4, 1>>(c: &mut Criterion, name: &str, mut mpc: Mpc<D, C, 4, 1>) {

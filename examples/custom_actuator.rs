@@ -342,7 +342,6 @@ pub fn deploy(
     seed: u64,
 ) -> Result<(Trace, RunStats), Box<dyn std::error::Error>> {
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: StepReference {
             before: SVector::from([0.0]),
@@ -355,7 +354,6 @@ pub fn deploy(
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (nominal.ratio * nominal.ratio), 0.0, 1e2]),
         },
-        knot_offset: 0,
     };
     let problem = Problem::new(Discretized::new(nominal, Rk4, MPC_DT), task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([CURRENT_LIMIT])));
@@ -364,7 +362,7 @@ pub fn deploy(
         exact_policy: false,
         ..Options::default()
     };
-    let mpc = Mpc::new(problem, MPC_DT, options, 1)?;
+    let mpc = Mpc::new(problem, options, 1)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([CURRENT_LIMIT]),
         SafeMode::ZeroCurrent,
@@ -463,7 +461,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let joint = HarmonicDriveJoint::preset();
     let (dt, horizon, current_limit) = (1e-3, 500, 5.0);
     let task = OutputTracking {
-        horizon,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]), // track q
         reference: SVector::from([args.target]),
         weights: TaskWeights {
@@ -472,7 +469,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e-2 / (joint.ratio * joint.ratio), 0.0, 1e-2]),
         },
-        knot_offset: 0,
     };
     let problem = Problem::new(Discretized::new(joint, Rk4, dt), task, horizon)
         .with_bounds(ControlBounds::symmetric(SVector::from([current_limit])));

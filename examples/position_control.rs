@@ -170,7 +170,6 @@ where
         step_knot: (STEP_TIME / MPC_DT).round() as usize,
     };
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference,
         weights: TaskWeights {
@@ -184,7 +183,6 @@ where
                 1e2,
             ]),
         },
-        knot_offset: 0,
     };
     let sim = SimConfig {
         seed: args.seed,

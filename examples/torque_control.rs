@@ -25,7 +25,7 @@ use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBacke
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
-use common::{Bias, HORIZON, MPC_DT};
+use common::{Bias, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -183,7 +183,6 @@ where
             step_knot: (STEP_TIME / MPC_DT).round() as usize,
         };
         let task = OutputTracking {
-            horizon: HORIZON,
             output: a.torque_row,
             reference,
             weights: TaskWeights {
@@ -197,7 +196,6 @@ where
                     1e-2,
                 ]),
             },
-            knot_offset: 0,
         };
         let sim = SimConfig {
             seed: args.seed,
@@ -320,7 +318,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             after: SVector::from([held + args.step()]),
             step_knot: (STEP_TIME / common::MCKIBBEN_MPC_DT).round() as usize,
         };
-        let task = McKibbenTorqueTracking::new(nominal, HORIZON, reference);
+        let task = McKibbenTorqueTracking::new(nominal, reference);
         let mut trace = Trace {
             time: Vec::new(),
             torque: Vec::new(),

@@ -31,7 +31,7 @@ use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew::report::{self, Series, XAxis};
 
-use common::{HORIZON, MPC_DT};
+use common::MPC_DT;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -117,7 +117,6 @@ fn track<M: common::TwoMassSea>(
     } = nominal.design();
     let samples = reference.iter().map(|&q| SVector::from([q])).collect();
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: TrajectoryReference::new(samples),
         weights: TaskWeights {
@@ -126,7 +125,6 @@ fn track<M: common::TwoMassSea>(
             terminal_tracking: 1e4,
             terminal_state: SVector::zeros(),
         },
-        knot_offset: 0,
     };
     let sim = SimConfig {
         seed: args.seed,

@@ -17,7 +17,7 @@ use sinew_ddp::{
 };
 use sinew_dynamics::models::{LinearDynamics, Unicycle};
 use sinew_dynamics::{
-    ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, SMatrix, SVector, Scalar,
+    ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, SMatrix, SVector, Sampled, Scalar,
 };
 
 /// The problems `sinew bench` knows.
@@ -244,13 +244,11 @@ pub struct ActuatorWeights {
 /// The actuator cost l = w_q(q − q_ref)² + w_u i², l_T = w_qT(q − q_ref)² + w_v(v² + (ωm/R)²)
 /// as a [`TrackingCost`] (½ · 2w weights).
 pub fn actuator_cost(
-    horizon: usize,
     weights: ActuatorWeights,
     reduction: f64,
 ) -> TrackingCost<4, 1, SVector<f64, 4>, SVector<f64, 1>> {
     let w = weights;
     TrackingCost::new(
-        horizon,
         SMatrix::from_diagonal(&SVector::from([0.0, 0.0, 2.0 * w.w_q, 0.0])),
         SVector::from([0.0, 0.0, w.q_ref, 0.0]),
         SMatrix::from_element(2.0 * w.w_u),
@@ -293,7 +291,7 @@ pub fn actuator_problem(horizon: usize, problem_c: bool) -> ActuatorProblem {
             w_v: 1e2,
         }
     };
-    let cost = actuator_cost(horizon, weights, model.reduction);
+    let cost = actuator_cost(weights, model.reduction);
     Problem::new(Discretized::new(model, ExplicitEuler, 1e-4), cost, horizon)
         .with_bounds(ControlBounds::symmetric(SVector::from([10.0])))
 }
@@ -316,8 +314,12 @@ pub const POINT_MASS_DT: f64 = 0.05;
 pub const POINT_MASS_GOAL: [f64; 4] = [1.0, 0.5, 0.0, 0.0];
 
 /// The point-mass problem type.
-pub type PointMassProblem =
-    Problem<LinearDynamics<4, 2>, TrackingCost<4, 2, SVector<f64, 4>, SVector<f64, 2>>, 4, 2>;
+pub type PointMassProblem = Problem<
+    Sampled<LinearDynamics<4, 2>>,
+    TrackingCost<4, 2, SVector<f64, 4>, SVector<f64, 2>>,
+    4,
+    2,
+>;
 
 /// x⁺ = A x + B u of a double integrator in the plane, x = [px, py, vx, vy] (m, m/s), u = [ax, ay]
 /// (m/s²), exact over dt: p⁺ = p + dt·v + ½dt²·a, v⁺ = v + dt·a.
@@ -341,7 +343,6 @@ pub fn point_mass_dynamics(dt: f64) -> LinearDynamics<4, 2> {
 pub fn point_mass_problem(horizon: usize) -> PointMassProblem {
     let goal = SVector::from(POINT_MASS_GOAL);
     let cost = TrackingCost::new(
-        horizon,
         SMatrix::from_diagonal(&SVector::from([1.0, 1.0, 0.1, 0.1])),
         goal,
         SMatrix::identity() * 0.01,
@@ -357,7 +358,8 @@ pub fn point_mass_problem(horizon: usize) -> PointMassProblem {
         (e(1), z, f64::NEG_INFINITY, 0.3),
         (e(2), z, -0.4, 0.4),
     ]);
-    Problem::new(point_mass_dynamics(POINT_MASS_DT), cost, horizon)
+    let dynamics = Sampled::new(point_mass_dynamics(POINT_MASS_DT), POINT_MASS_DT);
+    Problem::new(dynamics, cost, horizon)
         .with_bounds(ControlBounds::symmetric(SVector::from([2.0, 2.0])))
         .with_constraint("state limits", Knots::States, limits)
 }

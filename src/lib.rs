@@ -30,7 +30,6 @@
 //! // A damped pendulum swung up from rest (θ = 0 hanging, θ = π up) with |τ| ≤ 5 N·m.
 //! let pendulum = Discretized::new(Pendulum::default(), Rk4, 0.05);
 //! let cost = TrackingCost::new(
-//!     60,
 //!     SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([0.0, 0.0])),
 //!     SVector::from([std::f64::consts::PI, 0.0]),
 //!     SMatrix::<f64, 1, 1>::from_element(0.02),

@@ -56,7 +56,7 @@ fn pendulum_full_ddp_with_ad_costs_solves_without_allocating() {
         fn running<S: Scalar>(&self, _k: usize, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
             u[0] * u[0] * 0.01
         }
-        fn terminal<S: Scalar>(&self, x: &SVector<S, 2>) -> S {
+        fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, 2>) -> S {
             let dq = x[0] - std::f64::consts::PI;
             dq * dq * 100.0 + x[1] * x[1] * 10.0
         }
@@ -93,8 +93,7 @@ fn constrained_point_mass_solves_and_runs_as_mpc_without_allocating() {
     );
 
     // Receding horizon: multipliers shift with the trajectory, updates allocate nothing.
-    let mut mpc =
-        sinew::ddp::Mpc::new(point_mass_problem(100), 0.05, Options::default(), 2).unwrap();
+    let mut mpc = sinew::ddp::Mpc::new(point_mass_problem(100), Options::default(), 2).unwrap();
     mpc.initialize(0.0, &SVector::zeros()).unwrap();
     let mut x = mpc.solution().x[1];
     let (count, _) = allocations_during(|| {

@@ -9,7 +9,7 @@ mod common;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-use common::{BackendChoice, HORIZON, MPC_DT};
+use common::{BackendChoice, MPC_DT};
 use sinew::actuators::tasks;
 use sinew::can::candump::parse_line;
 use sinew::can::protocol::{decode, Message};
@@ -44,7 +44,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         nominal,
         estimator,
         SimBackend::new(nominal, sim),
-        tasks::position(&nominal, HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         PolicyTerms::BOTH,
         DURATION,

@@ -10,7 +10,7 @@ mod common;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-use common::{BackendChoice, TwoMassSea, HORIZON, MPC_DT};
+use common::{BackendChoice, TwoMassSea, MPC_DT};
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::StiffSea;
 use sinew::can::Clock;
@@ -25,7 +25,6 @@ const DURATION: f64 = 0.3; // s: the step settles in ≈ 0.05 s
 fn task() -> OutputTracking<4, 1, StepReference<1>> {
     let r = StiffSea::preset().parameters.reduction;
     OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: StepReference {
             before: SVector::from([0.0]),
@@ -38,7 +37,6 @@ fn task() -> OutputTracking<4, 1, StepReference<1>> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (r * r), 0.0, 1e2]),
         },
-        knot_offset: 0,
     }
 }
 

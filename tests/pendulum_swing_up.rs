@@ -13,7 +13,6 @@ fn problem(
 ) -> Problem<Discretized<Pendulum, Rk4>, TrackingCost<2, 1, SVector<f64, 2>, SVector<f64, 1>>, 2, 1>
 {
     let cost = TrackingCost::new(
-        HORIZON,
         SMatrix::from_diagonal(&SVector::from([0.01, 0.001])),
         SVector::from([PI, 0.0]),
         SMatrix::from_element(0.01),

@@ -369,8 +369,7 @@ fn an_infeasible_start_is_a_clear_error_and_keeps_the_last_trajectory() {
 
 #[test]
 fn mpc_shifts_the_multipliers_with_the_trajectory() {
-    let mut mpc =
-        sinew::ddp::Mpc::new(point_mass_problem(T), POINT_MASS_DT, Options::default(), 3).unwrap();
+    let mut mpc = sinew::ddp::Mpc::new(point_mass_problem(T), Options::default(), 3).unwrap();
     let before = mpc.initialize(0.0, &SVector::zeros()).unwrap().clone();
     // One knot later from the predicted state: the early knots keep their multipliers, one
     // knot earlier (vx ≤ 0.4 binds on knots 5…27 from the start).

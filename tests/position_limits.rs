@@ -40,7 +40,7 @@ fn peaks(limits: common::StateLimits) -> (f64, f64) {
         nominal,
         estimator,
         SimBackend::new(nominal, sim),
-        tasks::position(&nominal, common::HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         PolicyTerms::BOTH,
         DURATION,

@@ -38,7 +38,7 @@ fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> common::StepMetrics {
         nominal,
         estimator,
         SimBackend::new(plant, sim),
-        tasks::position(&nominal, common::HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         terms,
         DURATION,

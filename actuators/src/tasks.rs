@@ -25,7 +25,8 @@ pub struct TaskWeights<const NX: usize, const NU: usize> {
 }
 
 /// y = cᵀx tracks y_ref(k): l = w(cᵀx − y_ref(k))² + Σ w_u,i u_i²,
-/// l_T = w_T(cᵀx_T − y_ref(T))² + Σ w_x,i x_T,i². No dt factor.
+/// l_T = w_T(cᵀx_T − y_ref(k_T))² + Σ w_x,i x_T,i², at the absolute knots k (and k_T for the
+/// final state) the solver passes (see [`Cost`]). No dt factor.
 ///
 /// ```
 /// use sinew_actuators::{tasks, ScrewCableSea};
@@ -33,29 +34,25 @@ pub struct TaskWeights<const NX: usize, const NU: usize> {
 /// use sinew_dynamics::SVector;
 ///
 /// let sea = ScrewCableSea::paper();
-/// let task = tasks::position(&sea, 100, SVector::from([0.5]));
+/// let task = tasks::position(&sea, SVector::from([0.5]));
 /// // 0.1 rad short of the 0.5 rad reference, no current: w_q · 0.1².
 /// let l = task.running(0, &SVector::from([0.0, 0.0, 0.4, 0.0]), &SVector::from([0.0]));
 /// assert!((l - task.weights.tracking * 0.01).abs() < 1e-12);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputTracking<const NX: usize, const NU: usize, R> {
-    /// Horizon T (knots): the terminal reference is read at T.
-    pub horizon: usize,
     /// The output row c (output units per state unit).
     pub output: SVector<f64, NX>,
     /// The reference y_ref(k).
     pub reference: R,
     /// The weights.
     pub weights: TaskWeights<NX, NU>,
-    /// Knot of the reference at horizon knot 0 (moved by receding-horizon use).
-    pub knot_offset: usize,
 }
 
 impl<const NX: usize, const NU: usize, R: Reference<1>> OutputTracking<NX, NU, R> {
     #[inline]
     fn error<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
-        let mut y = S::from(-self.reference.at(k + self.knot_offset)[0]);
+        let mut y = S::from(-self.reference.at(k)[0]);
         for i in 0..NX {
             y += x[i] * self.output[i];
         }
@@ -73,8 +70,8 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         l
     }
 
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        let e = self.error(self.horizon, x);
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+        let e = self.error(k, x);
         let mut l = e * e * self.weights.terminal_tracking;
         for i in 0..NX {
             l += x[i] * x[i] * self.weights.terminal_state[i];
@@ -100,18 +97,19 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         out.l_ux = SMatrix::zeros();
     }
 
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        let e = self.error(self.horizon, x);
+    fn terminal_derivatives(
+        &self,
+        k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
+        let e = self.error(k, x);
         let w = self.weights.terminal_tracking;
         let ws = &self.weights.terminal_state;
         out.value = w * e * e + x.component_mul(x).dot(ws);
         out.l_x = self.output * (2.0 * w * e) + x.component_mul(ws) * 2.0;
         out.l_xx =
             self.output * self.output.transpose() * (2.0 * w) + SMatrix::from_diagonal(&(ws * 2.0));
-    }
-
-    fn set_knot_offset(&mut self, offset: usize) {
-        self.knot_offset = offset;
     }
 }
 
@@ -120,12 +118,10 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
 /// (the weights of the anchors' problem B).
 pub fn position<R: Reference<1>>(
     sea: &crate::ScrewCableSea,
-    horizon: usize,
     reference: R,
 ) -> OutputTracking<4, 1, R> {
     let r = sea.parameters.reduction;
     OutputTracking {
-        horizon,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference,
         weights: TaskWeights {
@@ -134,7 +130,6 @@ pub fn position<R: Reference<1>>(
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (r * r), 0.0, 1e2]),
         },
-        knot_offset: 0,
     }
 }
 
@@ -144,12 +139,10 @@ pub fn position<R: Reference<1>>(
 /// the nominal-stiffness torque.)
 pub fn torque<R: Reference<1>>(
     sea: &crate::ScrewCableSea,
-    horizon: usize,
     reference: R,
 ) -> OutputTracking<4, 1, R> {
     let p = &sea.parameters;
     OutputTracking {
-        horizon,
         output: sea.spring_torque_row(),
         reference,
         weights: TaskWeights {
@@ -158,13 +151,13 @@ pub fn torque<R: Reference<1>>(
             terminal_tracking: 1.0,
             terminal_state: SVector::from([0.0, 1e-2 / (p.reduction * p.reduction), 0.0, 1e-2]),
         },
-        knot_offset: 0,
     }
 }
 
 /// Torque control of the McKibben pair: its joint torque τ(x) = R(F₁(P₁, θ) − F₂(P₂, θ))
 /// (N·m; Tondu–Lopez forces, nonlinear in θ and the pressures) tracks `reference` (N·m):
-/// l = w(τ(x) − τ_ref(k))² + Σ w_u,i u_i², l_T = w_T(τ(x_T) − τ_ref(T))² + Σ w_x,i x_T,i².
+/// l = w(τ(x) − τ_ref(k))² + Σ w_u,i u_i², l_T = w_T(τ(x_T) − τ_ref(k_T))² + Σ w_x,i x_T,i²
+/// (absolute knots, see [`Cost`]).
 /// Derivatives by forward-mode AD (the [`Cost`] defaults).
 ///
 /// ```
@@ -173,7 +166,7 @@ pub fn torque<R: Reference<1>>(
 /// use sinew_dynamics::SVector;
 ///
 /// let pair = McKibbenPair::preset();
-/// let task = McKibbenTorqueTracking::new(pair, 100, SVector::from([2.0]));
+/// let task = McKibbenTorqueTracking::new(pair, SVector::from([2.0]));
 /// let x = SVector::from([1.9, 0.0, 0.25e6, 0.15e6]);
 /// let error = pair.joint_torque(&x) - 2.0;
 /// let l = task.running(0, &x, &SVector::zeros());
@@ -183,23 +176,18 @@ pub fn torque<R: Reference<1>>(
 pub struct McKibbenTorqueTracking<R> {
     /// The pair whose joint torque is tracked.
     pub pair: crate::McKibbenPair,
-    /// Horizon T (knots): the terminal reference is read at T.
-    pub horizon: usize,
     /// The torque reference τ_ref(k) (N·m).
     pub reference: R,
     /// The weights (tracking per (N·m)², effort per Pa², terminal state per squared state unit).
     pub weights: TaskWeights<4, 2>,
-    /// Knot of the reference at horizon knot 0 (moved by receding-horizon use).
-    pub knot_offset: usize,
 }
 
 impl<R: Reference<1>> McKibbenTorqueTracking<R> {
     /// The task with w = w_T = 1e2 per (N·m)², 1e-12 per Pa² on each pressure reference
     /// (10⁵ Pa costs as much as a 0.01 N·m error) and 1 per (rad/s)² on the final θ̇.
-    pub fn new(pair: crate::McKibbenPair, horizon: usize, reference: R) -> Self {
+    pub fn new(pair: crate::McKibbenPair, reference: R) -> Self {
         Self {
             pair,
-            horizon,
             reference,
             weights: TaskWeights {
                 tracking: 1e2,
@@ -207,13 +195,12 @@ impl<R: Reference<1>> McKibbenTorqueTracking<R> {
                 terminal_tracking: 1e2,
                 terminal_state: SVector::from([0.0, 1.0, 0.0, 0.0]),
             },
-            knot_offset: 0,
         }
     }
 
     #[inline]
     fn error<S: Scalar>(&self, k: usize, x: &SVector<S, 4>) -> S {
-        self.pair.joint_torque(x) - self.reference.at(k + self.knot_offset)[0]
+        self.pair.joint_torque(x) - self.reference.at(k)[0]
     }
 }
 
@@ -225,16 +212,12 @@ impl<R: Reference<1>> Cost<4, 2> for McKibbenTorqueTracking<R> {
             + u[1] * u[1] * self.weights.effort[1]
     }
 
-    fn terminal<S: Scalar>(&self, x: &SVector<S, 4>) -> S {
-        let e = self.error(self.horizon, x);
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, 4>) -> S {
+        let e = self.error(k, x);
         let mut l = e * e * self.weights.terminal_tracking;
         for i in 0..4 {
             l += x[i] * x[i] * self.weights.terminal_state[i];
         }
         l
-    }
-
-    fn set_knot_offset(&mut self, offset: usize) {
-        self.knot_offset = offset;
     }
 }

@@ -28,10 +28,7 @@ fn task_derivatives_equal_finite_differences() {
     };
     let x = SVector::from([12.0, 30.0, 0.1, -0.4]);
     let u = SVector::from([3.0]);
-    for task in [
-        tasks::position(&sea, 20, step),
-        tasks::torque(&sea, 20, step),
-    ] {
+    for task in [tasks::position(&sea, step), tasks::torque(&sea, step)] {
         for k in [0, 7] {
             let mut d = CostDerivatives::default();
             task.running_derivatives(k, &x, &u, &mut d);
@@ -59,11 +56,13 @@ fn task_derivatives_equal_finite_differences() {
                 / 2e-3;
             assert!((d.l_u[0] - du).abs() < 1e-6 * du.abs().max(1.0));
         }
-        let mut t = TerminalDerivatives::default();
-        task.terminal_derivatives(&x, &mut t);
-        let g = central_gradient(|x| task.terminal(x), &x);
-        assert!((t.l_x - g).amax() < 1e-6 * g.amax().max(1.0));
-        assert!((t.value - task.terminal(&x)).abs() < 1e-9);
+        for k in [4, 20] {
+            let mut t = TerminalDerivatives::default();
+            task.terminal_derivatives(k, &x, &mut t);
+            let g = central_gradient(|x| task.terminal(k, x), &x);
+            assert!((t.l_x - g).amax() < 1e-6 * g.amax().max(1.0));
+            assert!((t.value - task.terminal(k, &x)).abs() < 1e-9);
+        }
     }
 }
 
@@ -80,7 +79,7 @@ fn position_control_reaches_a_step_within_the_motor_speed_limit() {
     let horizon = 600;
     let problem = Problem::new(
         plant(sea),
-        tasks::position(&sea, horizon, SVector::from([0.5])),
+        tasks::position(&sea, SVector::from([0.5])),
         horizon,
     )
     .with_bounds(ControlBounds::symmetric(SVector::from([sea
@@ -108,10 +107,9 @@ fn torque_control_holds_a_spring_torque_against_a_hanging_load() {
     sea.external_torque = -2.0; // N·m, a hanging mass pulling the joint down
     let horizon = 300;
     let reference = SVector::from([2.0]);
-    let problem = Problem::new(plant(sea), tasks::torque(&sea, horizon, reference), horizon)
-        .with_bounds(ControlBounds::symmetric(SVector::from([sea
-            .parameters
-            .current_limit])));
+    let problem = Problem::new(plant(sea), tasks::torque(&sea, reference), horizon).with_bounds(
+        ControlBounds::symmetric(SVector::from([sea.parameters.current_limit])),
+    );
     let mut solver = Solver::new(problem, Options::default()).unwrap();
     // Start at rest with the load resting on a stop: no spring torque yet.
     let s = solver.solve(&SVector::zeros(), WarmStart::Zeros).unwrap();
@@ -186,12 +184,14 @@ fn csv_references_interpolate_and_report_bad_lines() {
 }
 
 #[test]
-fn knot_offset_moves_the_reference_window() {
-    // With offset o, knot k reads the reference of knot k + o (running and terminal).
+fn tasks_read_the_reference_at_the_absolute_knot_they_are_given() {
+    // Truth: the same task on the constant reference the step holds at that knot, running
+    // and terminal, on both sides of the step (knot 30).
     let sea = ScrewCableSea::paper();
+    let (before, after) = (SVector::from([0.0]), SVector::from([1.0]));
     let step = StepReference {
-        before: SVector::from([0.0]),
-        after: SVector::from([1.0]),
+        before,
+        after,
         step_knot: 30,
     };
     let x = SVector::from([5.0, 1.0, 0.2, 0.1]);
@@ -200,19 +200,19 @@ fn knot_offset_moves_the_reference_window() {
         tasks::position::<StepReference<1>>,
         tasks::torque::<StepReference<1>>,
     ] {
-        let reference = make(&sea, 20, step);
-        let mut shifted = make(&sea, 20, step);
-        shifted.set_knot_offset(15);
-        for k in 0..20 {
-            assert_eq!(
-                shifted.running(k, &x, &u),
-                reference.running(k + 15, &x, &u)
-            );
+        let task = make(&sea, step);
+        let constant = |value| StepReference {
+            before: value,
+            after: value,
+            step_knot: 0,
+        };
+        let (held_before, held_after) = (make(&sea, constant(before)), make(&sea, constant(after)));
+        for k in [0, 29, 30, 45] {
+            let held = if k < 30 { &held_before } else { &held_after };
+            assert_eq!(task.running(k, &x, &u), held.running(k, &x, &u), "knot {k}");
+            assert_eq!(task.terminal(k, &x), held.terminal(k, &x), "knot {k}");
         }
-        let mut late = make(&sea, 35, step);
-        late.set_knot_offset(0);
-        assert_eq!(shifted.terminal(&x), late.terminal(&x));
-        assert_ne!(shifted.running(16, &x, &u), reference.running(16, &x, &u));
+        assert_ne!(task.terminal(29, &x), task.terminal(30, &x));
     }
 }
 
@@ -220,7 +220,7 @@ fn knot_offset_moves_the_reference_window() {
 fn mckibben_torque_task_gradient_is_the_chain_rule_through_the_muscle_forces() {
     use sinew_actuators::{tasks::McKibbenTorqueTracking, McKibbenPair};
     let pair = McKibbenPair::preset();
-    let task = McKibbenTorqueTracking::new(pair, 50, SVector::from([3.0]));
+    let task = McKibbenTorqueTracking::new(pair, SVector::from([3.0]));
     let (x, u) = (
         SVector::from([1.7, 0.3, 0.26e6, 0.12e6]),
         SVector::from([0.3e6, 0.1e6]),

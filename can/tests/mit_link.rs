@@ -179,7 +179,6 @@ type Model = Discretized<StiffSea, SemiImplicitEuler>;
 fn mpc() -> Mpc<Model, Task, 4, 1> {
     let p = plant().parameters;
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: StepReference {
             before: SVector::from([0.0]),
@@ -192,7 +191,6 @@ fn mpc() -> Mpc<Model, Task, 4, 1> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (p.reduction * p.reduction), 0.0, 1e2]),
         },
-        knot_offset: 0,
     };
     let problem = Problem::new(
         Discretized::new(plant(), SemiImplicitEuler, 1e-3).with_substeps(4),
@@ -204,7 +202,7 @@ fn mpc() -> Mpc<Model, Task, 4, 1> {
         exact_policy: false,
         ..Options::default()
     };
-    Mpc::new(problem, 1e-3, options, 1).unwrap()
+    Mpc::new(problem, options, 1).unwrap()
 }
 
 fn estimator(motor_encoder_counts: u32) -> Estimator {

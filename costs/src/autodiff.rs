@@ -40,12 +40,13 @@ pub(crate) fn running<C, const NX: usize, const NU: usize>(
 
 pub(crate) fn terminal<C, const NX: usize, const NU: usize>(
     cost: &C,
+    k: usize,
     x: &SVector<f64, NX>,
     out: &mut TerminalDerivatives<NX>,
 ) where
     C: Cost<NX, NU> + ?Sized,
 {
-    let lt = cost.terminal(&seeded_dual2(x));
+    let lt = cost.terminal(k, &seeded_dual2(x));
     out.value = lt.re;
     out.l_x = lt.v1.unwrap_generic(U1, Const::<NX>).transpose();
     out.l_xx = lt.v2.unwrap_generic(Const::<NX>, Const::<NX>);

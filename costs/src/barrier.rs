@@ -79,7 +79,7 @@ impl<const NX: usize, const NU: usize> Cost<NX, NU> for StateLimitBarrier<NX> {
         self.penalty(x)
     }
 
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
+    fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, NX>) -> S {
         if self.terminal {
             self.penalty(x)
         } else {
@@ -98,7 +98,12 @@ impl<const NX: usize, const NU: usize> Cost<NX, NU> for StateLimitBarrier<NX> {
         (out.value, out.l_x, out.l_xx) = self.derivatives(x);
     }
 
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
+    fn terminal_derivatives(
+        &self,
+        _k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
         *out = TerminalDerivatives::default();
         if self.terminal {
             (out.value, out.l_x, out.l_xx) = self.derivatives(x);

@@ -101,18 +101,50 @@ impl<const NX: usize> TerminalDerivatives<NX> {
 }
 
 /// The objective of an optimal-control problem over a horizon of T knots:
-/// J = Σ_{k=0}^{T−1} l(k, x_k, u_k) + l_T(x_T). No dt factor is applied: put it in the weights.
+/// J = Σ_{k=0}^{T−1} l(s + k, x_k, u_k) + l_T(s + T, x_T), where s is the problem's start
+/// knot. No dt factor is applied: put it in the weights.
+///
+/// **Knots are absolute.** The caller (the solver, through `Problem::start_knot`) passes the
+/// absolute knot each term is evaluated at: knot k of a horizon that starts at knot s is
+/// evaluated at s + k, the terminal state at s + T. A cost reads its time-varying references
+/// at the knot it is given and holds no time origin of its own, so the same cost, owned,
+/// borrowed (`&C`), shared or wrapped in a [`Sum`](crate::Sum), shifts with a receding horizon
+/// without being told. A time-invariant cost ignores `k`.
 ///
 /// Implement [`running`](Cost::running) and [`terminal`](Cost::terminal) generic over the
 /// scalar; the derivative methods default to forward-mode AD and may be overridden.
+///
+/// ```
+/// use sinew_costs::{Cost, Scalar};
+/// use sinew_dynamics::SVector;
+///
+/// /// Track x₀ = 0.01·k (a ramp, one unit per 100 knots) with effort 0.1 u².
+/// struct Ramp;
+/// impl Cost<1, 1> for Ramp {
+///     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, 1>, u: &SVector<S, 1>) -> S {
+///         let e = x[0] - 0.01 * k as f64;
+///         e * e + u[0] * u[0] * 0.1
+///     }
+///     fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, 1>) -> S {
+///         let e = x[0] - 0.01 * k as f64;
+///         e * e * 10.0
+///     }
+/// }
+/// // Knot 50 of the reference, whichever horizon knot that is: a borrow reads the same.
+/// let x = SVector::from([0.5]);
+/// assert_eq!(Ramp.running(50, &x, &SVector::zeros()), 0.0);
+/// assert_eq!((&Ramp).terminal(40, &x), Ramp.terminal(40, &x));
+/// ```
 pub trait Cost<const NX: usize, const NU: usize> {
-    /// Running cost l(k, x, u) at knot k ∈ [0, T).
+    /// Running cost l(k, x, u) at absolute knot k.
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S;
 
-    /// Terminal cost l_T(x) at knot T.
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S;
+    /// Terminal cost l_T(k, x) of the final state, at absolute knot k (the horizon's start
+    /// knot + T).
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S;
 
-    /// Value, gradient and Hessian of the running cost. Default: three AD passes.
+    /// Value, gradient and Hessian of the running cost at absolute knot k. Default: three AD
+    /// passes.
     fn running_derivatives(
         &self,
         k: usize,
@@ -123,37 +155,48 @@ pub trait Cost<const NX: usize, const NU: usize> {
         autodiff::running(self, k, x, u, out);
     }
 
-    /// Value, gradient and Hessian of the terminal cost. Default: one AD pass.
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        autodiff::terminal(self, x, out);
-    }
-
-    /// Moves the time origin of time-varying references: knot k of the horizon reads the
-    /// references at knot k + `offset` (the terminal one at T + `offset`). A receding-horizon
-    /// controller calls this as time advances; it must not allocate. Default: nothing (a
-    /// time-invariant cost).
-    fn set_knot_offset(&mut self, offset: usize) {
-        let _ = offset;
-    }
-}
-
-impl<const NX: usize, const NU: usize, C: Cost<NX, NU> + ?Sized> Cost<NX, NU> for &C {
-    fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
-        (**self).running(k, x, u)
-    }
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        (**self).terminal(x)
-    }
-    fn running_derivatives(
+    /// Value, gradient and Hessian of the terminal cost at absolute knot k. Default: one AD
+    /// pass.
+    fn terminal_derivatives(
         &self,
         k: usize,
         x: &SVector<f64, NX>,
-        u: &SVector<f64, NU>,
-        out: &mut CostDerivatives<NX, NU>,
+        out: &mut TerminalDerivatives<NX>,
     ) {
-        (**self).running_derivatives(k, x, u, out)
-    }
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        (**self).terminal_derivatives(x, out)
+        autodiff::terminal(self, k, x, out);
     }
 }
+
+/// A borrowed, boxed or shared cost is the cost: it reads the knots it is given, so it shifts
+/// with a receding horizon exactly as the owned one does.
+macro_rules! forward_cost {
+    ($($pointer:ty),*) => {$(
+        impl<const NX: usize, const NU: usize, C: Cost<NX, NU> + ?Sized> Cost<NX, NU> for $pointer {
+            fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
+                (**self).running(k, x, u)
+            }
+            fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+                (**self).terminal(k, x)
+            }
+            fn running_derivatives(
+                &self,
+                k: usize,
+                x: &SVector<f64, NX>,
+                u: &SVector<f64, NU>,
+                out: &mut CostDerivatives<NX, NU>,
+            ) {
+                (**self).running_derivatives(k, x, u, out)
+            }
+            fn terminal_derivatives(
+                &self,
+                k: usize,
+                x: &SVector<f64, NX>,
+                out: &mut TerminalDerivatives<NX>,
+            ) {
+                (**self).terminal_derivatives(k, x, out)
+            }
+        }
+    )*};
+}
+
+forward_cost!(&C, Box<C>, std::rc::Rc<C>, std::sync::Arc<C>);

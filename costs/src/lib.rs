@@ -19,7 +19,7 @@
 //!     fn running<S: Scalar>(&self, _k: usize, x: &SVector<S, 1>, u: &SVector<S, 1>) -> S {
 //!         (x[0] - 1.0) * (x[0] - 1.0) + u[0] * u[0] * 0.1
 //!     }
-//!     fn terminal<S: Scalar>(&self, x: &SVector<S, 1>) -> S {
+//!     fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, 1>) -> S {
 //!         (x[0] - 1.0) * (x[0] - 1.0) * 10.0
 //!     }
 //! }

@@ -106,7 +106,7 @@ impl<const NX: usize, const NU: usize> Cost<NX, NU> for QuadraticCost<NX, NU> {
             + dot(u, &self.r_u)
     }
 
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
+    fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, NX>) -> S {
         bilinear(x, &self.terminal_q_xx, x) * 0.5 + dot(x, &self.terminal_q_x)
     }
 
@@ -129,7 +129,12 @@ impl<const NX: usize, const NU: usize> Cost<NX, NU> for QuadraticCost<NX, NU> {
         out.l_ux = self.n_xu.transpose();
     }
 
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
+    fn terminal_derivatives(
+        &self,
+        _k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
         let qx = self.terminal_q_xx * x;
         out.value = 0.5 * x.dot(&qx) + self.terminal_q_x.dot(x);
         out.l_x = qx + self.terminal_q_x;

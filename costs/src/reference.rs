@@ -2,7 +2,8 @@
 
 use nalgebra::SVector;
 
-/// A reference signal sampled at knots k = 0, 1, … (in the units of the tracked quantity).
+/// A reference signal sampled at absolute knots k = 0, 1, … (in the units of the tracked
+/// quantity).
 ///
 /// Implemented by a constant vector, a [`StepReference`], a [`TrajectoryReference`] and any
 /// `Fn(usize) -> SVector<f64, N>`.
@@ -48,8 +49,10 @@ impl<const N: usize> Reference<N> for StepReference<N> {
 }
 
 /// A sampled trajectory, one value per knot from `start_knot` on; before it the first value
-/// holds, after its end the last one does. `start_knot` can be moved in place to shift the
-/// reference along a receding horizon without reallocating.
+/// holds, after its end the last one does. Knots are absolute (see [`Cost`](crate::Cost)): a
+/// receding horizon reads later samples as it moves on, with nothing to update here.
+/// `start_knot` re-times the trajectory in place (e.g. to start a new motion at the current
+/// knot of an MPC) without reallocating.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrajectoryReference<const N: usize> {
     /// The samples (at least one).

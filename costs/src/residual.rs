@@ -10,15 +10,16 @@ use crate::{Cost, CostDerivatives, TerminalDerivatives};
 
 /// A residual vector r ∈ ℝ^NR whose weighted square is a cost (see [`ResidualCost`]).
 pub trait Residual<const NX: usize, const NU: usize, const NR: usize> {
-    /// The running residual r(k, x, u).
+    /// The running residual r(k, x, u) at absolute knot k.
     fn running<S: Scalar>(
         &self,
         k: usize,
         x: &SVector<S, NX>,
         u: &SVector<S, NU>,
     ) -> SVector<S, NR>;
-    /// The terminal residual r_T(x) (rows that do not apply should be zero or weighted zero).
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> SVector<S, NR>;
+    /// The terminal residual r_T(k, x) at absolute knot k (rows that do not apply should be
+    /// zero or weighted zero).
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> SVector<S, NR>;
 }
 
 /// l = ½ Σᵢ wᵢ rᵢ(k, x, u)², l_T = ½ Σᵢ w_T,ᵢ r_T,ᵢ(x)².
@@ -36,7 +37,7 @@ pub trait Residual<const NX: usize, const NU: usize, const NR: usize> {
 ///     fn running<S: Scalar>(&self, _k: usize, x: &SVector<S, 1>, u: &SVector<S, 1>) -> SVector<S, 2> {
 ///         SVector::from([x[0].sin() - 0.5, u[0]])
 ///     }
-///     fn terminal<S: Scalar>(&self, x: &SVector<S, 1>) -> SVector<S, 2> {
+///     fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, 1>) -> SVector<S, 2> {
 ///         SVector::from([x[0].sin() - 0.5, S::from(0.0)])
 ///     }
 /// }
@@ -92,8 +93,8 @@ where
         weighted_square(&self.residual.running(k, x, u), &self.weights)
     }
 
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        weighted_square(&self.residual.terminal(x), &self.terminal_weights)
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+        weighted_square(&self.residual.terminal(k, x), &self.terminal_weights)
     }
 
     fn running_derivatives(
@@ -123,8 +124,13 @@ where
         out.l_ux = r_u.transpose() * w * r_x;
     }
 
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        let rt = <R as Residual<NX, NU, NR>>::terminal(&self.residual, &seeded(x));
+    fn terminal_derivatives(
+        &self,
+        k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
+        let rt = <R as Residual<NX, NU, NR>>::terminal(&self.residual, k, &seeded(x));
         let (r, r_x) = jacobian_rows(&rt);
         let wr = r.component_mul(&self.terminal_weights);
         let w = SMatrix::<f64, NR, NR>::from_diagonal(&self.terminal_weights);

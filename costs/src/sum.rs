@@ -7,7 +7,8 @@ use crate::{Cost, CostDerivatives, TerminalDerivatives};
 
 /// The sum of two costs `a + b` (weight a term with [`CostExt::scaled`]).
 ///
-/// Each term keeps its own (analytic or AD) derivatives. Build it with [`CostExt::plus`].
+/// Each term keeps its own (analytic or AD) derivatives and reads the same absolute knot.
+/// Build it with [`CostExt::plus`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sum<A, B> {
     /// First term.
@@ -60,8 +61,8 @@ where
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
         self.a.running(k, x, u) + self.b.running(k, x, u)
     }
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        self.a.terminal(x) + self.b.terminal(x)
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+        self.a.terminal(k, x) + self.b.terminal(k, x)
     }
     fn running_derivatives(
         &self,
@@ -75,15 +76,16 @@ where
         self.b.running_derivatives(k, x, u, &mut other);
         out.add_scaled(1.0, &other);
     }
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
-        self.a.terminal_derivatives(x, out);
+    fn terminal_derivatives(
+        &self,
+        k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
+        self.a.terminal_derivatives(k, x, out);
         let mut other = TerminalDerivatives::default();
-        self.b.terminal_derivatives(x, &mut other);
+        self.b.terminal_derivatives(k, x, &mut other);
         out.add_scaled(1.0, &other);
-    }
-    fn set_knot_offset(&mut self, offset: usize) {
-        self.a.set_knot_offset(offset);
-        self.b.set_knot_offset(offset);
     }
 }
 
@@ -91,8 +93,8 @@ impl<const NX: usize, const NU: usize, C: Cost<NX, NU>> Cost<NX, NU> for Scaled<
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
         self.cost.running(k, x, u) * self.weight
     }
-    fn terminal<S: Scalar>(&self, x: &SVector<S, NX>) -> S {
-        self.cost.terminal(x) * self.weight
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, NX>) -> S {
+        self.cost.terminal(k, x) * self.weight
     }
     fn running_derivatives(
         &self,
@@ -106,13 +108,15 @@ impl<const NX: usize, const NU: usize, C: Cost<NX, NU>> Cost<NX, NU> for Scaled<
         *out = CostDerivatives::default();
         out.add_scaled(self.weight, &term);
     }
-    fn terminal_derivatives(&self, x: &SVector<f64, NX>, out: &mut TerminalDerivatives<NX>) {
+    fn terminal_derivatives(
+        &self,
+        k: usize,
+        x: &SVector<f64, NX>,
+        out: &mut TerminalDerivatives<NX>,
+    ) {
         let mut term = TerminalDerivatives::default();
-        self.cost.terminal_derivatives(x, &mut term);
+        self.cost.terminal_derivatives(k, x, &mut term);
         *out = TerminalDerivatives::default();
         out.add_scaled(self.weight, &term);
-    }
-    fn set_knot_offset(&mut self, offset: usize) {
-        self.cost.set_knot_offset(offset);
     }
 }

@@ -32,8 +32,8 @@ impl<C: Cost<X, U>, const X: usize, const U: usize> Cost<X, U> for AdOnly<C> {
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, X>, u: &SVector<S, U>) -> S {
         self.0.running(k, x, u)
     }
-    fn terminal<S: Scalar>(&self, x: &SVector<S, X>) -> S {
-        self.0.terminal(x)
+    fn terminal<S: Scalar>(&self, k: usize, x: &SVector<S, X>) -> S {
+        self.0.terminal(k, x)
     }
 }
 
@@ -178,13 +178,14 @@ fn check_running<C: Cost<X, U>, const X: usize, const U: usize>(
 fn check_terminal<C: Cost<X, U>, const X: usize, const U: usize>(
     label: &str,
     cost: &C,
+    k: usize,
     x: &SVector<f64, X>,
 ) -> TerminalDerivatives<X> {
     let mut analytic = poisoned_terminal();
-    Cost::<X, U>::terminal_derivatives(cost, x, &mut analytic);
+    Cost::<X, U>::terminal_derivatives(cost, k, x, &mut analytic);
     let mut ad = poisoned_terminal();
-    Cost::<X, U>::terminal_derivatives(&AdOnly(cost), x, &mut ad);
-    let what = |block: &str| format!("{label}, terminal, x = {x:?}: {block}");
+    Cost::<X, U>::terminal_derivatives(&AdOnly(cost), k, x, &mut ad);
+    let what = |block: &str| format!("{label}, terminal at knot {k}, x = {x:?}: {block}");
     assert_close(&what("value vs AD"), &[analytic.value], &[ad.value], AD_TOL);
     assert_close(
         &what("l_x vs AD"),
@@ -200,11 +201,11 @@ fn check_terminal<C: Cost<X, U>, const X: usize, const U: usize>(
     );
 
     let f = |z: &DVector<f64>| {
-        Cost::<X, U>::terminal::<f64>(cost, &SVector::<f64, X>::from_fn(|i, _| z[i]))
+        Cost::<X, U>::terminal::<f64>(cost, k, &SVector::<f64, X>::from_fn(|i, _| z[i]))
     };
     let z = DVector::from_column_slice(x.as_slice());
     let (g, hess) = fd_gradient_hessian(f, &z, H);
-    let value = Cost::<X, U>::terminal::<f64>(cost, x);
+    let value = Cost::<X, U>::terminal::<f64>(cost, k, x);
     assert_close(&what("value vs FD"), &[analytic.value], &[value], AD_TOL);
     assert_close(
         &what("l_x vs FD"),
@@ -234,14 +235,8 @@ fn step_tracking(rng: &mut Rng) -> TrackingCost<NX, NU, StepReference<NX>, SVect
         after: rng.vector(-1.0, 1.0),
         step_knot: 7,
     };
-    TrackingCost::new(
-        20,
-        rng.spd(0.5),
-        reference,
-        rng.spd(0.1),
-        rng.vector(-1.0, 1.0),
-    )
-    .with_terminal_weight(rng.spd(3.0))
+    TrackingCost::new(rng.spd(0.5), reference, rng.spd(0.1), rng.vector(-1.0, 1.0))
+        .with_terminal_weight(rng.spd(3.0))
 }
 
 fn trajectory_tracking(
@@ -251,7 +246,7 @@ fn trajectory_tracking(
     states.start_knot = 3;
     let mut controls = TrajectoryReference::new((0..4).map(|_| rng.vector(-1.0, 1.0)).collect());
     controls.start_knot = -2;
-    TrackingCost::new(15, rng.spd(0.5), states, rng.spd(0.2), controls)
+    TrackingCost::new(rng.spd(0.5), states, rng.spd(0.2), controls)
 }
 
 /// Components 0..4: a two-sided box, an upper limit only, a lower limit only, a two-sided box.
@@ -313,7 +308,7 @@ fn quadratic_cost_with_cross_and_linear_terms() {
             let d = check_running("quadratic", &cost, 3, &x, &u);
             // The cross term must actually be exercised.
             assert!(d.l_ux.amax() > 0.1);
-            check_terminal::<_, NX, NU>("quadratic", &cost, &x);
+            check_terminal::<_, NX, NU>("quadratic", &cost, 20, &x);
         }
     }
 }
@@ -328,7 +323,9 @@ fn tracking_cost_with_step_reference() {
             let (x, u) = (rng.vector(-2.0, 2.0), rng.vector(-2.0, 2.0));
             check_running("step tracking", &cost, k, &x, &u);
         }
-        check_terminal::<_, NX, NU>("step tracking", &cost, &rng.vector(-2.0, 2.0));
+        for k in [6, 7, 20] {
+            check_terminal::<_, NX, NU>("step tracking", &cost, k, &rng.vector(-2.0, 2.0));
+        }
     }
 }
 
@@ -342,7 +339,10 @@ fn tracking_cost_with_trajectory_reference() {
             let (x, u) = (rng.vector(-2.0, 2.0), rng.vector(-2.0, 2.0));
             check_running("trajectory tracking", &cost, k, &x, &u);
         }
-        check_terminal::<_, NX, NU>("trajectory tracking", &cost, &rng.vector(-2.0, 2.0));
+        for k in [0, 5, 15] {
+            let x = rng.vector(-2.0, 2.0);
+            check_terminal::<_, NX, NU>("trajectory tracking", &cost, k, &x);
+        }
     }
 }
 
@@ -355,7 +355,7 @@ fn state_limit_barrier_strictly_inside() {
         let (x, u) = (inside(&mut rng), rng.vector::<NU>(-2.0, 2.0));
         let d = check_running("barrier inside", &b, 0, &x, &u);
         assert_eq!(d, CostDerivatives::default());
-        let t = check_terminal::<_, NX, NU>("barrier inside", &b, &x);
+        let t = check_terminal::<_, NX, NU>("barrier inside", &b, 10, &x);
         assert_eq!(t, TerminalDerivatives::default());
     }
 }
@@ -370,10 +370,10 @@ fn state_limit_barrier_strictly_outside() {
         let d = check_running("barrier outside", &b, 0, &x, &u);
         assert!(d.value > 0.0 && d.l_x.amax() > 0.0, "no violation at {x:?}");
         b.terminal = true;
-        let t = check_terminal::<_, NX, NU>("barrier outside", &b, &x);
+        let t = check_terminal::<_, NX, NU>("barrier outside", &b, 10, &x);
         assert_eq!(t.value, d.value);
         b.terminal = false;
-        let t = check_terminal::<_, NX, NU>("barrier outside, terminal off", &b, &x);
+        let t = check_terminal::<_, NX, NU>("barrier outside, terminal off", &b, 10, &x);
         assert_eq!(t, TerminalDerivatives::default());
     }
 }
@@ -399,9 +399,9 @@ fn sums_and_scaled_combinations() {
         check_running("sum", &sum, k, &x, &u);
         check_running("scaled sum", &scaled_sum, k, &x, &u);
         check_running("nested", &nested, k, &x, &u);
-        check_terminal::<_, NX, NU>("sum", &sum, &x);
-        check_terminal::<_, NX, NU>("scaled sum", &scaled_sum, &x);
-        check_terminal::<_, NX, NU>("nested", &nested, &x);
+        check_terminal::<_, NX, NU>("sum", &sum, k + 1, &x);
+        check_terminal::<_, NX, NU>("scaled sum", &scaled_sum, k + 1, &x);
+        check_terminal::<_, NX, NU>("nested", &nested, k + 1, &x);
     }
 }
 
@@ -453,7 +453,7 @@ impl Residual<3, 2, 4> for Nonlinear {
     fn running<S: Scalar>(&self, k: usize, x: &SVector<S, 3>, u: &SVector<S, 2>) -> SVector<S, 4> {
         Self::g(k, x, u) - self.target.map(S::from)
     }
-    fn terminal<S: Scalar>(&self, x: &SVector<S, 3>) -> SVector<S, 4> {
+    fn terminal<S: Scalar>(&self, _k: usize, x: &SVector<S, 3>) -> SVector<S, 4> {
         Self::g_terminal(x) - self.terminal_target.map(S::from)
     }
 }
@@ -555,11 +555,11 @@ fn residual_cost_terminal_is_gauss_newton() {
         let cost = residual_cost(&mut rng);
         let x = rng.vector::<3>(-1.5, 1.5);
         let mut d = poisoned_terminal::<3>();
-        Cost::<3, 2>::terminal_derivatives(&cost, &x, &mut d);
+        Cost::<3, 2>::terminal_derivatives(&cost, 9, &x, &mut d);
 
         let z = DVector::from_column_slice(x.as_slice());
         let to_x = |z: &DVector<f64>| SVector::<f64, 3>::from_fn(|i, _| z[i]);
-        let r = Residual::<3, 2, 4>::terminal(&cost.residual, &x);
+        let r = Residual::<3, 2, 4>::terminal(&cost.residual, 9, &x);
         let value: f64 = 0.5
             * (0..4)
                 .map(|i| cost.terminal_weights[i] * r[i] * r[i])
@@ -567,7 +567,7 @@ fn residual_cost_terminal_is_gauss_newton() {
         assert_close("terminal value", &[d.value], &[value], AD_TOL);
 
         let jac = fd_jacobian(
-            |z| Residual::<3, 2, 4>::terminal(&cost.residual, &to_x(z)),
+            |z| Residual::<3, 2, 4>::terminal(&cost.residual, 9, &to_x(z)),
             &z,
         );
         let w = DMatrix::from_diagonal(&DVector::from_column_slice(
@@ -581,7 +581,7 @@ fn residual_cost_terminal_is_gauss_newton() {
             FD_TOL,
         );
 
-        let grad = fd_gradient(|z| Cost::<3, 2>::terminal::<f64>(&cost, &to_x(z)), &z);
+        let grad = fd_gradient(|z| Cost::<3, 2>::terminal::<f64>(&cost, 9, &to_x(z)), &z);
         assert_close(
             "terminal l_x vs FD",
             d.l_x.as_slice(),
@@ -626,8 +626,8 @@ fn residual_gauss_newton_is_exact_at_zero_residual() {
         );
 
         let (mut gn_t, mut exact_t) = (poisoned_terminal::<3>(), poisoned_terminal::<3>());
-        Cost::<3, 2>::terminal_derivatives(&cost, &x, &mut gn_t);
-        Cost::<3, 2>::terminal_derivatives(&AdOnly(&cost), &x, &mut exact_t);
+        Cost::<3, 2>::terminal_derivatives(&cost, k, &x, &mut gn_t);
+        Cost::<3, 2>::terminal_derivatives(&AdOnly(&cost), k, &x, &mut exact_t);
         assert_close(
             "zero-residual terminal l_xx",
             gn_t.l_xx.as_slice(),
@@ -748,9 +748,13 @@ fn tracking_cost_vanishes_on_its_reference() {
         assert!(d.l_x.amax() == 0.0 && d.l_u.amax() == 0.0);
         assert!(cost.running(k, &(x_ref + SVector::repeat(0.1)), &u_ref) > 0.0);
     }
-    // The terminal reference is read at the horizon (15), past the end of the samples
-    // (start 3 + 6 samples → last sample at knot 8): the last sample holds.
-    let last = *cost.state_reference.samples.last().unwrap();
-    assert_eq!(Cost::<NX, NU>::terminal(&cost, &last), 0.0);
-    assert!(Cost::<NX, NU>::terminal(&cost, &cost.state_reference.samples[0]) > 0.0);
+    // The terminal reference is read at the knot it is given: at 15, past the end of the
+    // samples (start 3 + 6 samples → last sample at knot 8), the last sample holds; at 5 it is
+    // sample 2.
+    let samples = &cost.state_reference.samples;
+    let last = *samples.last().unwrap();
+    assert_eq!(Cost::<NX, NU>::terminal(&cost, 15, &last), 0.0);
+    assert!(Cost::<NX, NU>::terminal(&cost, 15, &samples[0]) > 0.0);
+    assert_eq!(Cost::<NX, NU>::terminal(&cost, 5, &samples[2]), 0.0);
+    assert!(Cost::<NX, NU>::terminal(&cost, 5, &last) > 0.0);
 }

@@ -44,6 +44,13 @@ pub enum ProblemError {
         /// The valid range.
         reason: &'static str,
     },
+    /// The dynamics' time step ([`TimeStep::time_step`](sinew_dynamics::TimeStep::time_step)),
+    /// the knot period of an [`Mpc`](crate::Mpc), is not a positive finite number of seconds.
+    #[error("the dynamics' time step dt = {dt} s (the MPC's knot period) must be finite and > 0")]
+    InvalidTimeStep {
+        /// The offending dt (s).
+        dt: f64,
+    },
 }
 
 /// Which quantity turned non-finite.

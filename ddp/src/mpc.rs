@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use sinew_costs::Cost;
-use sinew_dynamics::Dynamics;
+use sinew_dynamics::{Dynamics, TimeStep};
 
 use crate::{Options, Problem, ProblemError, Solution, SolveError, Solver, Status, WarmStart};
 
@@ -26,9 +26,12 @@ pub struct MpcUpdate {
 /// A DDP running as model-predictive control.
 ///
 /// It holds a valid (possibly suboptimal) trajectory at all times. Each [`update`](Mpc::update)
-/// shifts it by the knots elapsed since the previous one, moves the cost's references along
-/// ([`Cost::set_knot_offset`]), restarts from the latest state estimate with the shifted controls
-/// as warm start and runs a bounded number of iterations (and optionally a time budget). The
+/// shifts it by the knots elapsed since the previous one, moves the problem's
+/// [`start_knot`](Problem::start_knot) by as many (the cost reads its references at the
+/// absolute knots the solver passes, so an owned, borrowed or wrapped cost moves along alike),
+/// restarts from the latest state estimate with the shifted controls as warm start and runs a
+/// bounded number of iterations (and optionally a time budget). The knot period is the
+/// dynamics' [`TimeStep`] (a [`Discretized`](sinew_dynamics::Discretized) model's `dt`). The
 /// result, [`solution`](Mpc::solution) with knot 0 at time [`t0`](Mpc::t0), is the policy
 /// u(t) = u*(t) + K(t)(x̂ − x*(t)) to publish. No heap allocation per update on problems with
 /// box bounds.
@@ -40,7 +43,6 @@ pub struct MpcUpdate {
 ///
 /// // Hold a pendulum at 0.5 rad with a 50-knot horizon at 10 ms.
 /// let cost = TrackingCost::new(
-///     50,
 ///     SMatrix::from_diagonal(&SVector::from([100.0, 1.0])),
 ///     SVector::from([0.5, 0.0]),
 ///     SMatrix::from_element(0.01),
@@ -48,7 +50,8 @@ pub struct MpcUpdate {
 /// );
 /// let problem = Problem::new(Discretized::new(Pendulum::default(), Rk4, 0.01), cost, 50)
 ///     .with_bounds(ControlBounds::symmetric(SVector::from([20.0])));
-/// let mut mpc = Mpc::new(problem, 0.01, Options::default(), 2).unwrap();
+/// let mut mpc = Mpc::new(problem, Options::default(), 2).unwrap(); // knots 10 ms apart
+/// assert_eq!(mpc.dt(), 0.01);
 /// mpc.initialize(0.0, &SVector::zeros()).unwrap();
 /// let update = mpc.update(0.01, &SVector::from([0.01, 0.5])).unwrap();
 /// assert_eq!(update.shifted_knots, 1);
@@ -58,9 +61,38 @@ pub struct Mpc<D, C, const NX: usize, const NU: usize> {
     solver: Solver<D, C, NX, NU>,
     dt: f64,
     t0: f64,
-    knot_offset: usize,
     iterations_per_update: usize,
     initialized: bool,
+}
+
+impl<D, C, const NX: usize, const NU: usize> Mpc<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU> + TimeStep,
+    C: Cost<NX, NU>,
+{
+    /// An MPC whose knots are the dynamics' [`time_step`](TimeStep::time_step) apart, running
+    /// at most `iterations_per_update` solver iterations per update; `options.max_iterations`
+    /// bounds the first, full solve ([`initialize`](Mpc::initialize)).
+    ///
+    /// Errors: [`ProblemError::InvalidTimeStep`] when that step is not a positive finite
+    /// number of seconds, and the problem's and options' errors of [`Solver::new`].
+    pub fn new(
+        problem: Problem<D, C, NX, NU>,
+        options: Options,
+        iterations_per_update: usize,
+    ) -> Result<Self, ProblemError> {
+        let dt = problem.dynamics().time_step();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ProblemError::InvalidTimeStep { dt });
+        }
+        Ok(Self {
+            solver: Solver::new(problem, options)?,
+            dt,
+            t0: 0.0,
+            iterations_per_update: iterations_per_update.max(1),
+            initialized: false,
+        })
+    }
 }
 
 impl<D, C, const NX: usize, const NU: usize> Mpc<D, C, NX, NU>
@@ -68,42 +100,16 @@ where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
 {
-    /// An MPC whose knots are `dt` seconds apart (the dynamics' step), running at most
-    /// `iterations_per_update` solver iterations per update; `options.max_iterations` bounds
-    /// the first, full solve ([`initialize`](Mpc::initialize)).
-    pub fn new(
-        problem: Problem<D, C, NX, NU>,
-        dt: f64,
-        options: Options,
-        iterations_per_update: usize,
-    ) -> Result<Self, ProblemError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(ProblemError::InvalidOption {
-                name: "dt",
-                value: dt,
-                reason: "the knot period must be finite and > 0",
-            });
-        }
-        Ok(Self {
-            solver: Solver::new(problem, options)?,
-            dt,
-            t0: 0.0,
-            knot_offset: 0,
-            iterations_per_update: iterations_per_update.max(1),
-            initialized: false,
-        })
-    }
-
     /// A full solve from `x0` at time `t0` (s) with zero initial controls: the trajectory every
-    /// later update refines. Resets the reference time origin to knot 0.
+    /// later update refines. Knot 0 of the references is at `t0`: the problem's start knot is
+    /// reset to 0.
     pub fn initialize(
         &mut self,
         t0: f64,
         x0: &SVector<f64, NX>,
     ) -> Result<&Solution<NX, NU>, SolveError> {
         self.t0 = t0;
-        self.knot_offset = 0;
-        self.solver.problem_mut().cost_mut().set_knot_offset(0);
+        self.solver.problem_mut().set_start_knot(0);
         let limit = self.solver.solution().log.capacity().saturating_sub(1);
         self.solver.set_iteration_limit(limit);
         let result = self.solver.solve(x0, WarmStart::Zeros).map(|_| ());
@@ -152,14 +158,13 @@ where
     }
 
     /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot) and
-    /// the cost's references with it; constraint multipliers move with their knots.
+    /// the horizon's start knot with it; constraint multipliers move with their knots.
     fn shift(&mut self, knots: usize) {
         if knots == 0 {
             return;
         }
-        self.knot_offset += knots;
-        let offset = self.knot_offset;
-        self.solver.problem_mut().cost_mut().set_knot_offset(offset);
+        let problem = self.solver.problem_mut();
+        problem.set_start_knot(problem.start_knot() + knots);
         let s = self.solver.solution_mut();
         shift_left(&mut s.u, knots);
         shift_left(&mut s.x, knots);
@@ -183,14 +188,16 @@ where
         self.t0
     }
 
-    /// The knot period (s).
+    /// The knot period (s): the dynamics' [`time_step`](TimeStep::time_step).
     pub fn dt(&self) -> f64 {
         self.dt
     }
 
-    /// Knots the references have moved since [`initialize`](Mpc::initialize).
-    pub fn knot_offset(&self) -> usize {
-        self.knot_offset
+    /// The absolute knot of knot 0 of [`solution`](Mpc::solution): the knots the horizon has
+    /// moved since [`initialize`](Mpc::initialize) (the problem's
+    /// [`start_knot`](Problem::start_knot)).
+    pub fn start_knot(&self) -> usize {
+        self.solver.problem().start_knot()
     }
 
     /// The problem, mutable: change references, weights or a known disturbance in place.

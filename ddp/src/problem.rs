@@ -103,7 +103,8 @@ pub struct StageConstraint<const NX: usize, const NU: usize> {
     pub constraint: Arc<dyn Constraint<NX, NU>>,
 }
 
-/// An optimal-control problem: minimise Σ_{k<T} l(k, x_k, u_k) + l_T(x_T) subject to
+/// An optimal-control problem: minimise Σ_{k<T} l(s + k, x_k, u_k) + l_T(s + T, x_T), with s
+/// the [`start_knot`](Problem::start_knot) (0 unless moved), subject to
 /// x_{k+1} = f(x_k, u_k), x_0 given, control bounds, optional general linear constraints
 /// on u (e.g. a total current budget across two motors) and optional path and terminal
 /// constraints g(x, u) ≤ 0, h(x, u) = 0 ([`Problem::with_constraint`], solved by an
@@ -125,6 +126,7 @@ pub struct Problem<D, C, const NX: usize, const NU: usize> {
     pub(crate) dynamics: D,
     pub(crate) cost: C,
     pub(crate) horizon: usize,
+    pub(crate) start_knot: usize,
     pub(crate) bounds: ControlBounds<NU>,
     pub(crate) constraints: Vec<LinearConstraint<NU>>,
     pub(crate) path_constraints: Vec<StageConstraint<NX, NU>>,
@@ -141,6 +143,7 @@ where
             dynamics,
             cost,
             horizon,
+            start_knot: 0,
             bounds: ControlBounds::unbounded(),
             constraints: Vec::new(),
             path_constraints: Vec::new(),
@@ -197,6 +200,37 @@ where
         self.horizon
     }
 
+    /// Starts the horizon at absolute knot `start_knot` (default 0): knot k of the horizon is
+    /// evaluated by the cost at `start_knot + k`, the terminal state at `start_knot + T`.
+    /// [`Mpc`](crate::Mpc) moves it as time advances.
+    ///
+    /// ```
+    /// use sinew_ddp::Problem;
+    /// use sinew_costs::{StepReference, TrackingCost};
+    /// use sinew_dynamics::{models::Unicycle, SMatrix, SVector};
+    ///
+    /// let goal = StepReference { before: SVector::zeros(), after: SVector::from([1.0, 0.0, 0.0]), step_knot: 30 };
+    /// let cost = TrackingCost::<3, 2, _, _>::new(SMatrix::identity(), goal, SMatrix::identity(), SVector::zeros());
+    /// // Knots 25..45 of the task: the goal moves at horizon knot 5.
+    /// let problem = Problem::new(Unicycle::default(), cost, 20).with_start_knot(25);
+    /// assert_eq!(problem.start_knot(), 25);
+    /// ```
+    pub fn with_start_knot(mut self, start_knot: usize) -> Self {
+        self.start_knot = start_knot;
+        self
+    }
+
+    /// The absolute knot of horizon knot 0.
+    pub fn start_knot(&self) -> usize {
+        self.start_knot
+    }
+
+    /// Moves the horizon's start to absolute knot `start_knot` (see
+    /// [`with_start_knot`](Problem::with_start_knot)).
+    pub fn set_start_knot(&mut self, start_knot: usize) {
+        self.start_knot = start_knot;
+    }
+
     /// The dynamics.
     pub fn dynamics(&self) -> &D {
         &self.dynamics
@@ -212,7 +246,7 @@ where
         &self.cost
     }
 
-    /// The cost, mutable (e.g. to move references in place between MPC solves).
+    /// The cost, mutable (e.g. to change weights or replace a reference between MPC solves).
     pub fn cost_mut(&mut self) -> &mut C {
         &mut self.cost
     }

@@ -533,7 +533,7 @@ where
             };
             self.u_trial[k] = u;
             let x = self.x_trial[k];
-            let l = problem.cost.running(k, &x, &u);
+            let l = problem.cost.running(problem.start_knot + k, &x, &u);
             if !l.is_finite() {
                 return Err(non_finite(k, Quantity::RunningCost, "initial rollout"));
             }
@@ -544,7 +544,9 @@ where
             }
             self.x_trial[k + 1] = next;
         }
-        let terminal = problem.cost.terminal(&self.x_trial[t]);
+        let terminal = problem
+            .cost
+            .terminal(problem.start_knot + t, &self.x_trial[t]);
         if !terminal.is_finite() {
             return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
         }
@@ -571,7 +573,9 @@ where
                 return Err(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"));
             }
             let cd = &mut self.cost_derivatives[k];
-            problem.cost.running_derivatives(k, &x[k], &u[k], cd);
+            problem
+                .cost
+                .running_derivatives(problem.start_knot + k, &x[k], &u[k], cd);
             if let Some(al) = &mut self.augmented {
                 let block = k * al.rows..(k + 1) * al.rows;
                 let finite = al.add_running_derivatives(
@@ -597,9 +601,11 @@ where
             }
         }
         let t = problem.horizon;
-        problem
-            .cost
-            .terminal_derivatives(&x[t], &mut self.terminal_derivatives);
+        problem.cost.terminal_derivatives(
+            problem.start_knot + t,
+            &x[t],
+            &mut self.terminal_derivatives,
+        );
         if let Some(al) = &mut self.augmented {
             let block = t * al.rows..(t + 1) * al.rows;
             let finite = al.add_terminal_derivatives(
@@ -649,14 +655,16 @@ where
                     .clamp(&(s.u[k] + s.feedforward[k] * alpha + feedback)),
             };
             self.u_trial[k] = u;
-            cost += problem.cost.running(k, &x, &u);
+            cost += problem.cost.running(problem.start_knot + k, &x, &u);
             let next = problem.dynamics.step(&x, &u);
             if !(cost.is_finite() && next.iter().all(|v| v.is_finite())) {
                 return None;
             }
             self.x_trial[k + 1] = next;
         }
-        cost += problem.cost.terminal(&self.x_trial[t]);
+        cost += problem
+            .cost
+            .terminal(problem.start_knot + t, &self.x_trial[t]);
         if !cost.is_finite() {
             return None;
         }

@@ -1,11 +1,15 @@
 //! Receding-horizon use: after each update the MPC's first control equals the optimal
 //! finite-horizon LQ tracking control for the reference window starting at the current knot,
-//! computed independently by a Riccati recursion; updates allocate nothing.
+//! computed independently by a Riccati recursion; a borrowed, shared or wrapped cost shifts as
+//! the owned one does, and all match a solve from scratch on the shifted reference; updates
+//! allocate nothing; the knot period is the dynamics' time step.
+
+use std::sync::Arc;
 
 use nalgebra::{SMatrix, SVector};
-use sinew_costs::{TrackingCost, TrajectoryReference};
-use sinew_ddp::{Mpc, Options, Problem};
-use sinew_dynamics::models::LinearDynamics;
+use sinew_costs::{Cost, CostExt, QuadraticCost, TrackingCost, TrajectoryReference};
+use sinew_ddp::{Mpc, Options, Problem, ProblemError, Solver, WarmStart};
+use sinew_dynamics::{models::LinearDynamics, Sampled};
 
 #[global_allocator]
 static GLOBAL: sinew_testing::CountingAllocator = sinew_testing::CountingAllocator;
@@ -54,26 +58,35 @@ fn lq_first_control(x0: SVector<f64, 2>, offset: usize) -> f64 {
     (first.0 * x0)[0] + first.1
 }
 
-fn mpc(
-) -> Mpc<LinearDynamics<2, 1>, TrackingCost<2, 1, TrajectoryReference<2>, SVector<f64, 1>>, 2, 1> {
-    let (a, b) = system();
+type Tracking = TrackingCost<2, 1, TrajectoryReference<2>, SVector<f64, 1>>;
+
+fn tracking_cost() -> Tracking {
     let (q, r, qt) = weights();
     let samples = (0..400).map(reference).collect();
-    let cost = TrackingCost::new(T, q, TrajectoryReference::new(samples), r, SVector::zeros())
-        .with_terminal_weight(qt);
-    let options = Options {
+    TrackingCost::new(q, TrajectoryReference::new(samples), r, SVector::zeros())
+        .with_terminal_weight(qt)
+}
+
+fn dynamics() -> Sampled<LinearDynamics<2, 1>> {
+    let (a, b) = system();
+    Sampled::new(LinearDynamics::new(a, b, SVector::zeros()), DT)
+}
+
+fn options() -> Options {
+    Options {
         tolerance_cost: 1e-14,
         tolerance_gradient: 1e-12,
         tolerance_expected_reduction: 1e-20,
         ..Options::default()
-    };
-    Mpc::new(
-        Problem::new(LinearDynamics::new(a, b, SVector::zeros()), cost, T),
-        DT,
-        options,
-        10,
-    )
-    .unwrap()
+    }
+}
+
+fn mpc_over<C: Cost<2, 1>>(cost: C) -> Mpc<Sampled<LinearDynamics<2, 1>>, C, 2, 1> {
+    Mpc::new(Problem::new(dynamics(), cost, T), options(), 10).unwrap()
+}
+
+fn mpc() -> Mpc<Sampled<LinearDynamics<2, 1>>, Tracking, 2, 1> {
+    mpc_over(tracking_cost())
 }
 
 #[test]
@@ -94,7 +107,7 @@ fn each_update_solves_the_shifted_window() {
         t += knots as f64 * DT;
         let update = mpc.update(t, &x).unwrap();
         assert_eq!(update.shifted_knots, knots);
-        let expected = lq_first_control(x, mpc.knot_offset());
+        let expected = lq_first_control(x, mpc.start_knot());
         let got = mpc.solution().u[0][0];
         assert!(
             (got - expected).abs() < 1e-7 * expected.abs().max(1.0),
@@ -102,10 +115,7 @@ fn each_update_solves_the_shifted_window() {
         );
         assert_eq!(mpc.t0(), t);
     }
-    assert_eq!(
-        mpc.knot_offset(),
-        (1..=30).map(|s| 1 + s % 2).sum::<usize>()
-    );
+    assert_eq!(mpc.start_knot(), (1..=30).map(|s| 1 + s % 2).sum::<usize>());
 }
 
 #[test]
@@ -121,13 +131,95 @@ fn updates_allocate_nothing() {
 }
 
 #[test]
-fn invalid_period_is_rejected() {
+fn the_knot_period_is_the_dynamics_time_step() {
+    assert_eq!(mpc().dt(), DT);
     let (a, b) = system();
     let (q, r, _) = weights();
-    let problem = Problem::new(
-        LinearDynamics::new(a, b, SVector::zeros()),
-        TrackingCost::new(T, q, SVector::zeros(), r, SVector::zeros()),
-        T,
+    for dt in [0.0, -DT, f64::NAN, f64::INFINITY] {
+        let problem = Problem::new(
+            Sampled::new(LinearDynamics::new(a, b, SVector::zeros()), dt),
+            TrackingCost::new(q, SVector::zeros(), r, SVector::zeros()),
+            T,
+        );
+        let error = Mpc::new(problem, Options::default(), 1).err().unwrap();
+        assert!(
+            matches!(error, ProblemError::InvalidTimeStep { dt: d } if d.to_bits() == dt.to_bits()),
+            "{error}"
+        );
+        assert!(error.to_string().contains("time step"), "{error}");
+    }
+}
+
+/// The controls of a fresh, converged solve over the window that starts at absolute knot
+/// `start`, built on a reference shifted by hand (x_ref(k + start), start knot 0): no
+/// receding-horizon machinery involved.
+fn solve_from_scratch(x0: &SVector<f64, 2>, start: usize) -> Vec<SVector<f64, 1>> {
+    let (q, r, qt) = weights();
+    let shifted = move |k: usize| reference(k + start);
+    let cost =
+        TrackingCost::new(q, shifted, r, SVector::<f64, 1>::zeros()).with_terminal_weight(qt);
+    let mut solver = Solver::new(Problem::new(dynamics(), cost, T), options()).unwrap();
+    solver.solve(x0, WarmStart::Zeros).unwrap().u.clone()
+}
+
+// Truth: a solve from scratch on the shifted reference; the borrowed, shared and wrapped costs
+// must give the owned cost's controls (they read the same absolute knots).
+#[test]
+fn a_borrowed_shared_or_wrapped_cost_shifts_like_an_owned_one() {
+    let cost = tracking_cost();
+    let shared = Arc::new(tracking_cost());
+    let mut owned = mpc();
+    let mut borrowed = mpc_over(&cost);
+    let mut in_arc = mpc_over(Arc::clone(&shared));
+    // A sum with a zero term and a unit weight: the same cost value, through two wrappers.
+    let zero = QuadraticCost::<2, 1>::new(SMatrix::zeros(), SMatrix::zeros());
+    let mut wrapped = mpc_over(CostExt::<2, 1>::scaled(&cost, 1.0).plus(zero));
+    let (a, b) = system();
+    let mut x = SVector::from([0.3, 0.0]);
+    owned.initialize(0.0, &x).unwrap();
+    borrowed.initialize(0.0, &x).unwrap();
+    in_arc.initialize(0.0, &x).unwrap();
+    wrapped.initialize(0.0, &x).unwrap();
+    let mut t = 0.0;
+    for step in 1..=25 {
+        let knots = 1 + step % 3;
+        for _ in 0..knots {
+            x = a * x + b * owned.solution().u[0];
+        }
+        t += knots as f64 * DT;
+        owned.update(t, &x).unwrap();
+        borrowed.update(t, &x).unwrap();
+        in_arc.update(t, &x).unwrap();
+        wrapped.update(t, &x).unwrap();
+        let start = owned.start_knot();
+        for (name, other) in [
+            ("&cost", borrowed.solution()),
+            ("Arc<cost>", in_arc.solution()),
+            ("(1·&cost) + 0", wrapped.solution()),
+        ] {
+            for (k, (u, v)) in owned.solution().u.iter().zip(&other.u).enumerate() {
+                assert!(
+                    (u - v).amax() <= 1e-12,
+                    "step {step}, {name}, knot {k}: {} vs owned {}",
+                    v[0],
+                    u[0]
+                );
+            }
+        }
+        assert_eq!(borrowed.start_knot(), start);
+        let scratch = solve_from_scratch(&x, start);
+        for (k, (u, v)) in owned.solution().u.iter().zip(&scratch).enumerate() {
+            assert!(
+                (u - v).amax() <= 1e-8 * v.amax().max(1.0),
+                "step {step}, knot {k}: MPC {} vs solve from scratch {}",
+                u[0],
+                v[0]
+            );
+        }
+    }
+    // 25 updates of 1–3 knots: the window moved well into the reference.
+    assert_eq!(
+        owned.start_knot(),
+        (1..=25).map(|s| 1 + s % 3).sum::<usize>()
     );
-    assert!(Mpc::new(problem, 0.0, Options::default(), 1).is_err());
 }

@@ -36,11 +36,13 @@ mod dynamics;
 pub mod math;
 pub mod models;
 pub mod seed;
+mod time_step;
 
 pub use continuous::{
     ContinuousDynamics, Discretized, ExplicitEuler, Integrator, Rk4, SemiImplicitEuler,
 };
 pub use dynamics::{Dynamics, Linearization, SecondOrder};
+pub use time_step::{Sampled, TimeStep};
 
 pub use nalgebra::{SMatrix, SVector};
 pub use num_dual;

@@ -320,7 +320,7 @@ where
         options.constraints.penalty_mpc = LIMIT_PENALTY;
         MPC_CONSTRAINED_ITERATIONS
     };
-    let mpc = Mpc::new(problem, MPC_DT, options, iterations)?;
+    let mpc = Mpc::new(problem, options, iterations)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
         SafeMode::ZeroCurrent,
@@ -559,7 +559,6 @@ pub fn mckibben_rest_state(
 /// (10⁵ Pa costs as much as a 10 mrad error), arrive at rest.
 pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
     OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([1.0, 0.0, 0.0, 0.0]),
         reference,
         weights: TaskWeights {
@@ -568,7 +567,6 @@ pub fn mckibben_task<R: Reference<1>>(reference: R) -> OutputTracking<4, 2, R> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2, 0.0, 0.0]),
         },
-        knot_offset: 0,
     }
 }
 
@@ -600,7 +598,7 @@ where
         .with_bounds(ControlBounds::new(SVector::zeros(), upper));
     let mut options = Options::default();
     options.regularization.kind = RegularizationKind::State;
-    let mpc = Mpc::new(problem, MCKIBBEN_MPC_DT, options, MCKIBBEN_MPC_ITERATIONS)?;
+    let mpc = Mpc::new(problem, options, MCKIBBEN_MPC_ITERATIONS)?;
     // Safe mode: each reference follows its estimated pressure (u = [P̂₁, P̂₂]), which freezes
     // the pressures and so holds the link, instead of venting both muscles and dropping it.
     let hold = SafeMode::Damping {

@@ -39,7 +39,7 @@ fn executor(
     };
     let problem = Problem::new(
         Discretized::new(nominal, SemiImplicitEuler, 1e-3).with_substeps(4),
-        tasks::position(&nominal, HORIZON, step),
+        tasks::position(&nominal, step),
         HORIZON,
     )
     .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
@@ -48,7 +48,7 @@ fn executor(
         exact_policy: false,
         ..Options::default()
     };
-    let mpc = Mpc::new(problem, 1e-3, options, 1).unwrap();
+    let mpc = Mpc::new(problem, options, 1).unwrap();
     let mut linear = nominal;
     linear.parameters.coulomb_friction = 0.0;
     let mut lin = Linearization::default();

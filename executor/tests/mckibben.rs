@@ -97,7 +97,6 @@ fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -
     let nominal = McKibbenPair::preset();
     let limit = nominal.pressure_limit();
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([1.0, 0.0, 0.0, 0.0]),
         reference: StepReference {
             before: SVector::from([START]),
@@ -110,7 +109,6 @@ fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2, 0.0, 0.0]),
         },
-        knot_offset: 0,
     };
     let problem = Problem::new(
         Discretized::new(nominal, Rk4, MPC_DT).with_substeps(5),
@@ -124,7 +122,7 @@ fn executor_on(config: ExecutorConfig, plant: McKibbenPair, offset_free: bool) -
     let mut options = Options::default();
     // The inputs are in Pa: λI on Q_uu would swamp the 1e-10 /Pa² effort weight.
     options.regularization.kind = RegularizationKind::State;
-    let mpc = Mpc::new(problem, MPC_DT, options, 2).unwrap();
+    let mpc = Mpc::new(problem, options, 2).unwrap();
     // Safe mode: the references follow the estimated pressures (hold, do not vent).
     let hold = SafeMode::Damping {
         gains: SMatrix::from_row_slice(&[0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0]),

@@ -33,11 +33,11 @@ pub fn mpc() -> Mpc<Dyn, Task, 4, 1> {
     };
     let problem = Problem::new(
         Discretized::new(nominal, Rk4, 1e-3).with_substeps(4),
-        tasks::position(&nominal, HORIZON, step),
+        tasks::position(&nominal, step),
         HORIZON,
     )
     .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
-    Mpc::new(problem, 1e-3, Options::default(), 2).unwrap()
+    Mpc::new(problem, Options::default(), 2).unwrap()
 }
 
 pub fn estimator() -> Estimator {
