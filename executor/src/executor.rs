@@ -87,6 +87,15 @@ pub enum ExecutorError {
     /// The backend failed.
     #[error(transparent)]
     Backend(#[from] BackendError),
+    /// The MPC's horizon is longer than the policy capacity `CAP` of the executor's feedback
+    /// law: its policies could not be published whole.
+    #[error("the MPC horizon of {horizon} knots exceeds the policy capacity CAP = {capacity} knots of the feedback law")]
+    HorizonExceedsCapacity {
+        /// The MPC horizon T (knots).
+        horizon: usize,
+        /// The capacity `CAP` (knots).
+        capacity: usize,
+    },
     /// The MPC produced a policy the board cannot take.
     #[error("policy of MPC tick at t = {time} s: {source}")]
     Policy {
@@ -134,7 +143,8 @@ pub struct RunStats {
 /// [`Backend::Measurement`]: a [`KalmanFilter`](crate::KalmanFilter) on a
 /// [`SimBackend`](crate::SimBackend) with the same sensor model (the two-mass
 /// [`Estimator`](crate::Estimator) is one), or the McKibben pair's [`McKibbenEstimator`](crate::McKibbenEstimator). `CAP` is
-/// the policy capacity in knots (≥ the MPC horizon to publish it whole).
+/// the policy capacity in knots: at least the MPC horizon ([`Executor::new`] refuses a longer
+/// horizon).
 pub struct Executor<D, C, B, const CAP: usize, E, const NX: usize, const NU: usize> {
     pub(crate) mpc: Mpc<D, C, NX, NU>,
     pub(crate) law: FeedbackLaw<NX, NU, CAP>,
@@ -161,7 +171,9 @@ where
     B: Backend<NX, NU>,
     E: StateEstimator<NX, NU, Measurement = B::Measurement>,
 {
-    /// Assembles an executor; the MPC is initialised on the first tick.
+    /// Assembles an executor; the MPC is initialised on the first tick. Errors: rates that are
+    /// not a positive integer ratio, and an MPC horizon longer than the policy capacity `CAP`
+    /// ([`ExecutorError::HorizonExceedsCapacity`]).
     pub fn new(
         mpc: Mpc<D, C, NX, NU>,
         law: FeedbackLaw<NX, NU, CAP>,
@@ -177,6 +189,12 @@ where
             });
         }
         let horizon = mpc.solution().u.len();
+        if horizon > CAP {
+            return Err(ExecutorError::HorizonExceedsCapacity {
+                horizon,
+                capacity: CAP,
+            });
+        }
         Ok(Self {
             mpc,
             law,

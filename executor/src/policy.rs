@@ -16,8 +16,9 @@ const KNOT_SNAP: f64 = 1e-9;
 /// covers [t0, t0 + len·dt) ([`Policy::end_time`]); the optional terminal state (the
 /// solution's x_T) is the planned state at the end time.
 ///
-/// The struct is `Copy` and never touches the heap: `CAP` bounds the number of knots.
-/// Every stored value is finite (checked on construction).
+/// The struct is `Copy` and never touches the heap: `CAP` bounds the number of knots, and a
+/// longer horizon is an error, not a truncation. Every stored value is finite (checked on
+/// construction).
 ///
 /// ```
 /// use nalgebra::{SMatrix, SVector};
@@ -66,21 +67,35 @@ pub enum KnotQuantity {
 }
 
 /// Why [`Policy::from_slices`] refused its arguments. Each variant names the offending value.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum PolicyError {
-    /// One of the slices is empty (or `CAP` is 0): a policy needs at least one knot.
+    /// One of the slices is empty: a policy needs at least one knot.
+    #[error("a policy needs at least one knot, got 0")]
     NoKnots,
+    /// The horizon has more knots than the policy can hold: a longer horizon is not cut
+    /// silently (the board would run out of plan early); give the policy a `CAP` of at least
+    /// the horizon.
+    #[error("a horizon of {knots} knots does not fit a policy of capacity {capacity} knots")]
+    HorizonExceedsCapacity {
+        /// Knots offered (the shortest of the feedforward, state and gain slices).
+        knots: usize,
+        /// The policy's capacity `CAP` (knots).
+        capacity: usize,
+    },
     /// The start time t0 (s) is NaN or infinite.
+    #[error("start time t0 = {t0} s is not finite")]
     NonFiniteStartTime {
         /// The offending t0 (s).
         t0: f64,
     },
     /// The knot period dt (s) is ≤ 0 or not finite, or t0 + len·dt overflows.
+    #[error("knot period dt = {dt} s must be finite and > 0 (with a finite end time)")]
     InvalidKnotPeriod {
         /// The offending dt (s).
         dt: f64,
     },
     /// A knot value is NaN or infinite. The terminal state is knot `len`.
+    #[error("knot {knot}: {quantity} = {value} is not finite")]
     NonFinite {
         /// Knot index.
         knot: usize,
@@ -101,26 +116,6 @@ impl fmt::Display for KnotQuantity {
     }
 }
 
-impl fmt::Display for PolicyError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NoKnots => write!(f, "a policy needs at least one knot, got 0"),
-            Self::NonFiniteStartTime { t0 } => write!(f, "start time t0 = {t0} s is not finite"),
-            Self::InvalidKnotPeriod { dt } => write!(
-                f,
-                "knot period dt = {dt} s must be finite and > 0 (with a finite end time)"
-            ),
-            Self::NonFinite {
-                knot,
-                quantity,
-                value,
-            } => write!(f, "knot {knot}: {quantity} = {value} is not finite"),
-        }
-    }
-}
-
-impl core::error::Error for PolicyError {}
-
 impl<const NX: usize, const NU: usize, const CAP: usize> Policy<NX, NU, CAP> {
     /// A policy from per-knot slices, as a `sinew_ddp::Solution` holds them
     /// (`from_slices(t0, dt, seq, &s.u, &s.x, &s.gains)`).
@@ -130,10 +125,12 @@ impl<const NX: usize, const NU: usize, const CAP: usize> Policy<NX, NU, CAP> {
     /// - `feedforward`, `states`, `gains`: u*_k (input units), x*_k (state units),
     ///   K_k (input units per state unit).
     ///
-    /// The policy takes n = min(feedforward.len(), gains.len(), states.len(), CAP) knots. If
-    /// `states` has an entry beyond those (a solution's x has T + 1 states for T controls),
-    /// `states[n]` becomes the terminal state, the planned state at the end time; otherwise the
-    /// terminal state is x*_{n−1}. Values past n + 1 are ignored unchecked.
+    /// The policy takes n = min(feedforward.len(), gains.len(), states.len()) knots, and
+    /// refuses a horizon it cannot hold whole: n > `CAP` is
+    /// [`PolicyError::HorizonExceedsCapacity`] (naming both). If `states` has an entry beyond
+    /// those (a solution's x has T + 1 states for T controls), `states[n]` becomes the
+    /// terminal state, the planned state at the end time; otherwise the terminal state is
+    /// x*_{n−1}. Values past n + 1 are ignored unchecked.
     pub fn from_slices(
         t0: f64,
         dt: f64,
@@ -142,13 +139,15 @@ impl<const NX: usize, const NU: usize, const CAP: usize> Policy<NX, NU, CAP> {
         states: &[SVector<f64, NX>],
         gains: &[SMatrix<f64, NU, NX>],
     ) -> Result<Self, PolicyError> {
-        let len = feedforward
-            .len()
-            .min(gains.len())
-            .min(states.len())
-            .min(CAP);
+        let len = feedforward.len().min(gains.len()).min(states.len());
         if len == 0 {
             return Err(PolicyError::NoKnots);
+        }
+        if len > CAP {
+            return Err(PolicyError::HorizonExceedsCapacity {
+                knots: len,
+                capacity: CAP,
+            });
         }
         if !t0.is_finite() {
             return Err(PolicyError::NonFiniteStartTime { t0 });

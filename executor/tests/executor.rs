@@ -8,8 +8,8 @@ use sinew_costs::StepReference;
 use sinew_ddp::{ControlBounds, Mpc, Options, Problem};
 use sinew_dynamics::{Discretized, Dynamics, ExplicitEuler, Linearization, SemiImplicitEuler};
 use sinew_executor::{
-    CommandMode, ComputeDelay, Estimator, Executor, ExecutorConfig, FeedbackLaw, PolicyTerms,
-    SafeMode, SimBackend, SimConfig, TwoMassSim,
+    CommandMode, ComputeDelay, Estimator, Executor, ExecutorConfig, ExecutorError, FeedbackLaw,
+    PolicyTerms, SafeMode, SimBackend, SimConfig, TwoMassSim,
 };
 
 #[global_allocator]
@@ -19,18 +19,25 @@ const HORIZON: usize = 60;
 
 type Task = sinew_actuators::tasks::OutputTracking<4, 1, StepReference<1>>;
 
-fn executor(
-    plant: ScrewCableSea,
-    config: ExecutorConfig,
-) -> Executor<
+type SeaExecutor<const CAP: usize> = Executor<
     Discretized<ScrewCableSea, SemiImplicitEuler>,
     Task,
     TwoMassSim<ScrewCableSea>,
-    HORIZON,
+    CAP,
     Estimator,
     4,
     1,
-> {
+>;
+
+fn executor(plant: ScrewCableSea, config: ExecutorConfig) -> SeaExecutor<HORIZON> {
+    executor_with_capacity(plant, config).unwrap()
+}
+
+/// The executor of a 60-knot MPC whose feedback law holds `CAP` knots.
+fn executor_with_capacity<const CAP: usize>(
+    plant: ScrewCableSea,
+    config: ExecutorConfig,
+) -> Result<SeaExecutor<CAP>, ExecutorError> {
     let nominal = ScrewCableSea::paper();
     let step = StepReference {
         before: SVector::from([0.0]),
@@ -73,7 +80,28 @@ fn executor(
         SimBackend::new(plant, SimConfig::default()),
         config,
     )
-    .unwrap()
+}
+
+#[test]
+fn a_horizon_longer_than_the_policy_capacity_is_refused_at_construction() {
+    let plant = ScrewCableSea::paper();
+    let error = executor_with_capacity::<{ HORIZON - 1 }>(plant, deterministic())
+        .err()
+        .expect("a 60-knot horizon does not fit 59 knots");
+    assert!(matches!(
+        error,
+        ExecutorError::HorizonExceedsCapacity {
+            horizon: HORIZON,
+            capacity: 59
+        }
+    ));
+    let message = error.to_string();
+    assert!(
+        message.contains("60 knots") && message.contains("59"),
+        "{message}"
+    );
+    // Room for more than the horizon is fine.
+    assert!(executor_with_capacity::<{ HORIZON + 5 }>(plant, deterministic()).is_ok());
 }
 
 fn deterministic() -> ExecutorConfig {

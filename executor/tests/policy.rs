@@ -1,5 +1,5 @@
-//! `Policy::from_slices`: truncation to the capacity, the terminal state, and errors that name
-//! the knot and the quantity.
+//! `Policy::from_slices`: a horizon longer than the capacity is an error naming both lengths,
+//! the terminal state, and errors that name the knot and the quantity.
 
 use nalgebra::{SMatrix, SVector};
 use sinew_executor::{KnotQuantity, Policy, PolicyError};
@@ -21,20 +21,36 @@ fn knots(n: usize) -> (Vec<U>, Vec<X>, Vec<G>) {
 }
 
 #[test]
-fn knots_beyond_the_capacity_are_dropped() {
-    let (u, x, g) = knots(10);
-    let policy: Policy<4, 1, 4> = Policy::from_slices(1.0, 0.5, 3, &u, &x, &g).unwrap();
-    assert_eq!(policy.len(), 4);
+fn a_horizon_longer_than_the_capacity_is_an_error_naming_both() {
+    // 10 controls, 10 gains, 11 states (a DDP solution over 10 knots) into room for 4.
+    let (u, x, g) = knots(11);
+    let e = Policy::<4, 1, 4>::from_slices(1.0, 0.5, 3, &u[..10], &x, &g[..10]).unwrap_err();
+    assert_eq!(
+        e,
+        PolicyError::HorizonExceedsCapacity {
+            knots: 10,
+            capacity: 4
+        }
+    );
+    let message = e.to_string();
+    assert!(
+        message.contains("10 knots") && message.contains("capacity 4"),
+        "{message}"
+    );
+    // One knot over is refused too; the capacity itself fits whole.
+    assert!(Policy::<4, 1, 9>::from_slices(1.0, 0.5, 3, &u[..10], &x, &g[..10]).is_err());
+    let policy: Policy<4, 1, 10> =
+        Policy::from_slices(1.0, 0.5, 3, &u[..10], &x, &g[..10]).unwrap();
+    assert_eq!(policy.len(), 10);
     assert!(!policy.is_empty());
     assert_eq!(policy.sequence(), 3);
     assert_eq!(policy.start_time(), 1.0);
     assert_eq!(policy.knot_period(), 0.5);
-    assert_eq!(policy.end_time(), 3.0);
-    assert_eq!(policy.feedforward(), &u[..4]);
-    assert_eq!(policy.states(), &x[..4]);
-    assert_eq!(policy.gains(), &g[..4]);
-    // The state after the last kept knot is the terminal state.
-    assert_eq!(policy.terminal_state(), &x[4]);
+    assert_eq!(policy.end_time(), 6.0);
+    assert_eq!(policy.feedforward(), &u[..10]);
+    assert_eq!(policy.states(), &x[..10]);
+    assert_eq!(policy.gains(), &g[..10]);
+    assert_eq!(policy.terminal_state(), &x[10]);
 }
 
 #[test]
@@ -97,7 +113,10 @@ fn bad_timing_is_refused() {
     let (u0, x0, g0) = knots(2);
     assert_eq!(
         Policy::<4, 1, 0>::from_slices(0.0, 1.0, 0, &u0, &x0, &g0).unwrap_err(),
-        PolicyError::NoKnots
+        PolicyError::HorizonExceedsCapacity {
+            knots: 2,
+            capacity: 0
+        }
     );
 }
 
@@ -153,10 +172,8 @@ fn non_finite_values_are_named_by_knot_and_quantity() {
             ..
         }
     ));
-    // … and values past it, beyond the capacity, are not read.
-    let (mut u, mut x, mut g) = knots(10);
-    u[9][0] = f64::NAN;
+    // … and states past it are not read.
+    let (u, mut x, g) = knots(10);
     x[9][0] = f64::NAN;
-    g[9][(0, 0)] = f64::NAN;
-    assert!(Policy::<4, 1, 8>::from_slices(0.0, 1.0, 0, &u, &x, &g).is_ok());
+    assert!(Policy::<4, 1, 8>::from_slices(0.0, 1.0, 0, &u[..8], &x, &g[..8]).is_ok());
 }
