@@ -84,6 +84,12 @@ pub mod prelude {
     pub use sinew_dynamics::models::{CartPole, LinearDynamics, Pendulum, Unicycle};
     pub use sinew_dynamics::{
         ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Integrator, Rk4, SMatrix,
-        SVector, Scalar, SemiImplicitEuler,
+        SVector, Sampled, Scalar, SemiImplicitEuler, TimeStep,
+    };
+    // Two-rate deployment of any model, as the README's "Deploy your own actuator" does it.
+    pub use sinew_executor::{
+        encoder_step, ComputeDelay, Executor, ExecutorConfig, ExecutorError, FeedbackLaw,
+        LinearSensor, ModelFilter, Policy, PolicyError, PolicyTerms, RunStats, SafeMode,
+        SimBackend, SimSettings,
     };
 }
