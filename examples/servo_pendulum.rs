@@ -144,7 +144,6 @@ fn deploy(
     duration_s: f64,
 ) -> Result<(Trace, RunStats), Box<dyn std::error::Error>> {
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([1.0, 0.0]),
         reference: StepReference {
             before: SVector::from([0.0]),
@@ -157,11 +156,10 @@ fn deploy(
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 10.0]),
         },
-        knot_offset: 0,
     };
     let problem = Problem::new(Discretized::new(nominal, Rk4, MPC_DT), task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([GOAL_LIMIT])));
-    let mpc = Mpc::new(problem, MPC_DT, Options::default(), 2)?;
+    let mpc = Mpc::new(problem, Options::default(), 2)?;
     let law =
         FeedbackLaw::<2, 1, HORIZON>::symmetric(SVector::from([GOAL_LIMIT]), SafeMode::ZeroInput)?;
     let filter = ModelFilter::for_model(nominal, FEEDBACK_DT, sensor(), SVector::from([0.0, 1e3]))?;

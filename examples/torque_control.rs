@@ -23,7 +23,7 @@ use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBacke
 use sinew::prelude::*;
 use sinew_cli::report::{self, Series, XAxis};
 
-use sinew::executor::two_rate::{self, Bias, HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, Bias, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -181,7 +181,6 @@ where
             step_knot: (STEP_TIME / MPC_DT).round() as usize,
         };
         let task = OutputTracking {
-            horizon: HORIZON,
             output: a.torque_row,
             reference,
             weights: TaskWeights {
@@ -195,7 +194,6 @@ where
                     1e-2,
                 ]),
             },
-            knot_offset: 0,
         };
         let sim = SimConfig {
             seed: args.seed,
@@ -318,7 +316,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             after: SVector::from([held + args.step()]),
             step_knot: (STEP_TIME / two_rate::MCKIBBEN_MPC_DT).round() as usize,
         };
-        let task = McKibbenTorqueTracking::new(nominal, HORIZON, reference);
+        let task = McKibbenTorqueTracking::new(nominal, reference);
         let mut trace = Trace {
             time: Vec::new(),
             torque: Vec::new(),

@@ -29,7 +29,7 @@ use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 use sinew_cli::report::{self, Series, XAxis};
 
-use sinew::executor::two_rate::{self, HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -115,7 +115,6 @@ fn track<M: two_rate::TwoMassSea>(
     } = nominal.design();
     let samples = reference.iter().map(|&q| SVector::from([q])).collect();
     let task = OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: TrajectoryReference::new(samples),
         weights: TaskWeights {
@@ -124,7 +123,6 @@ fn track<M: two_rate::TwoMassSea>(
             terminal_tracking: 1e4,
             terminal_state: SVector::zeros(),
         },
-        knot_offset: 0,
     };
     let sim = SimConfig {
         seed: args.seed,

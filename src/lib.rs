@@ -28,7 +28,6 @@
 //! // A damped pendulum swung up from rest (θ = 0 hanging, θ = π up) with |τ| ≤ 5 N·m.
 //! let pendulum = Discretized::new(Pendulum::default(), Rk4, 0.05);
 //! let cost = TrackingCost::new(
-//!     60,
 //!     SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([0.0, 0.0])),
 //!     SVector::from([std::f64::consts::PI, 0.0]),
 //!     SMatrix::<f64, 1, 1>::from_element(0.02),
@@ -76,6 +75,12 @@ pub mod prelude {
     pub use sinew_dynamics::models::{CartPole, LinearDynamics, Pendulum, Unicycle};
     pub use sinew_dynamics::{
         ContinuousDynamics, Discretized, Dynamics, ExplicitEuler, Integrator, Rk4, SMatrix,
-        SVector, Scalar, SemiImplicitEuler,
+        SVector, Sampled, Scalar, SemiImplicitEuler, TimeStep,
+    };
+    // Two-rate deployment of any model, as the README's "Deploy your own actuator" does it.
+    pub use sinew_executor::{
+        encoder_step, ComputeDelay, Executor, ExecutorConfig, ExecutorError, FeedbackLaw,
+        LinearSensor, ModelFilter, Policy, PolicyError, PolicyTerms, RunStats, SafeMode,
+        SimBackend, SimSettings,
     };
 }

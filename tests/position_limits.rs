@@ -38,7 +38,7 @@ fn peaks(limits: two_rate::StateLimits) -> (f64, f64) {
         nominal,
         estimator,
         SimBackend::new(nominal, sim),
-        tasks::position(&nominal, two_rate::HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         PolicyTerms::BOTH,
         DURATION,

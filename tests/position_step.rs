@@ -36,7 +36,7 @@ fn step_run(plant: ScrewCableSea, terms: PolicyTerms) -> two_rate::StepMetrics {
         nominal,
         estimator,
         SimBackend::new(plant, sim),
-        tasks::position(&nominal, two_rate::HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         terms,
         DURATION,

@@ -65,7 +65,6 @@ fn mpc() -> Mpc<Discretized<Pendulum, Rk4>, Cost, 2, 1> {
     // Hold torque at the target: m g l sin q*.
     let hold = p.mass * p.gravity * p.length * TARGET.sin();
     let cost = TrackingCost::new(
-        HORIZON,
         SMatrix::from_diagonal(&SVector::from([100.0, 0.1])),
         SVector::from([TARGET, 0.0]),
         SMatrix::from_element(1e-3),
@@ -74,7 +73,7 @@ fn mpc() -> Mpc<Discretized<Pendulum, Rk4>, Cost, 2, 1> {
     .with_terminal_weight(SMatrix::from_diagonal(&SVector::from([1e3, 10.0])));
     let problem = Problem::new(Discretized::new(p, Rk4, 1e-3), cost, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([LIMIT])));
-    Mpc::new(problem, 1e-3, Options::default(), 2).unwrap()
+    Mpc::new(problem, Options::default(), 2).unwrap()
 }
 
 fn config() -> ExecutorConfig {

@@ -12,7 +12,7 @@ use sinew::can::protocol::{decode, Message};
 use sinew::can::two_rate as can_two_rate;
 use sinew::can::two_rate::BackendChoice;
 use sinew::costs::StepReference;
-use sinew::executor::two_rate::{self, HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, MPC_DT};
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 
@@ -43,7 +43,7 @@ fn position_step(choice: &BackendChoice) -> f64 {
         nominal,
         estimator,
         SimBackend::new(nominal, sim),
-        tasks::position(&nominal, HORIZON, reference),
+        tasks::position(&nominal, reference),
         p.current_limit,
         PolicyTerms::BOTH,
         DURATION,

@@ -13,7 +13,7 @@ use sinew::can::two_rate as can_two_rate;
 use sinew::can::two_rate::BackendChoice;
 use sinew::can::Clock;
 use sinew::costs::StepReference;
-use sinew::executor::two_rate::{self, TwoMassSea, HORIZON, MPC_DT};
+use sinew::executor::two_rate::{self, TwoMassSea, MPC_DT};
 use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
 
@@ -24,7 +24,6 @@ const DURATION: f64 = 0.3; // s: the step settles in ≈ 0.05 s
 fn task() -> OutputTracking<4, 1, StepReference<1>> {
     let r = StiffSea::preset().parameters.reduction;
     OutputTracking {
-        horizon: HORIZON,
         output: SVector::from([0.0, 0.0, 1.0, 0.0]),
         reference: StepReference {
             before: SVector::from([0.0]),
@@ -37,7 +36,6 @@ fn task() -> OutputTracking<4, 1, StepReference<1>> {
             terminal_tracking: 1e4,
             terminal_state: SVector::from([0.0, 1e2 / (r * r), 0.0, 1e2]),
         },
-        knot_offset: 0,
     }
 }
 

@@ -101,7 +101,7 @@ where
         options.constraints.penalty_mpc = LIMIT_PENALTY;
         MPC_CONSTRAINED_ITERATIONS
     };
-    let mpc = Mpc::new(problem, MPC_DT, options, iterations)?;
+    let mpc = Mpc::new(problem, options, iterations)?;
     let law = FeedbackLaw::<4, 1, HORIZON>::symmetric(
         SVector::from([current_limit]),
         SafeMode::ZeroInput,
