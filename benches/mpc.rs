@@ -69,6 +69,56 @@ fn mpc_ticks(c: &mut Criterion) {
     );
 }
 
+/// The phases of the examples' tick on its trajectory at rest (0.5 rad, a 1 mrad motor-angle
+/// offset at knot 0): the derivatives along the horizon (f_x, f_u by the chain rule through the
+/// 4 sub-steps, the cost's gradient and Hessian), one backward pass, one rollout with the cost
+/// (what the line search does per trial step), and one whole iteration of the solver (one
+/// tick: rollout and derivatives from the new state, backward pass, line search).
+fn tick_phases(c: &mut Criterion) {
+    let sea = ScrewCableSea::paper();
+    let problem = || {
+        let task = tasks::position(&sea, HORIZON, SVector::from([0.5]));
+        let dynamics = Discretized::new(sea, SemiImplicitEuler, DT).with_substeps(4);
+        Problem::new(dynamics, task, HORIZON)
+            .with_bounds(ControlBounds::symmetric(SVector::from([10.0])))
+    };
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    let rest = SVector::from([0.5 * sea.parameters.reduction, 0.0, 0.5, 0.0]);
+    let x0 = rest + SVector::from([1e-3, 0.0, 0.0, 0.0]);
+    let mut solver = Solver::new(problem(), options.clone()).unwrap();
+    solver.solve(&rest, WarmStart::Zeros).unwrap();
+    solver.set_iteration_limit(1);
+    solver.solve(&x0, WarmStart::Previous).unwrap();
+    c.bench_function("tick phase: derivatives, T=100", |b| {
+        b.iter(|| solver.compute_derivatives().unwrap())
+    });
+    c.bench_function("tick phase: backward pass, T=100", |b| {
+        b.iter(|| solver.bench_backward_pass().unwrap())
+    });
+    let (u, p) = (solver.solution().u.clone(), solver.problem());
+    c.bench_function("tick phase: rollout with the cost, T=100", |b| {
+        b.iter(|| {
+            let mut x = black_box(x0);
+            let mut cost = 0.0;
+            for (k, u) in u.iter().enumerate() {
+                cost += p.cost().running(k, &x, u);
+                x = p.dynamics().step(&x, u);
+            }
+            cost + p.cost().terminal(&x)
+        })
+    });
+    let held = solver.solution().u.clone();
+    c.bench_function("one iteration, T=100 (from the held controls)", |b| {
+        b.iter(|| {
+            let s = solver.solve(&x0, WarmStart::Controls(&held)).unwrap();
+            black_box(s.cost)
+        })
+    });
+}
+
 fn feedback_tick(c: &mut Criterion) {
     let sea = ScrewCableSea::paper();
     let mut mpc = mpc_for(SemiImplicitEuler, 4, 1, false);
@@ -107,6 +157,6 @@ fn feedback_tick(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = mpc_ticks, feedback_tick
+    targets = mpc_ticks, tick_phases, feedback_tick
 }
 criterion_main!(benches);

@@ -522,6 +522,16 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         index == 1 || index == 3
     }
 
+    /// θ̇m is the rate of θm, q̇ that of q.
+    #[inline]
+    fn velocity_of(&self, index: usize) -> Option<usize> {
+        match index {
+            0 => Some(1),
+            2 => Some(3),
+            _ => None,
+        }
+    }
+
     /// Analytic for eq. (1) alone (the MPC's model: several times cheaper than AD through an
     /// integrator). With any effect on (other than `current_lag`, which only the 5-state form
     /// has), false: AD differentiates the effects.
@@ -531,10 +541,23 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         u: &SVector<f64, 1>,
         out: &mut Linearization<4, 1>,
     ) -> bool {
-        let only_eq1 = Effects {
-            current_lag: None,
-            ..self.effects
-        } == Effects::default();
+        // Field by field, not by comparing whole `Effects` values (which copies and compares
+        // every parameter of every effect, on each of the MPC's 400 calls per tick). No `..`:
+        // a new effect must be placed here.
+        let only_eq1 = matches!(
+            self.effects,
+            Effects {
+                position_dependent_friction: None,
+                stribeck_friction: None,
+                load_coulomb_friction: None,
+                load_dependent_friction: None,
+                cogging_torque: None,
+                asymmetric_stiffness: None,
+                hardening_spring: None,
+                backlash: None,
+                current_lag: _,
+            }
+        );
         if !only_eq1 {
             return false;
         }
@@ -552,11 +575,12 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         // d tanh(c·v)/dv = c·(1 − tanh²): the smoothed Coulomb friction's local damping.
         let friction_damping =
             p.coulomb_friction * p.sign_sharpness * (1.0 - direction * direction);
+        // The same operations as `derivative`, so that f is bit for bit the rollout's ẋ.
         out.f = SVector::from([
             motor_velocity,
-            motor_torque * inv_jm,
+            motor_torque / p.motor_inertia,
             joint_velocity,
-            joint_torque * inv_jl,
+            joint_torque / p.load_inertia,
         ]);
         let (k_m, k_l) = (k * inv_r * inv_jm, k * inv_jl);
         #[rustfmt::skip]

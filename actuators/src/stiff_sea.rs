@@ -281,6 +281,16 @@ impl ContinuousDynamics<4, 1> for StiffSea {
         index == 1 || index == 3
     }
 
+    /// θ̇m is the rate of θm, q̇ that of q.
+    #[inline]
+    fn velocity_of(&self, index: usize) -> Option<usize> {
+        match index {
+            0 => Some(1),
+            2 => Some(3),
+            _ => None,
+        }
+    }
+
     /// Analytic (the MPC's model: several times cheaper than AD through an integrator).
     fn jacobian(
         &self,

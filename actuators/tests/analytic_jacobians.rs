@@ -1,11 +1,15 @@
 //! The analytic continuous Jacobians of the SEA models (what `Discretized::linearize` chains for
 //! the MPC) equal forward-mode AD of the same models' `derivative` over the whole operating range,
 //! saturated friction included; with an effect on, the screw-cable model declines (AD is used).
+//! The MPC's discrete step and its tangents equal those of the plain model.
 
 use proptest::prelude::*;
 use sinew_actuators::effects::{CoggingTorque, CurrentLag, Effects};
 use sinew_actuators::{McKibbenPair, ScrewCableSea, StiffSea};
-use sinew_dynamics::{check, SVector};
+use sinew_dynamics::{
+    check, ContinuousDynamics, Discretized, Dynamics, Linearization, SVector, Scalar,
+    SemiImplicitEuler,
+};
 
 proptest! {
     #[test]
@@ -88,5 +92,56 @@ proptest! {
         let u = SVector::from([u1, u2]);
         let error = check::continuous_jacobian_error(&pair, &x, &u);
         prop_assert!(error.is_some_and(|e| e < 1e-10), "{:?} at {:?}", error, x);
+    }
+}
+
+/// A model seen through `derivative` and `is_velocity` only: no analytic Jacobian (AD through
+/// the step) and no position-rate shortcut.
+struct Plain<M>(M);
+
+impl<M: ContinuousDynamics<4, 1>> ContinuousDynamics<4, 1> for Plain<M> {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        self.0.derivative(x, u)
+    }
+    fn is_velocity(&self, index: usize) -> bool {
+        self.0.is_velocity(index)
+    }
+}
+
+/// The MPC's discretisation (semi-implicit Euler, 4 sub-steps of 0.25 ms): with the shortcuts
+/// (position rates, analytic Jacobians chained as tangents through the stages) the step is bit
+/// for bit that of the plain model, and f_x, f_u equal AD through the plain step and central
+/// differences.
+#[test]
+fn the_mpc_step_and_its_tangents_equal_the_plain_model_through_ad_and_finite_differences() {
+    let sea = ScrewCableSea::paper();
+    let stiff = StiffSea::preset();
+    for i in -40..=40 {
+        let x = SVector::from([
+            48.0 + 0.3 * i as f64,
+            0.05 * i as f64,
+            0.5,
+            -0.01 * i as f64,
+        ]);
+        let u = SVector::from([0.1 * i as f64]);
+        compare(sea, &x, &u);
+        compare(stiff, &x, &u);
+    }
+}
+
+fn compare<M: ContinuousDynamics<4, 1> + Copy>(model: M, x: &SVector<f64, 4>, u: &SVector<f64, 1>) {
+    let fast = Discretized::new(model, SemiImplicitEuler, 1e-3).with_substeps(4);
+    let plain = Discretized::new(Plain(model), SemiImplicitEuler, 1e-3).with_substeps(4);
+    assert_eq!(fast.step(x, u), plain.step(x, u));
+    let (mut tangents, mut ad) = (Linearization::default(), Linearization::default());
+    fast.linearize(x, u, &mut tangents);
+    plain.linearize(x, u, &mut ad);
+    assert_eq!(tangents.f, fast.step(x, u));
+    let fd = check::finite_difference_linearization(&plain, x, u, 1e-6);
+    for (truth, tol) in [(&ad, 1e-12), (&fd, 1e-5)] {
+        let error = check::max_relative_error(tangents.f_x.as_slice(), truth.f_x.as_slice()).max(
+            check::max_relative_error(tangents.f_u.as_slice(), truth.f_u.as_slice()),
+        );
+        assert!(error < tol, "{error:e} at {x:?}, {u:?}");
     }
 }

@@ -1,11 +1,11 @@
 //! The backward pass: the paper's eq. (9)–(17) with Tassa's control-limited step (ICRA 2014).
 
-use nalgebra::{Cholesky, SMatrix};
+use nalgebra::{Cholesky, SMatrix, SVector};
 use sinew_costs::Cost;
 use sinew_dynamics::{Dynamics, SecondOrder};
 
 use crate::solver::{non_finite, BackwardPass, Solver};
-use crate::{solve_box_qp, Mode, Quantity, RegularizationKind, SolveError};
+use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError};
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
 where
@@ -72,6 +72,15 @@ where
                     Some(result) => result,
                     None => return Ok(BackwardPass::Failed),
                 }
+            } else if let Some(newton) = interior_newton_step(
+                bounded,
+                &q_uu_reg,
+                &q_u,
+                &q_ux_reg,
+                &self.solution.u[k],
+                &self.problem.bounds,
+            ) {
+                newton
             } else if bounded {
                 let u = &self.solution.u[k];
                 let bounds = &self.problem.bounds;
@@ -93,10 +102,7 @@ where
                 }
                 (qp.x, qp.free_solve(&q_ux_reg))
             } else {
-                let Some(factor) = Cholesky::new(q_uu_reg) else {
-                    return Ok(BackwardPass::Failed);
-                };
-                (-factor.solve(&q_u), -factor.solve(&q_ux_reg))
+                return Ok(BackwardPass::Failed);
             };
             if !step.iter().chain(gain.iter()).all(|v| v.is_finite()) {
                 return Ok(BackwardPass::Failed);
@@ -129,4 +135,25 @@ where
             gradient_norm,
         })
     }
+}
+
+/// The Newton step −Q_uu⁻¹Q_u and gain −Q_uu⁻¹Q_ux when Q_uu is positive definite and (with
+/// bounds) the step stays inside the box [lower − u, upper − u]: then it is the box-QP's
+/// minimiser with every row free, which the projected-Newton iteration would reach in its first
+/// step, so the QP is skipped (most knots of a tracking MPC). `None` when Q_uu is not positive
+/// definite, or when a bound is hit (the box-QP decides).
+#[inline]
+fn interior_newton_step<const NX: usize, const NU: usize>(
+    bounded: bool,
+    q_uu: &SMatrix<f64, NU, NU>,
+    q_u: &SVector<f64, NU>,
+    q_ux: &SMatrix<f64, NU, NX>,
+    u: &SVector<f64, NU>,
+    bounds: &ControlBounds<NU>,
+) -> Option<(SVector<f64, NU>, SMatrix<f64, NU, NX>)> {
+    let factor = Cholesky::new(*q_uu)?;
+    let step = -factor.solve(q_u);
+    let inside = !bounded
+        || (0..NU).all(|i| bounds.lower[i] - u[i] <= step[i] && step[i] <= bounds.upper[i] - u[i]);
+    inside.then(|| (step, -factor.solve(q_ux)))
 }

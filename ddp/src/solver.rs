@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, CostDerivatives, TerminalDerivatives};
-use sinew_dynamics::{Dynamics, Linearization};
+use sinew_dynamics::{all_finite, Dynamics, Linearization};
 
 use crate::augmented::{shift_blocks, AugmentedLagrangian};
 use crate::linear_qp::LinearQp;
@@ -202,14 +202,22 @@ where
         warm_start: WarmStart<'_, NU>,
         started: Instant,
     ) -> Result<(), SolveError> {
-        self.initial_rollout(x0, warm_start)?;
+        let linearized = self.initial_rollout(x0, warm_start)?;
         let regularization = self.options.regularization;
         self.lambda = regularization.initial;
         self.lambda_change = 1.0;
         self.solution.log.clear();
         self.solution.iterations = 0;
-        self.derivatives_stale = true;
         self.policy_fresh = false;
+        match linearized {
+            Linearized::Yes => self.derivatives_stale = false,
+            Linearized::No => self.derivatives_stale = true,
+            Linearized::NonFinite(error) => {
+                self.derivatives_stale = true;
+                self.solution.status = Status::NumericalError;
+                return Err(error);
+            }
+        }
 
         if self.augmented.is_none() {
             self.iterate(x0, started)?;
@@ -496,11 +504,18 @@ where
     }
 
     /// Rolls out the warm-start controls from x0 into the trial buffers, then adopts them.
+    ///
+    /// Without path constraints the first iteration's derivatives are taken along the way: the
+    /// linearisation's f is the next state, so the rollout costs no extra model evaluation
+    /// (with 4 sub-steps of semi-implicit Euler, 8 of the 16 per knot in an MPC tick). A
+    /// non-finite derivative on the (finite, adopted) trajectory comes back as
+    /// [`Linearized::NonFinite`], after the rollout's own errors, as when the derivatives were a
+    /// separate pass.
     fn initial_rollout(
         &mut self,
         x0: &SVector<f64, NX>,
         warm_start: WarmStart<'_, NU>,
-    ) -> Result<(), SolveError> {
+    ) -> Result<Linearized, SolveError> {
         let t = self.problem.horizon;
         match warm_start {
             WarmStart::Zeros => self.u_trial.iter_mut().for_each(|u| *u = SVector::zeros()),
@@ -523,6 +538,8 @@ where
             }
         }
         let problem = &self.problem;
+        let linearize = self.augmented.is_none();
+        let mut derivative_error = None;
         self.x_trial[0] = *x0;
         let mut cost = 0.0;
         for k in 0..t {
@@ -538,7 +555,18 @@ where
                 return Err(non_finite(k, Quantity::RunningCost, "initial rollout"));
             }
             cost += l;
-            let next = problem.dynamics.step(&x, &u);
+            let next = if linearize {
+                let lin = &mut self.linearizations[k];
+                problem.dynamics.linearize(&x, &u, lin);
+                let cd = &mut self.cost_derivatives[k];
+                problem.cost.running_derivatives(k, &x, &u, cd);
+                if derivative_error.is_none() {
+                    derivative_error = derivatives_error(k, lin, cd);
+                }
+                lin.f
+            } else {
+                problem.dynamics.step(&x, &u)
+            };
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(non_finite(k, Quantity::State, "initial rollout"));
             }
@@ -547,6 +575,17 @@ where
         let terminal = problem.cost.terminal(&self.x_trial[t]);
         if !terminal.is_finite() {
             return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
+        }
+        if linearize {
+            let td = &mut self.terminal_derivatives;
+            problem.cost.terminal_derivatives(&self.x_trial[t], td);
+            if derivative_error.is_none() && !td.is_finite() {
+                derivative_error = Some(non_finite(
+                    t,
+                    Quantity::TerminalCostDerivatives,
+                    "derivatives",
+                ));
+            }
         }
         let plain = cost + terminal;
         let penalty = self.trial_penalty();
@@ -557,7 +596,11 @@ where
         std::mem::swap(&mut self.solution.u, &mut self.u_trial);
         self.plain_cost = plain;
         self.solution.cost = plain + penalty;
-        Ok(())
+        Ok(match derivative_error {
+            _ if !linearize => Linearized::No,
+            Some(error) => Linearized::NonFinite(error),
+            None => Linearized::Yes,
+        })
     }
 
     /// f_x, f_u and the cost derivatives along the current trajectory.
@@ -588,7 +631,7 @@ where
                     return Err(non_finite(k, Quantity::Constraint, "derivatives"));
                 }
             }
-            if !cd.is_finite() {
+            if !cost_derivatives_finite(cd) {
                 return Err(non_finite(
                     k,
                     Quantity::RunningCostDerivatives,
@@ -718,6 +761,49 @@ where
         shift_blocks(&mut s.multipliers, al.rows, t, knots);
         shift_blocks(&mut s.constraint_values, al.rows, t, knots);
         al.mask_multipliers(&self.problem.path_constraints, t, &mut s.multipliers);
+    }
+}
+
+/// [`CostDerivatives::is_finite`] without a branch per entry.
+#[inline]
+fn cost_derivatives_finite<const NX: usize, const NU: usize>(cd: &CostDerivatives<NX, NU>) -> bool {
+    all_finite(&[
+        std::slice::from_ref(&cd.value),
+        cd.l_x.as_slice(),
+        cd.l_u.as_slice(),
+        cd.l_xx.as_slice(),
+        cd.l_uu.as_slice(),
+        cd.l_ux.as_slice(),
+    ])
+}
+
+/// Whether [`Solver::initial_rollout`] left the first iteration's derivatives in place.
+enum Linearized {
+    /// Yes: f_x, f_u and the cost's derivatives along the adopted trajectory.
+    Yes,
+    /// No (path constraints: their values and derivatives come with the derivative pass).
+    No,
+    /// Taken, but not finite: the error the derivative pass reports.
+    NonFinite(SolveError),
+}
+
+/// The derivative pass's error for a non-finite linearisation or running-cost derivative at
+/// knot `k` (without constraint terms), if any.
+fn derivatives_error<const NX: usize, const NU: usize>(
+    k: usize,
+    lin: &Linearization<NX, NU>,
+    cd: &CostDerivatives<NX, NU>,
+) -> Option<SolveError> {
+    if !lin.is_finite() {
+        Some(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"))
+    } else if !cost_derivatives_finite(cd) {
+        Some(non_finite(
+            k,
+            Quantity::RunningCostDerivatives,
+            "derivatives",
+        ))
+    } else {
+        None
     }
 }
 

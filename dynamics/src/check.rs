@@ -111,7 +111,9 @@ pub fn max_relative_error(a: &[f64], b: &[f64]) -> f64 {
 
 /// The largest [`max_relative_error`] between a model's analytic
 /// [`ContinuousDynamics::jacobian`] (ẋ, ∂ẋ/∂x, ∂ẋ/∂u) and forward-mode AD of its `derivative`
-/// at (x, u); `None` when the model provides no analytic Jacobian there.
+/// at (x, u), and on the rows the model declares read off the state
+/// ([`velocity_of`](ContinuousDynamics::velocity_of)); `None` when the model provides no
+/// analytic Jacobian there.
 ///
 /// ```
 /// use sinew_dynamics::{check, models::Pendulum, SVector};
@@ -143,15 +145,26 @@ where
     }
     let mut ad = Linearization::default();
     crate::autodiff::linearize(&Rate(model), x, u, &mut ad);
-    Some(
-        max_relative_error(analytic.f.as_slice(), ad.f.as_slice())
-            .max(max_relative_error(
-                analytic.f_x.as_slice(),
-                ad.f_x.as_slice(),
-            ))
-            .max(max_relative_error(
-                analytic.f_u.as_slice(),
-                ad.f_u.as_slice(),
-            )),
-    )
+    let mut error = max_relative_error(analytic.f.as_slice(), ad.f.as_slice())
+        .max(max_relative_error(
+            analytic.f_x.as_slice(),
+            ad.f_x.as_slice(),
+        ))
+        .max(max_relative_error(
+            analytic.f_u.as_slice(),
+            ad.f_u.as_slice(),
+        ));
+    // The rates the model says are state components: ẋ_i = x_j, so row i of ∂ẋ/∂x is e_j.
+    for i in 0..NX {
+        if let Some(j) = model.velocity_of(i) {
+            let mut row = vec![x[j]];
+            row.extend((0..NX).map(|l| if l == j { 1.0 } else { 0.0 }));
+            row.extend(std::iter::repeat_n(0.0, NU));
+            let mut truth = vec![ad.f[i]];
+            truth.extend(ad.f_x.row(i).iter());
+            truth.extend(ad.f_u.row(i).iter());
+            error = error.max(max_relative_error(&row, &truth));
+        }
+    }
+    Some(error)
 }

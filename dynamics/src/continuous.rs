@@ -19,6 +19,17 @@ pub trait ContinuousDynamics<const NX: usize, const NU: usize> {
         false
     }
 
+    /// For a component that is not a velocity: the index j of the state component that is its
+    /// time derivative, when ẋ_index = x_j exactly (a position and its velocity), else `None`
+    /// (the default). [`SemiImplicitEuler`] reads such rates off the state instead of
+    /// evaluating the model a second time per step, and carries their tangents by one row
+    /// addition (for the screw-cable SEA: half the model evaluations of a step).
+    #[inline]
+    fn velocity_of(&self, index: usize) -> Option<usize> {
+        let _ = index;
+        None
+    }
+
     /// Optional analytic first-order expansion of the continuous model: writes ẋ (state units
     /// per second) into `out.f`, ∂ẋ/∂x into `out.f_x` and ∂ẋ/∂u into `out.f_u`, and returns true.
     /// The default returns false, and [`Discretized`] then differentiates its whole step by AD.
@@ -46,6 +57,9 @@ impl<const NX: usize, const NU: usize, M: ContinuousDynamics<NX, NU> + ?Sized>
     }
     fn is_velocity(&self, index: usize) -> bool {
         (**self).is_velocity(index)
+    }
+    fn velocity_of(&self, index: usize) -> Option<usize> {
+        (**self).velocity_of(index)
     }
     fn jacobian(
         &self,
@@ -88,6 +102,76 @@ pub trait Integrator {
     {
         let _ = (model, x, u, dt, out);
         false
+    }
+
+    /// Advances a linearisation by one step `dt` (s): on entry `out` holds a state x_j (`f`)
+    /// and its sensitivities to the start of the control period (`f_x` = ∂x_j/∂x₀, `f_u` =
+    /// ∂x_j/∂u); on exit x_{j+1} and ∂x_{j+1}/∂x₀, ∂x_{j+1}/∂u. [`Discretized`] chains its
+    /// sub-steps with it. Returns false (leaving `out` unspecified) when
+    /// [`linearize`](Integrator::linearize) does. Default: the step's own Jacobian from
+    /// `linearize`, then the chain rule as matrix products; a rule may carry the tangents
+    /// through its stages instead (fewer products).
+    fn propagate<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        let mut step = Linearization::default();
+        if !self.linearize(model, &out.f, u, dt, &mut step) {
+            return false;
+        }
+        out.f_u = step.f_x * out.f_u + step.f_u;
+        out.f_x = step.f_x * out.f_x;
+        out.f = step.f;
+        true
+    }
+}
+
+/// True when every component that is not a velocity has its rate in the state
+/// ([`ContinuousDynamics::velocity_of`]).
+#[inline(always)]
+fn reads_all_rates<M, const NX: usize, const NU: usize>(model: &M) -> bool
+where
+    M: ContinuousDynamics<NX, NU> + ?Sized,
+{
+    (0..NX).all(|i| model.is_velocity(i) || model.velocity_of(i).is_some())
+}
+
+/// Rows `rows` of the tangents (∂x/∂x₀, ∂x/∂u) after one explicit stage x' = x + dt·ẋ(x):
+/// row i of (M_x + dt·A·M_x, M_u + dt·(A·M_u + B)) for the rows where `rows(i)`, the others
+/// unchanged. `c` holds A = ∂ẋ/∂x and B = ∂ẋ/∂u at the stage's state. Each selected row costs
+/// one row-times-matrix product, NX·(NX + NU) multiplications.
+#[inline(always)]
+fn advance_tangent_rows<const NX: usize, const NU: usize>(
+    c: &Linearization<NX, NU>,
+    dt: f64,
+    rows: impl Fn(usize) -> bool,
+    out: &mut Linearization<NX, NU>,
+) {
+    let (m_x, m_u) = (out.f_x, out.f_u);
+    for i in 0..NX {
+        if !rows(i) {
+            continue;
+        }
+        for j in 0..NX {
+            let mut d = 0.0;
+            for l in 0..NX {
+                d += c.f_x[(i, l)] * m_x[(l, j)];
+            }
+            out.f_x[(i, j)] = m_x[(i, j)] + d * dt;
+        }
+        for j in 0..NU {
+            let mut d = c.f_u[(i, j)];
+            for l in 0..NX {
+                d += c.f_x[(i, l)] * m_u[(l, j)];
+            }
+            out.f_u[(i, j)] = m_u[(i, j)] + d * dt;
+        }
     }
 }
 
@@ -161,11 +245,20 @@ impl Integrator for SemiImplicitEuler {
                 with_new_velocities[i] = x[i] + xdot[i] * dt;
             }
         }
-        let xdot_new = model.derivative(&with_new_velocities, u);
+        // The rates that are not state velocities need the model at the new velocities.
+        let xdot_new = if reads_all_rates(model) {
+            with_new_velocities
+        } else {
+            model.derivative(&with_new_velocities, u)
+        };
         let mut next = with_new_velocities;
         for i in 0..NX {
             if !model.is_velocity(i) {
-                next[i] = x[i] + xdot_new[i] * dt;
+                let rate = match model.velocity_of(i) {
+                    Some(j) => with_new_velocities[j],
+                    None => xdot_new[i],
+                };
+                next[i] = x[i] + rate * dt;
             }
         }
         next
@@ -182,35 +275,61 @@ impl Integrator for SemiImplicitEuler {
     where
         M: ContinuousDynamics<NX, NU> + ?Sized,
     {
+        // From the identity: the stages' tangents are the step's Jacobian.
+        out.f = *x;
+        out.f_x = SMatrix::identity();
+        out.f_u = SMatrix::zeros();
+        self.propagate(model, u, dt, out)
+    }
+
+    /// The tangents through the two stages row by row. Stage 1 moves the velocity rows,
+    /// x' = x + dt·P_v·ẋ(x): M' = M + dt·P_v·(A₁M + B₁); stage 2 the others with the new
+    /// velocities, x⁺ = x' + dt·P_p·ẋ(x'): M⁺ = M' + dt·P_p·(A₂M' + B₂). A step costs NX row
+    /// products of NX·(NX + NU) multiplications, where the Jacobian of the step and a chain
+    /// product cost about twice as many.
+    fn propagate<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
         let mut c = Linearization::default();
-        if !model.jacobian(x, u, &mut c) {
+        // Stage 1, velocity rows: v' = v + dt·a(x).
+        if !model.jacobian(&out.f, u, &mut c) {
             return false;
         }
-        // Stage 1, velocity rows: x' = x + dt·P_v·ẋ(x), so dx'/dx = I + dt·P_v·A₁, dx'/du = dt·P_v·B₁.
-        let mut mid = *x;
-        let mut mid_x = SMatrix::<f64, NX, NX>::identity();
-        let mut mid_u = SMatrix::<f64, NX, NU>::zeros();
         for i in 0..NX {
             if model.is_velocity(i) {
-                mid[i] += c.f[i] * dt;
-                mid_x.set_row(i, &(mid_x.row(i) + c.f_x.row(i) * dt));
-                mid_u.set_row(i, &(c.f_u.row(i) * dt));
+                out.f[i] += c.f[i] * dt;
             }
         }
-        // Stage 2, the other rows: p⁺ = p + dt·f_p(x'), d/dx = e_p + dt·A₂·dx'/dx.
-        if !model.jacobian(&mid, u, &mut c) {
-            return false;
+        advance_tangent_rows(&c, dt, |i| model.is_velocity(i), out);
+        // Stage 2, the other rows from the state with the new velocities: p⁺ = p + dt·f_p(x').
+        // A rate that is a velocity x_j moves its row by dt times row j (A₂'s row is e_j).
+        let general = |i: usize| !model.is_velocity(i) && model.velocity_of(i).is_none();
+        if !reads_all_rates(model) {
+            if !model.jacobian(&out.f, u, &mut c) {
+                return false;
+            }
+            let mid = out.f;
+            for i in (0..NX).filter(|&i| general(i)) {
+                out.f[i] = mid[i] + c.f[i] * dt;
+            }
+            advance_tangent_rows(&c, dt, general, out);
         }
-        let through_x = c.f_x * mid_x;
-        let through_u = c.f_x * mid_u + c.f_u;
-        out.f = mid;
-        out.f_x = mid_x;
-        out.f_u = mid_u;
         for i in 0..NX {
-            if !model.is_velocity(i) {
-                out.f[i] = x[i] + c.f[i] * dt;
-                out.f_x.set_row(i, &(mid_x.row(i) + through_x.row(i) * dt));
-                out.f_u.set_row(i, &(through_u.row(i) * dt));
+            if let (false, Some(j)) = (model.is_velocity(i), model.velocity_of(i)) {
+                out.f[i] += out.f[j] * dt;
+                for col in 0..NX {
+                    out.f_x[(i, col)] += out.f_x[(j, col)] * dt;
+                }
+                for col in 0..NU {
+                    out.f_u[(i, col)] += out.f_u[(j, col)] * dt;
+                }
             }
         }
         true
@@ -352,18 +471,10 @@ where
         if !self.integrator.linearize(&self.model, x, u, h, out) {
             return crate::autodiff::linearize(self, x, u, out);
         }
-        let mut sub = Linearization::default();
         for _ in 1..n {
-            let state = out.f;
-            if !self
-                .integrator
-                .linearize(&self.model, &state, u, h, &mut sub)
-            {
+            if !self.integrator.propagate(&self.model, u, h, out) {
                 return crate::autodiff::linearize(self, x, u, out);
             }
-            out.f_u = sub.f_x * out.f_u + sub.f_u;
-            out.f_x = sub.f_x * out.f_x;
-            out.f = sub.f;
         }
     }
 }

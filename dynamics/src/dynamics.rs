@@ -27,13 +27,32 @@ impl<const NX: usize, const NU: usize> Default for Linearization<NX, NU> {
 
 impl<const NX: usize, const NU: usize> Linearization<NX, NU> {
     /// True when every entry is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
-        self.f
-            .iter()
-            .chain(self.f_x.iter())
-            .chain(self.f_u.iter())
-            .all(|v| v.is_finite())
+        all_finite(&[self.f.as_slice(), self.f_x.as_slice(), self.f_u.as_slice()])
     }
+}
+
+/// True when every entry of `parts` is finite, without a branch per entry: an entry is NaN or
+/// ±∞ exactly when its exponent bits are all ones, and the OR of those tests vectorises.
+/// Solvers check every derivative block of every knot with it.
+///
+/// ```
+/// use sinew_dynamics::all_finite;
+/// assert!(all_finite(&[&[1.0, -2.0], &[f64::MAX, f64::MIN_POSITIVE / 2.0]]));
+/// assert!(!all_finite(&[&[1.0], &[0.0, f64::NAN]]));
+/// assert!(!all_finite(&[&[f64::NEG_INFINITY]]));
+/// ```
+#[inline]
+pub fn all_finite(parts: &[&[f64]]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let mut non_finite = false;
+    for part in parts {
+        for v in *part {
+            non_finite |= v.to_bits() & EXPONENT == EXPONENT;
+        }
+    }
+    !non_finite
 }
 
 /// The second-order terms of full DDP: the Hessian of the contraction λᵀf(x, u)
@@ -83,6 +102,9 @@ pub trait Dynamics<const NX: usize, const NU: usize> {
     fn step<S: Scalar>(&self, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NX>;
 
     /// f, f_x and f_u at (x, u). Default: two forward-mode AD passes (x, then u).
+    ///
+    /// `f` must be [`step`](Dynamics::step)`(x, u)`: solvers take it as the next state when they
+    /// linearise along a rollout.
     fn linearize(
         &self,
         x: &SVector<f64, NX>,

@@ -40,7 +40,7 @@ pub mod seed;
 pub use continuous::{
     ContinuousDynamics, Discretized, ExplicitEuler, Integrator, Rk4, SemiImplicitEuler,
 };
-pub use dynamics::{Dynamics, Linearization, SecondOrder};
+pub use dynamics::{all_finite, Dynamics, Linearization, SecondOrder};
 
 pub use nalgebra::{SMatrix, SVector};
 pub use num_dual;

@@ -53,7 +53,8 @@ impl<const NX: usize, const NU: usize> Dynamics<NX, NU> for LinearDynamics<NX, N
         u: &SVector<f64, NU>,
         out: &mut Linearization<NX, NU>,
     ) {
-        out.f = self.a * x + self.b * u + self.c;
+        // The step's own arithmetic: solvers use f as the next state of their rollouts.
+        out.f = self.step(x, u);
         out.f_x = self.a;
         out.f_u = self.b;
     }
