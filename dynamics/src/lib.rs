@@ -41,7 +41,7 @@ mod time_step;
 pub use continuous::{
     ContinuousDynamics, Discretized, ExplicitEuler, Integrator, Rk4, SemiImplicitEuler,
 };
-pub use dynamics::{Dynamics, Linearization, SecondOrder};
+pub use dynamics::{all_finite, Dynamics, Linearization, SecondOrder};
 pub use time_step::{Sampled, TimeStep};
 
 pub use nalgebra::{SMatrix, SVector};
