@@ -46,7 +46,10 @@ pub struct DiagnoseOptions {
     /// The search for a missing effect starts when the nominal model's held-out RMSE of a
     /// signal exceeds this factor of its noise floor (–, ≤ `noise_floor_factor`): an effect
     /// can be real and significant below the verdict's factor (the held-out-gain and ΔBIC
-    /// rules decide), and a model within this factor has nothing left to find.
+    /// rules decide), and a model within this factor has nothing left to find. The default
+    /// equals `noise_floor_factor` (2): at 1.1 the workflow names the small effects of the
+    /// independent bench (current lag, load-dependent friction at 1.3–1.5× their floor), but
+    /// also a spurious cogging torque (held-out gain 8 %) on Sinew's own null log.
     pub search_floor_factor: f64,
     /// Motor revolutions per screw revolution (–), for position-dependent friction.
     pub screw_ratio: f64,
@@ -103,7 +106,7 @@ impl Default for DiagnoseOptions {
             friction_laws: vec![FrictionLaw::Smooth, FrictionLaw::StickSlip],
             law_selection_iterations: 8,
             law_selection_duration: 2.0,
-            search_floor_factor: 1.1,
+            search_floor_factor: 2.0,
             screw_ratio: 1.0,
             harmonics: (1..=6).collect(),
             cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
