@@ -116,13 +116,13 @@ impl ContinuousDynamics<2, 1> for ServoPendulum {
 }
 
 /// Feedback (servo bus) period (s): 1 kHz.
-const FEEDBACK_DT: f64 = 1e-3;
+pub const FEEDBACK_DT: f64 = 1e-3;
 /// MPC period and knot spacing (s): 100 Hz.
 const MPC_DT: f64 = 1e-2;
 /// MPC horizon (knots): 0.6 s.
 const HORIZON: usize = 60;
 /// When the reference steps (s).
-const STEP_TIME: f64 = 0.1;
+pub const STEP_TIME: f64 = 0.1;
 /// Goal positions the servo accepts (rad): ±π.
 const GOAL_LIMIT: f64 = std::f64::consts::PI;
 
@@ -134,9 +134,11 @@ fn sensor() -> LinearSensor<2, 1> {
 }
 
 /// [t (s), q (rad), goal (rad)] of every feedback tick.
-type Trace = Vec<[f64; 3]>;
+pub type Trace = Vec<[f64; 3]>;
 
-fn deploy(
+/// One two-rate run of a step to `target` (rad) at [`STEP_TIME`]: the MPC and the filter on
+/// `nominal`, the simulated plant `real`, for `duration_s` (s).
+pub fn deploy(
     nominal: ServoPendulum,
     real: ServoPendulum,
     target: f64,
@@ -181,7 +183,7 @@ fn deploy(
 
 /// Steady-state error (rad, mean |q − target| over the last 10 %), overshoot (% of the step)
 /// and ∫|q − target| dt (rad·s), after the step.
-fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
+pub fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
     let after: Vec<&[f64; 3]> = trace.iter().filter(|r| r[0] >= STEP_TIME).collect();
     let tail = &after[after.len() * 9 / 10..];
     let steady = tail.iter().map(|r| (r[1] - target).abs()).sum::<f64>() / tail.len() as f64;

@@ -20,8 +20,9 @@ use sinew::actuators::effects::AsymmetricStiffness;
 use sinew::actuators::{Effects, ScrewCableSea};
 use sinew::identify::torque::{
     current_torque_estimate, spring_torque_estimate, static_load_measurements,
-    FusedTorqueEstimator, FusionNoise, SensorModel, StaticLoad,
+    FusedTorqueEstimator, FusionNoise, StaticLoad, StaticLoadSensors,
 };
+use sinew::identify::SensorModel;
 use sinew_cli::report::{self, Series, XAxis};
 
 /// Torque estimation from encoders, current and both, on static load points.
@@ -59,11 +60,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }),
         ..Effects::default()
     })?;
-    let sensors = SensorModel {
-        motor_encoder_counts: 1 << 16,
-        joint_encoder_counts: 1 << 18,
+    let sensors = StaticLoadSensors {
+        sensors: SensorModel {
+            motor_encoder_counts: 1 << 16,
+            joint_encoder_counts: 1 << 18,
+            current_noise: args.current_noise,
+        },
         joint_encoder_offset: args.encoder_offset,
-        current_noise: args.current_noise,
     };
     // Five masses on a 0.3 m lever, each at four angles ("each color a different load").
     let mut loads = Vec::new();

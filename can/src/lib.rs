@@ -78,8 +78,8 @@ pub use logged::Logged;
 #[cfg(feature = "socketcan")]
 pub use socketcan::{from_socketcan, to_socketcan, to_socketcan_as, SocketCan};
 #[cfg(feature = "std")]
-pub use spec::{open_transport, open_transport_with, FrameFormat, TransportSpec};
+pub use spec::{open_transport, open_transport_with, TransportSpec};
 #[cfg(feature = "std")]
-pub use transport::{FaultConfig, FaultCounts, Faulty, InProcess, Transport};
+pub use transport::{FaultConfig, FaultCounts, Faulty, FrameFormat, InProcess, Transport};
 #[cfg(feature = "std")]
 pub use udp::{from_datagram, to_datagram, UdpTransport};

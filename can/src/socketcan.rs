@@ -10,8 +10,7 @@ use socketcan::{
 };
 
 use crate::protocol::Frame;
-use crate::spec::FrameFormat;
-use crate::transport::{Transport, TransportError};
+use crate::transport::{FrameFormat, Transport, TransportError};
 
 /// A raw CAN socket on one interface (FD-capable, so it reads both formats), sending frames
 /// in one [`FrameFormat`].

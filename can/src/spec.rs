@@ -1,6 +1,6 @@
 //! Transport specifications as the command lines write them: `udp:ADDR`, `can:IFACE`.
 
-use crate::transport::{Transport, TransportError};
+use crate::transport::{FrameFormat, Transport, TransportError};
 use crate::udp::UdpTransport;
 
 /// A parsed transport specification.
@@ -27,17 +27,6 @@ impl std::str::FromStr for TransportSpec {
             _ => Err(bad("expected udp:HOST:PORT or can:IFACE")),
         }
     }
-}
-
-/// The CAN frame format a protocol needs on a real bus.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum FrameFormat {
-    /// CAN FD with the bit-rate switch (the Sinew protocol: frames up to 64 bytes).
-    #[default]
-    Fd,
-    /// Classic CAN 2.0 data frames, 0–8 bytes (the MIT protocol: motors that only speak
-    /// classic CAN ignore or reject FD frames).
-    Classic,
 }
 
 /// Opens the transport of `spec` for CAN FD frames (the Sinew protocol): the board listens

@@ -193,3 +193,14 @@ impl<T: Transport> Transport for Faulty<T> {
         self.inner.receive(timeout)
     }
 }
+
+/// The CAN frame format a protocol needs on a real bus.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FrameFormat {
+    /// CAN FD with the bit-rate switch (the Sinew protocol: frames up to 64 bytes).
+    #[default]
+    Fd,
+    /// Classic CAN 2.0 data frames, 0–8 bytes (the MIT protocol: motors that only speak
+    /// classic CAN ignore or reject FD frames).
+    Classic,
+}

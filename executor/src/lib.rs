@@ -87,13 +87,15 @@ pub use mckibben::{
     holding_pressures, mckibben_sim, JointDisturbance, McKibbenEstimator, McKibbenFilter,
     McKibbenNoise, McKibbenSim, McKibbenSimConfig, PneumaticModel,
 };
-pub use measurement::{two_mass_encoders, LinearSensor, MeasurementModel, MIN_VARIANCE};
+pub use measurement::{
+    encoder_step, two_mass_encoders, LinearSensor, MeasurementModel, Rounding, MIN_VARIANCE,
+};
 pub use model_check::{EstimatorError, ModelMatrix};
 pub use policy::{KnotQuantity, Policy, PolicyError};
 #[cfg(feature = "std")]
 pub use realtime::RealtimeStats;
 #[cfg(feature = "std")]
 pub use sim::{
-    encoder_step, quantise, sim_estimator, DisturbanceInputs, ExternalTorqueInput, SimBackend,
-    SimConfig, SimSettings, SimSetup, TwoMassSim,
+    quantise, sim_estimator, DisturbanceInputs, ExternalTorqueInput, SimBackend, SimConfig,
+    SimSettings, SimSetup, TwoMassSim,
 };

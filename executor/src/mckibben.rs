@@ -10,7 +10,7 @@ use sinew_actuators::McKibbenPair;
 use sinew_dynamics::{ContinuousDynamics, Discretized, Linearization, Rk4, Scalar};
 
 use crate::backend::{SensorReading, StateEstimator};
-use crate::sim::encoder_step;
+use crate::measurement::encoder_step;
 use crate::{KalmanFilter, LinearSensor, Linearized, SimBackend, SimSettings};
 
 /// A model the McKibben simulator and estimator run: pressure-driven dynamics of

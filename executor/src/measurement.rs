@@ -13,7 +13,8 @@ use crate::{EstimatorError, ModelMatrix};
 /// [`jacobian`](MeasurementModel::jacobian) (an extended Kalman filter for a nonlinear h) and
 /// [`covariance`](MeasurementModel::covariance); a simulator also uses
 /// [`noise_std`](MeasurementModel::noise_std) and [`resolution`](MeasurementModel::resolution)
-/// to make its samples: y = quantise(h(x) + σ·n), n ~ N(0, I), rounded down to the step.
+/// to make its samples: y = quantise(h(x) + σ·n), n ~ N(0, I), rounded to the step by its
+/// [`rounding`](MeasurementModel::rounding).
 pub trait MeasurementModel<const NX: usize, const NY: usize> {
     /// The noise-free output y = h(x) (sensor units: rad, Pa, A, …).
     fn output(&self, x: &SVector<f64, NX>) -> SVector<f64, NY>;
@@ -26,6 +27,61 @@ pub trait MeasurementModel<const NX: usize, const NY: usize> {
     fn noise_std(&self) -> SVector<f64, NY>;
     /// The quantisation step of each channel (sensor units, e.g. 2π/counts rad); 0 = none.
     fn resolution(&self) -> SVector<f64, NY>;
+    /// How a reading is rounded to its step; [`Rounding::Floor`] unless the model says
+    /// otherwise.
+    fn rounding(&self) -> Rounding {
+        Rounding::Floor
+    }
+}
+
+/// How a quantised channel rounds a value to its step. Both describe a real encoder: the
+/// count of an incremental encoder is reached when the angle passes it (`Floor`, a bias of
+/// −s/2 on average); a reading centred on its count (`Nearest`) is unbiased. The two differ
+/// by a zero offset of half a step, which no log can tell apart.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Rounding {
+    /// Down to the multiple of the step below.
+    #[default]
+    Floor,
+    /// To the nearest multiple of the step (halves away from zero).
+    Nearest,
+}
+
+#[cfg(feature = "std")]
+impl Rounding {
+    /// `value` rounded to a multiple of `step` (sensor units); `step` = 0: unchanged.
+    ///
+    /// ```
+    /// use sinew_executor::Rounding;
+    ///
+    /// assert_eq!(Rounding::Floor.apply(0.7, 0.5), 0.5);
+    /// assert_eq!(Rounding::Nearest.apply(0.8, 0.5), 1.0);
+    /// assert_eq!(Rounding::Nearest.apply(-0.8, 0.5), -1.0);
+    /// assert_eq!(Rounding::Floor.apply(0.7, 0.0), 0.7);
+    /// ```
+    pub fn apply(self, value: f64, step: f64) -> f64 {
+        if step == 0.0 {
+            return value;
+        }
+        match self {
+            Rounding::Floor => (value / step).floor() * step,
+            Rounding::Nearest => (value / step).round() * step,
+        }
+    }
+}
+
+/// The quantisation step (rad) of an encoder with `counts` per revolution; 0 for none.
+///
+/// ```
+/// assert_eq!(sinew_executor::encoder_step(4), std::f64::consts::FRAC_PI_2);
+/// assert_eq!(sinew_executor::encoder_step(0), 0.0);
+/// ```
+pub fn encoder_step(counts: u32) -> f64 {
+    if counts == 0 {
+        0.0
+    } else {
+        core::f64::consts::TAU / counts as f64
+    }
 }
 
 /// A linear sensor y = H x, each channel with white noise of standard deviation σᵢ and a
@@ -48,6 +104,7 @@ pub struct LinearSensor<const NX: usize, const NY: usize> {
     h: SMatrix<f64, NY, NX>,
     noise_std: SVector<f64, NY>,
     resolution: SVector<f64, NY>,
+    rounding: Rounding,
     covariance: SMatrix<f64, NY, NY>,
 }
 
@@ -57,7 +114,8 @@ pub const MIN_VARIANCE: f64 = 1e-12;
 
 impl<const NX: usize, const NY: usize> LinearSensor<NX, NY> {
     /// y = `h` x with white noise `noise_std` σ (sensor units, ≥ 0) and quantisation steps
-    /// `resolution` (sensor units, ≥ 0; 0 = none) per channel. R = diag(σ² + s²/12), at least
+    /// `resolution` (sensor units, ≥ 0; 0 = none) per channel, rounded down
+    /// ([`with_rounding`](Self::with_rounding) to change it). R = diag(σ² + s²/12), at least
     /// [`MIN_VARIANCE`] per channel.
     pub fn new(
         h: SMatrix<f64, NY, NX>,
@@ -87,8 +145,16 @@ impl<const NX: usize, const NY: usize> LinearSensor<NX, NY> {
             h,
             noise_std,
             resolution,
+            rounding: Rounding::Floor,
             covariance,
         })
+    }
+
+    /// The same sensor rounding its readings by `rounding` (R does not change: both rules
+    /// leave an error uniform over one step).
+    pub fn with_rounding(mut self, rounding: Rounding) -> Self {
+        self.rounding = rounding;
+        self
     }
 
     /// Replaces the filter's covariance R (sensor units²; symmetric positive definite), e.g.
@@ -121,6 +187,9 @@ impl<const NX: usize, const NY: usize> MeasurementModel<NX, NY> for LinearSensor
     }
     fn resolution(&self) -> SVector<f64, NY> {
         self.resolution
+    }
+    fn rounding(&self) -> Rounding {
+        self.rounding
     }
 }
 

@@ -11,7 +11,10 @@ use sinew_dynamics::{
 };
 
 use crate::backend::{Backend, BackendError, SensorReading};
-use crate::{two_mass_encoders, Estimator, EstimatorError, LinearSensor, MeasurementModel};
+use crate::measurement::encoder_step;
+use crate::{
+    two_mass_encoders, Estimator, EstimatorError, LinearSensor, MeasurementModel, Rounding,
+};
 
 /// A plant model whose external joint torque can be set (N·m): the MPC's model of an
 /// offset-free executor, and (through [`DisturbanceInputs`]) a simulated plant's disturbance.
@@ -124,6 +127,8 @@ pub struct SimConfig {
     pub motor_encoder_counts: u32,
     /// Joint encoder resolution (counts per revolution); 0 = no quantisation.
     pub joint_encoder_counts: u32,
+    /// How both encoders round an angle to their counts.
+    pub encoder_rounding: Rounding,
     /// Standard deviation of the current actually applied around the command (A).
     pub current_noise_std: f64,
     /// Seed of the noise generator.
@@ -131,24 +136,17 @@ pub struct SimConfig {
 }
 
 impl Default for SimConfig {
-    /// 20 kHz, 4096-count motor encoder (12 bit), 2^19-count joint encoder, 10 mA current noise.
+    /// 20 kHz, 4096-count motor encoder (12 bit), 2^19-count joint encoder, both rounding down
+    /// ([`Rounding::Floor`]), 10 mA current noise.
     fn default() -> Self {
         Self {
             rate_hz: 20_000.0,
             motor_encoder_counts: 4096,
             joint_encoder_counts: 1 << 19,
+            encoder_rounding: Rounding::Floor,
             current_noise_std: 0.01,
             seed: 1,
         }
-    }
-}
-
-/// The quantisation step (rad) of an encoder with `counts` per revolution; 0 for none.
-pub fn encoder_step(counts: u32) -> f64 {
-    if counts == 0 {
-        0.0
-    } else {
-        TAU / counts as f64
     }
 }
 
@@ -164,6 +162,7 @@ impl SimConfig {
             ]),
         )
         .expect("encoder steps are finite and ≥ 0")
+        .with_rounding(self.encoder_rounding)
     }
 }
 
@@ -182,7 +181,7 @@ impl SimSetup<4, 1, 2> for SimConfig {
 /// A simulated actuator: the "real" plant of a simulation, any [`ContinuousDynamics`] with
 /// `NX` states and `NU` inputs, integrated with RK4 at [`SimSettings::rate_hz`] from its own
 /// (possibly biased) parameters and read through its [`LinearSensor`] (`NY` channels):
-/// y = quantise(H x + σ·n), rounded down to each channel's step. Each command is applied
+/// y = quantise(H x + σ·n), rounded to each channel's step by the sensor's [`Rounding`]. Each command is applied
 /// with the input noise and clamped to the input limits; a non-finite command is refused.
 ///
 /// ```
@@ -332,12 +331,10 @@ pub(crate) fn gaussian(rng: &mut u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
 }
 
-/// `value` rounded down to a multiple of `step` (sensor units); `step` = 0: unchanged.
+/// `value` rounded down to a multiple of `step` (sensor units); `step` = 0: unchanged
+/// ([`Rounding::Floor`]).
 pub fn quantise(value: f64, step: f64) -> f64 {
-    if step == 0.0 {
-        return value;
-    }
-    (value / step).floor() * step
+    Rounding::Floor.apply(value, step)
 }
 
 impl<M, const NX: usize, const NU: usize, const NY: usize> Backend<NX, NU>
@@ -349,13 +346,13 @@ where
 
     fn read(&mut self) -> Result<SensorReading<NY, NU>, BackendError> {
         let sensor = &self.settings.sensor;
-        let (noise, step) = (sensor.noise_std(), sensor.resolution());
+        let (noise, step, rounding) = (sensor.noise_std(), sensor.resolution(), sensor.rounding());
         let mut outputs = sensor.output(&self.state);
         for i in 0..NY {
             if noise[i] > 0.0 {
                 outputs[i] += noise[i] * gaussian(&mut self.rng);
             }
-            outputs[i] = quantise(outputs[i], step[i]);
+            outputs[i] = rounding.apply(outputs[i], step[i]);
         }
         Ok(SensorReading {
             time: self.time,

@@ -52,6 +52,8 @@ pub use fit::{
 };
 pub use log::{BenchLog, LogError, MIN_SAMPLES};
 pub use noise::Gaussian;
-pub use sensors::{current_noise_from_samples, encoder_counts_from_steps, quantise, SensorModel};
+pub use sensors::{
+    current_noise_from_samples, encoder_counts_from_steps, quantise, SensorModel, BENCH_ROUNDING,
+};
 pub use smoothing::smoothed_derivative;
 pub use windows::{Window, WindowSet, WindowTrace, Windows};

@@ -4,8 +4,15 @@
 //! noise floor of the discrepancy workflow re-measures synthetic logs through it, with the
 //! resolution and noise estimated from the log itself when not given
 //! ([`SensorModel::estimate`]).
+//!
+//! The quantisation is the deployment simulator's own ([`sinew_executor::Rounding`],
+//! [`sinew_executor::encoder_step`]): [`SensorModel::encoders`] is the encoders as the
+//! executor's [`LinearSensor`], and [`SensorModel::sim_config`] sets the executor's two-mass
+//! simulator up with the sensors a log was made with, so that a controller is tried in
+//! simulation against the resolution and noise of the bench that made the data.
 
 use serde::Serialize;
+use sinew_executor::{encoder_step, two_mass_encoders, LinearSensor, Rounding, SimConfig};
 
 use crate::log::BenchLog;
 use crate::noise::Gaussian;
@@ -21,13 +28,12 @@ pub struct SensorModel {
     pub current_noise: f64,
 }
 
+/// The rounding of the bench's encoders: a reading centred on its count.
+pub const BENCH_ROUNDING: Rounding = Rounding::Nearest;
+
 /// A log's angle reading rounded to the nearest of `counts` per revolution (0: exact).
 pub fn quantise(angle: f64, counts: u32) -> f64 {
-    if counts == 0 {
-        return angle;
-    }
-    let step = std::f64::consts::TAU / counts as f64;
-    (angle / step).round() * step
+    BENCH_ROUNDING.apply(angle, encoder_step(counts))
 }
 
 impl SensorModel {
@@ -44,6 +50,47 @@ impl SensorModel {
     /// A current reading (A): `current` plus one noise sample.
     pub fn current(&self, current: f64, noise: &mut Gaussian) -> f64 {
         current + self.current_noise * noise.sample()
+    }
+
+    /// The two encoders [θm, q] (rad) of x = [θm, θ̇m, q, q̇] as the executor's sensor model:
+    /// the same steps and rounding, R = diag(s²/12) for the Kalman filter.
+    ///
+    /// ```
+    /// use sinew_executor::MeasurementModel;
+    /// use sinew_identify::{quantise, SensorModel};
+    ///
+    /// let sensors = SensorModel { motor_encoder_counts: 1 << 14, joint_encoder_counts: 1 << 16, current_noise: 0.0 };
+    /// let encoders = sensors.encoders();
+    /// let step = encoders.resolution();
+    /// assert_eq!(encoders.rounding().apply(0.1234, step[0]), quantise(0.1234, 1 << 14));
+    /// assert_eq!(encoders.rounding().apply(0.1234, step[1]), quantise(0.1234, 1 << 16));
+    /// ```
+    pub fn encoders(&self) -> LinearSensor<4, 2> {
+        LinearSensor::new(
+            two_mass_encoders(),
+            nalgebra::SVector::zeros(),
+            nalgebra::SVector::from([
+                encoder_step(self.motor_encoder_counts),
+                encoder_step(self.joint_encoder_counts),
+            ]),
+        )
+        .expect("encoder steps are finite and ≥ 0")
+        .with_rounding(BENCH_ROUNDING)
+    }
+
+    /// `base` with these encoders (counts and rounding) and this current noise as the noise
+    /// of the applied current: the deployment simulator of the two-mass actuators
+    /// ([`sinew_executor::SimBackend`]) with the sensors of the bench that made a log. The
+    /// bench's noise is on the current *reading*; in closed loop the simulator puts it on the
+    /// current applied, which the encoders then see through the plant.
+    pub fn sim_config(&self, base: SimConfig) -> SimConfig {
+        SimConfig {
+            motor_encoder_counts: self.motor_encoder_counts,
+            joint_encoder_counts: self.joint_encoder_counts,
+            encoder_rounding: BENCH_ROUNDING,
+            current_noise_std: self.current_noise,
+            ..base
+        }
     }
 
     /// The sensors that made `log`: each encoder's counts from the steps of its column

@@ -12,6 +12,7 @@ use sinew_actuators::ScrewCableSea;
 use sinew_dynamics::ContinuousDynamics;
 
 use crate::noise::Gaussian;
+use crate::sensors::SensorModel;
 
 /// What the drive measures at one instant (SI units); velocities and accelerations are
 /// smoothed estimates (0 in a static state).
@@ -180,17 +181,14 @@ pub struct StaticLoad {
     pub external_torque: f64,
 }
 
-/// How the drive's measurements are made noisy and biased in [`static_load_measurements`].
+/// How the drive's measurements are made noisy and biased in [`static_load_measurements`]:
+/// the bench's sensors and a mounting error of the joint encoder.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorModel {
-    /// Motor encoder counts per motor revolution.
-    pub motor_encoder_counts: u32,
-    /// Joint encoder counts per joint revolution.
-    pub joint_encoder_counts: u32,
+pub struct StaticLoadSensors {
+    /// Encoder resolutions and current noise (the bench's [`SensorModel`]).
+    pub sensors: SensorModel,
     /// Zero offset of the joint encoder (rad): a mounting error, a bias of the spring estimate.
     pub joint_encoder_offset: f64,
-    /// Standard deviation of the current measurement noise (A).
-    pub current_noise: f64,
 }
 
 /// The measurements at `samples` instants of each static load, made on the `truth` model: the
@@ -201,15 +199,12 @@ pub fn static_load_measurements(
     truth: &ScrewCableSea,
     loads: &[StaticLoad],
     samples: usize,
-    sensors: &SensorModel,
+    drive: &StaticLoadSensors,
     seed: u64,
 ) -> Vec<(f64, TorqueMeasurement)> {
     let p = &truth.parameters;
     let mut noise = Gaussian::new(seed);
-    let quantise = |angle: f64, counts: u32| {
-        let step = std::f64::consts::TAU / counts.max(1) as f64;
-        (angle / step).round() * step
-    };
+    let sensors = &drive.sensors;
     let mut out = Vec::with_capacity(loads.len() * samples);
     for load in loads {
         // τ_s(δ) = −τ_ext, Newton from the linear spring's deflection.
@@ -230,12 +225,9 @@ pub fn static_load_measurements(
             out.push((
                 load.external_torque,
                 TorqueMeasurement {
-                    current: current + sensors.current_noise * noise.sample(),
-                    theta_m: quantise(theta_m, sensors.motor_encoder_counts),
-                    q: quantise(
-                        load.q + sensors.joint_encoder_offset,
-                        sensors.joint_encoder_counts,
-                    ),
+                    current: sensors.current(current, &mut noise),
+                    theta_m: sensors.motor_angle(theta_m),
+                    q: sensors.joint_angle(load.q + drive.joint_encoder_offset),
                     ..TorqueMeasurement::default()
                 },
             ));

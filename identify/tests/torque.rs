@@ -6,8 +6,9 @@ use sinew_actuators::effects::AsymmetricStiffness;
 use sinew_actuators::{Effects, ScrewCableSea};
 use sinew_identify::torque::{
     current_torque_estimate, spring_torque_estimate, static_load_measurements,
-    FusedTorqueEstimator, FusionNoise, SensorModel, StaticLoad,
+    FusedTorqueEstimator, FusionNoise, StaticLoad, StaticLoadSensors,
 };
+use sinew_identify::SensorModel;
 
 fn loads() -> Vec<StaticLoad> {
     let mut loads = Vec::new();
@@ -34,11 +35,13 @@ fn both_estimators_are_exact_with_the_true_model_and_ideal_sensors() {
             ..Effects::default()
         })
         .unwrap();
-    let ideal = SensorModel {
-        motor_encoder_counts: u32::MAX,
-        joint_encoder_counts: u32::MAX,
+    let ideal = StaticLoadSensors {
+        sensors: SensorModel {
+            motor_encoder_counts: u32::MAX,
+            joint_encoder_counts: u32::MAX,
+            current_noise: 0.0,
+        },
         joint_encoder_offset: 0.0,
-        current_noise: 0.0,
     };
     for (tau, m) in static_load_measurements(&truth, &loads(), 1, &ideal, 1) {
         assert!((spring_torque_estimate(&truth, &m) - tau).abs() < 1e-4 * tau.abs().max(1.0));
@@ -59,11 +62,13 @@ fn the_fused_estimate_beats_both_on_noisy_biased_data() {
             ..Effects::default()
         })
         .unwrap();
-    let sensors = SensorModel {
-        motor_encoder_counts: 1 << 16,
-        joint_encoder_counts: 1 << 18,
+    let sensors = StaticLoadSensors {
+        sensors: SensorModel {
+            motor_encoder_counts: 1 << 16,
+            joint_encoder_counts: 1 << 18,
+            current_noise: 0.05,
+        },
         joint_encoder_offset: 5e-4,
-        current_noise: 0.05,
     };
     let samples = 2000; // 2 s per point at 1 kHz
     let data = static_load_measurements(&truth, &loads(), samples, &sensors, 3);

@@ -14,7 +14,7 @@
 //! use sinew_actuators::{tasks, ScrewCableSea};
 //! use sinew_costs::StepReference;
 //! use sinew_executor::two_rate::{estimator, run_two_rate, step_metrics, Bias, TwoMassSea};
-//! use sinew_executor::two_rate::{HORIZON, MPC_DT};
+//! use sinew_executor::two_rate::MPC_DT;
 //! use sinew_executor::{PolicyTerms, SimBackend, SimConfig};
 //! use nalgebra::SVector;
 //!
@@ -29,7 +29,7 @@
 //!     after: SVector::from([0.2]),
 //!     step_knot: (0.02 / MPC_DT) as usize,
 //! };
-//! let task = tasks::position(&nominal, HORIZON, reference);
+//! let task = tasks::position(&nominal, reference);
 //! let (mut t, mut q) = (Vec::new(), Vec::new());
 //! let stats = run_two_rate(
 //!     nominal,
