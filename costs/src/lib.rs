@@ -31,7 +31,6 @@
 //! ```
 #![deny(missing_docs)]
 
-mod autodiff;
 mod barrier;
 mod cost;
 mod quadratic;

@@ -146,3 +146,12 @@ pub enum SolveError {
         penalty: f64,
     },
 }
+
+/// The [`SolveError::NonFinite`] of `quantity` at `knot` in `phase`.
+pub(crate) fn non_finite(knot: usize, quantity: Quantity, phase: &'static str) -> SolveError {
+    SolveError::NonFinite {
+        knot,
+        quantity,
+        phase,
+    }
+}

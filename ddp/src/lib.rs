@@ -23,7 +23,6 @@
 #![deny(missing_docs)]
 
 mod augmented;
-mod backward;
 mod boxqp;
 mod constraint;
 mod error;

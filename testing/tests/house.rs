@@ -25,10 +25,6 @@ const BEING_SPLIT: &[&str] = &[
     "identify/src/diagnose/mod.rs",
     "identify/src/diagnose/screening.rs",
     "identify/src/fit/mod.rs",
-    // The DDP solver, reworked in the solver-tick work.
-    "ddp/src/solver.rs",
-    // The board-side CAN node, reworked in the deployment work.
-    "can/src/node.rs",
     // Not split yet: two examples whose set-up is one long main.
     "examples/custom_actuator.rs",
     "examples/position_control.rs",
@@ -41,9 +37,6 @@ const KNOWN_CYCLES: &[&str] = &[
     "identify/src/diagnose/mod.rs",
     "identify/src/model/mod.rs",
     "identify/src/generic_fit/mod.rs",
-    // The Cost trait's default methods call its AD defaults, which take a Cost: merge
-    // autodiff.rs into cost.rs once the trait's new signature (absolute knot index) lands.
-    "costs/src/cost.rs",
 ];
 
 /// The repository root (this crate is one folder below it).

@@ -4,15 +4,31 @@ use nalgebra::{Cholesky, SMatrix, SVector};
 use sinew_costs::Cost;
 use sinew_dynamics::{Dynamics, SecondOrder};
 
-use crate::solver::{non_finite, BackwardPass, Solver};
-use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError};
+use super::state::Solver;
+use crate::error::non_finite;
+use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError, Status};
+
+/// The outcome of one backward pass.
+pub(super) enum BackwardPass {
+    /// The policy is in the solver's work buffers; the expected reduction is
+    /// −α·(expected[0] + α·expected[1]) for a step α, and the gradient norm is the largest
+    /// feedforward over the knots relative to |u| + 1.
+    Done {
+        expected: [f64; 2],
+        gradient_norm: f64,
+    },
+    /// Q_uu not positive definite, or the stage QP failed, at this knot.
+    Failed,
+}
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
 where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
 {
-    pub(crate) fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
+    /// One backward pass about the current trajectory with the current λ: the policy k, K into
+    /// `feedforward_work` and `gains_work`.
+    pub(super) fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
         let t = self.problem.horizon;
         let lambda = self.lambda;
         let full_ddp = self.options.mode == Mode::FullDdp;
@@ -134,6 +150,39 @@ where
             expected,
             gradient_norm,
         })
+    }
+
+    /// One backward pass about the current trajectory with the current λ (paper eq. 9–17).
+    /// Public for benchmarking; [`Solver::solve`] drives it.
+    #[doc(hidden)]
+    pub fn bench_backward_pass(&mut self) -> Result<bool, SolveError> {
+        Ok(matches!(self.backward_pass()?, BackwardPass::Done { .. }))
+    }
+
+    /// Recomputes k and K at the returned trajectory without regularisation, so that the
+    /// published policy is the Riccati policy of that trajectory (falls back to the current λ
+    /// if Q_uu is not positive definite there).
+    pub(super) fn refresh_policy(&mut self, derivatives_stale: bool) -> Result<(), SolveError> {
+        if derivatives_stale {
+            if let Err(error) = self.compute_derivatives() {
+                self.solution.status = Status::NumericalError;
+                return Err(error);
+            }
+        }
+        let lambda = self.lambda;
+        for trial in [0.0, lambda] {
+            self.lambda = trial;
+            let pass = self.backward_pass().inspect_err(|_| {
+                self.solution.status = Status::NumericalError;
+            })?;
+            if let BackwardPass::Done { .. } = pass {
+                std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
+                std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
+                break;
+            }
+        }
+        self.lambda = lambda;
+        Ok(())
     }
 }
 

@@ -1,0 +1,75 @@
+//! The backtracking line search on the ratio of actual to expected reduction, and the
+//! adoption of the step it accepts.
+
+use nalgebra::SVector;
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use super::state::Solver;
+
+/// A step the line search accepted; its trajectory is in the trial buffers.
+pub(super) struct AcceptedStep {
+    /// Step length α.
+    pub(super) alpha: f64,
+    /// Merit J + Σφ of the trial trajectory.
+    pub(super) merit: f64,
+    /// Actual reduction of the merit.
+    pub(super) actual: f64,
+    /// Reduction the backward pass predicted for α.
+    pub(super) predicted: f64,
+}
+
+impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// Tries the step lengths in order from x0 with the fresh policy and the backward pass's
+    /// `expected` reduction terms; the first whose reduction ratio passes (or whose change is
+    /// below the cost's round-off) is accepted. `None` when none is.
+    pub(super) fn line_search(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        expected: [f64; 2],
+    ) -> Option<AcceptedStep> {
+        for index in 0..self.options.step_lengths.len() {
+            let alpha = self.options.step_lengths[index];
+            let Some(merit) = self.trial_rollout(x0, alpha) else {
+                continue;
+            };
+            let actual = self.solution.cost - merit;
+            let predicted = -alpha * (expected[0] + alpha * expected[1]);
+            let ratio = if predicted > 0.0 {
+                actual / predicted
+            } else {
+                actual.signum()
+            };
+            // Below the cost's round-off the comparison says nothing: trust the model.
+            let round_off = 1e-12 * self.solution.cost.abs().max(1.0);
+            let within_round_off = predicted.abs() <= round_off && actual >= -round_off;
+            if ratio > self.options.min_reduction_ratio || within_round_off {
+                return Some(AcceptedStep {
+                    alpha,
+                    merit,
+                    actual,
+                    predicted,
+                });
+            }
+        }
+        None
+    }
+
+    /// Makes the trial trajectory (and its constraint values) the current one, of merit
+    /// `merit`: its derivatives and policy are still to be computed.
+    pub(super) fn adopt_trial(&mut self, merit: f64) {
+        std::mem::swap(&mut self.solution.x, &mut self.x_trial);
+        std::mem::swap(&mut self.solution.u, &mut self.u_trial);
+        if let Some(al) = &mut self.augmented {
+            std::mem::swap(&mut self.solution.constraint_values, &mut al.values_trial);
+        }
+        self.solution.cost = merit;
+        self.plain_cost = self.plain_cost_trial;
+        self.derivatives_stale = true;
+        self.policy_fresh = false;
+    }
+}

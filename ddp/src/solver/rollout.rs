@@ -1,0 +1,216 @@
+//! The forward passes: the initial rollout of the warm-start controls and the trial rollouts
+//! of the line search, each with the constraint penalty of the trajectory it produces.
+
+use nalgebra::SVector;
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use super::derivatives::derivatives_error;
+use super::state::Solver;
+use crate::error::non_finite;
+use crate::{Quantity, SolveError};
+
+/// How the controls of a solve are initialised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WarmStart<'a, const NU: usize> {
+    /// u = 0 (clamped into the bounds).
+    Zeros,
+    /// The controls of the previous solve (zeros before the first one).
+    Previous,
+    /// These controls (T of them, clamped into the bounds).
+    Controls(&'a [SVector<f64, NU>]),
+}
+
+/// Whether [`Solver::initial_rollout`] left the first iteration's derivatives in place.
+pub(super) enum Linearized {
+    /// Yes: f_x, f_u and the cost's derivatives along the adopted trajectory.
+    Yes,
+    /// No (path constraints: their values and derivatives come with the derivative pass).
+    No,
+    /// Taken, but not finite: the error the derivative pass reports.
+    NonFinite(SolveError),
+}
+
+impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// Rolls out the warm-start controls from x0 into the trial buffers, then adopts them.
+    ///
+    /// Without path constraints the first iteration's derivatives are taken along the way: the
+    /// linearisation's f is the next state, so the rollout costs no extra model evaluation
+    /// (with 4 sub-steps of semi-implicit Euler, 8 of the 16 per knot in an MPC tick). A
+    /// non-finite derivative on the (finite, adopted) trajectory comes back as
+    /// [`Linearized::NonFinite`], after the rollout's own errors, as when the derivatives were a
+    /// separate pass.
+    pub(super) fn initial_rollout(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+    ) -> Result<Linearized, SolveError> {
+        let t = self.problem.horizon;
+        match warm_start {
+            WarmStart::Zeros => self.u_trial.iter_mut().for_each(|u| *u = SVector::zeros()),
+            WarmStart::Previous => self.u_trial.copy_from_slice(&self.solution.u),
+            WarmStart::Controls(controls) => {
+                if controls.len() != t {
+                    return Err(SolveError::WarmStartLength {
+                        got: controls.len(),
+                        expected: t,
+                    });
+                }
+                for (knot, u) in controls.iter().enumerate() {
+                    if let Some((index, &value)) =
+                        u.iter().enumerate().find(|(_, v)| !v.is_finite())
+                    {
+                        return Err(SolveError::NonFiniteWarmStart { knot, index, value });
+                    }
+                }
+                self.u_trial.copy_from_slice(controls);
+            }
+        }
+        let problem = &self.problem;
+        let linearize = self.augmented.is_none();
+        let mut derivative_error = None;
+        self.x_trial[0] = *x0;
+        let mut cost = 0.0;
+        for k in 0..t {
+            let u = problem.bounds.clamp(&self.u_trial[k]);
+            let u = match &self.linear_qp {
+                Some(qp) => qp.project_feasible(&u),
+                None => u,
+            };
+            self.u_trial[k] = u;
+            let x = self.x_trial[k];
+            let l = problem.cost.running(problem.start_knot + k, &x, &u);
+            if !l.is_finite() {
+                return Err(non_finite(k, Quantity::RunningCost, "initial rollout"));
+            }
+            cost += l;
+            let next = if linearize {
+                let lin = &mut self.linearizations[k];
+                problem.dynamics.linearize(&x, &u, lin);
+                let cd = &mut self.cost_derivatives[k];
+                problem
+                    .cost
+                    .running_derivatives(problem.start_knot + k, &x, &u, cd);
+                if derivative_error.is_none() {
+                    derivative_error = derivatives_error(k, lin, cd);
+                }
+                lin.f
+            } else {
+                problem.dynamics.step(&x, &u)
+            };
+            if !next.iter().all(|v| v.is_finite()) {
+                return Err(non_finite(k, Quantity::State, "initial rollout"));
+            }
+            self.x_trial[k + 1] = next;
+        }
+        let terminal = problem
+            .cost
+            .terminal(problem.start_knot + t, &self.x_trial[t]);
+        if !terminal.is_finite() {
+            return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
+        }
+        if linearize {
+            let td = &mut self.terminal_derivatives;
+            problem
+                .cost
+                .terminal_derivatives(problem.start_knot + t, &self.x_trial[t], td);
+            if derivative_error.is_none() && !td.is_finite() {
+                derivative_error = Some(non_finite(
+                    t,
+                    Quantity::TerminalCostDerivatives,
+                    "derivatives",
+                ));
+            }
+        }
+        let plain = cost + terminal;
+        let penalty = self.trial_penalty();
+        if let Some(al) = &mut self.augmented {
+            std::mem::swap(&mut self.solution.constraint_values, &mut al.values_trial);
+        }
+        std::mem::swap(&mut self.solution.x, &mut self.x_trial);
+        std::mem::swap(&mut self.solution.u, &mut self.u_trial);
+        self.plain_cost = plain;
+        self.solution.cost = plain + penalty;
+        Ok(match derivative_error {
+            _ if !linearize => Linearized::No,
+            Some(error) => Linearized::NonFinite(error),
+            None => Linearized::Yes,
+        })
+    }
+
+    /// Rolls out u = u + α·k + K(x_trial − x) into the trial buffers; `None` if it turns
+    /// non-finite. Controls are clamped to the box (and kept inside general constraints).
+    pub(super) fn trial_rollout(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
+        let problem = &self.problem;
+        let s = &self.solution;
+        let t = problem.horizon;
+        self.x_trial[0] = *x0;
+        let mut cost = 0.0;
+        for k in 0..t {
+            let x = self.x_trial[k];
+            let feedback = s.gains[k] * (x - s.x[k]);
+            let u = match &self.linear_qp {
+                Some(qp) => qp.feasible_update(&s.u[k], &(s.feedforward[k] * alpha), &feedback),
+                None => problem
+                    .bounds
+                    .clamp(&(s.u[k] + s.feedforward[k] * alpha + feedback)),
+            };
+            self.u_trial[k] = u;
+            cost += problem.cost.running(problem.start_knot + k, &x, &u);
+            let next = problem.dynamics.step(&x, &u);
+            if !(cost.is_finite() && next.iter().all(|v| v.is_finite())) {
+                return None;
+            }
+            self.x_trial[k + 1] = next;
+        }
+        cost += problem
+            .cost
+            .terminal(problem.start_knot + t, &self.x_trial[t]);
+        if !cost.is_finite() {
+            return None;
+        }
+        self.plain_cost_trial = cost;
+        let merit = cost + self.trial_penalty();
+        merit.is_finite().then_some(merit)
+    }
+
+    /// Evaluates the path and terminal constraints along the trial trajectory into the
+    /// workspace and returns Σφ under the current multipliers (0 without constraints).
+    fn trial_penalty(&mut self) -> f64 {
+        let Some(al) = &mut self.augmented else {
+            return 0.0;
+        };
+        let constraints = &self.problem.path_constraints;
+        let t = self.problem.horizon;
+        let rows = al.rows;
+        let mut values = std::mem::take(&mut al.values_trial);
+        let mut total = 0.0;
+        for k in 0..=t {
+            let block = k * rows..(k + 1) * rows;
+            let u = if k < t {
+                self.u_trial[k]
+            } else {
+                SVector::zeros()
+            };
+            al.evaluate_knot(
+                constraints,
+                t,
+                k,
+                &self.x_trial[k],
+                &u,
+                &mut values[block.clone()],
+            );
+            total += al.penalty_of(
+                constraints,
+                &values[block.clone()],
+                &self.solution.multipliers[block],
+            );
+        }
+        al.values_trial = values;
+        total
+    }
+}
