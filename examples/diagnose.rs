@@ -9,12 +9,14 @@
 //! prints whether the hidden effect was named.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::Parser;
 use sinew::actuators::effects::{CoggingTorque, LoadCoulombFriction, StribeckFriction};
-use sinew::actuators::{Effects, FrictionLaw, ScrewCableParameter, ScrewCableSea};
-use sinew::identify::{simulate_bench, BenchConfig, DiagnoseOptions};
-use sinew_cli::diagnose::{diagnose_to_dir, verdict_text};
+use sinew::actuators::{Effects, FrictionLaw, ParameterError, ScrewCableParameter, ScrewCableSea};
+use sinew::identify::{simulate_bench, BenchConfig, BenchError, DiagnoseOptions, LogError};
+use sinew_cli::diagnose::{diagnose_to_dir, verdict_text, DiagnoseRunError};
+use sinew_cli::report::{self, ReportError};
 
 /// Hide an effect in a synthetic bench log and let the workflow find it.
 #[derive(Parser)]
@@ -33,8 +35,45 @@ struct Args {
     seed: u64,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum DiagnoseExampleError {
+    /// `--effect` names no effect this example can hide.
+    #[error("unknown --effect {0:?} (stribeck_friction | cogging_torque | load_coulomb_friction | none)")]
+    UnknownEffect(String),
+    /// The perturbed preset or its hidden effect is invalid.
+    #[error("the hidden model: {0}")]
+    Model(#[from] ParameterError),
+    /// The synthetic bench failed.
+    #[error("the synthetic bench: {0}")]
+    Bench(#[from] BenchError),
+    /// The bench log could not be written.
+    #[error("writing {path}: {source}", path = .path.display())]
+    WriteLog {
+        /// The log's path.
+        path: PathBuf,
+        /// Why.
+        source: LogError,
+    },
+    /// The output folder could not be created (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// The discrepancy workflow failed.
+    #[error("the discrepancy workflow: {0}")]
+    Diagnose(#[from] DiagnoseRunError),
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("diagnose: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), DiagnoseExampleError> {
     let nominal = ScrewCableSea::paper();
     let mut truth = nominal;
     let factors = [1.2, 0.85, 1.15, 1.0, 0.8, 1.1, 0.9, 1.18, 1.0];
@@ -60,7 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             effects.load_coulomb_friction = Some(LoadCoulombFriction { coulomb: 0.3 })
         }
         "none" => {}
-        other => return Err(format!("unknown --effect {other}").into()),
+        other => return Err(DiagnoseExampleError::UnknownEffect(other.to_string())),
     }
     let truth = truth.with_effects(effects)?;
     let log = simulate_bench(
@@ -71,8 +110,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..BenchConfig::default()
         },
     )?;
-    std::fs::create_dir_all(&args.out)?;
-    log.write_csv(args.out.join("log.csv"))?;
+    report::create_dir(&args.out)?;
+    let log_path = args.out.join("log.csv");
+    log.write_csv(&log_path)
+        .map_err(|source| DiagnoseExampleError::WriteLog {
+            path: log_path.clone(),
+            source,
+        })?;
     let started = std::time::Instant::now();
     let output = diagnose_to_dir(
         &nominal,

@@ -10,13 +10,16 @@
 //! percent and in standard errors).
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::Parser;
 use serde::Serialize;
 use sinew::actuators::{ScrewCableParameter, ScrewCableSea};
-use sinew::identify::{default_free_parameters, simulate_bench, BenchConfig, FitOptions};
-use sinew_cli::identify::identify_to_dir;
-use sinew_cli::report;
+use sinew::identify::{
+    default_free_parameters, simulate_bench, BenchConfig, BenchError, FitOptions, LogError,
+};
+use sinew_cli::identify::{identify_to_dir, IdentifyError};
+use sinew_cli::report::{self, ReportError};
 
 /// Fit the screw-cable model to a synthetic bench log.
 #[derive(Parser)]
@@ -35,17 +38,58 @@ struct Args {
     seed: u64,
 }
 
+/// A fitted parameter against the truth; `None` (`null` in summary.json) where the truth
+/// model has no value for it or its standard error is not a finite positive number.
 #[derive(Serialize)]
-struct ParameterError {
+struct ParameterAccuracy {
     name: &'static str,
-    truth: f64,
+    truth: Option<f64>,
     estimate: f64,
-    error_percent: f64,
-    error_in_standard_errors: f64,
+    error_percent: Option<f64>,
+    error_in_standard_errors: Option<f64>,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum IdentifyExampleError {
+    /// The synthetic bench failed.
+    #[error("the synthetic bench: {0}")]
+    Bench(#[from] BenchError),
+    /// The bench log could not be written.
+    #[error("writing {path}: {source}", path = .path.display())]
+    WriteLog {
+        /// The log's path.
+        path: PathBuf,
+        /// Why.
+        source: LogError,
+    },
+    /// A start value is outside its parameter's range (`--offset` too large).
+    #[error("the start values (--offset {offset}): {source}")]
+    Start {
+        /// The `--offset` given.
+        offset: f64,
+        /// What the model said.
+        source: sinew::actuators::ParameterError,
+    },
+    /// The fit failed.
+    #[error("the fit: {0}")]
+    Identify(#[from] IdentifyError),
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("identify: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), IdentifyExampleError> {
     let truth = ScrewCableSea::paper();
     let config = BenchConfig {
         duration: args.duration,
@@ -54,7 +98,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let log = simulate_bench(&truth, &config)?;
     report::create_dir(&args.out)?;
-    log.write_csv(args.out.join("log.csv"))?;
+    let log_path = args.out.join("log.csv");
+    log.write_csv(&log_path)
+        .map_err(|source| IdentifyExampleError::WriteLog {
+            path: log_path.clone(),
+            source,
+        })?;
     let free = default_free_parameters(&truth);
     let mut start = truth;
     for (j, &p) in free.iter().enumerate() {
@@ -63,34 +112,50 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             1.0 - args.offset
         };
-        start.set_parameter(p, truth.parameter(p).unwrap_or(0.0) * factor)?;
+        start
+            .set_parameter(p, truth.parameter(p).unwrap_or(0.0) * factor)
+            .map_err(|source| IdentifyExampleError::Start {
+                offset: args.offset,
+                source,
+            })?;
     }
     let begun = std::time::Instant::now();
     let output = identify_to_dir(&start, &log, &free, &FitOptions::default(), &args.out, 2.0)?;
     let seconds = begun.elapsed().as_secs_f64();
-    let errors: Vec<ParameterError> = output
+    let errors: Vec<ParameterAccuracy> = output
         .fit
         .report
         .parameters
         .iter()
         .filter(|e| e.free)
         .map(|e| {
-            let truth_value = ScrewCableParameter::from_name(e.name)
-                .and_then(|p| truth.parameter(p))
-                .unwrap_or(f64::NAN);
-            ParameterError {
+            let truth_value =
+                ScrewCableParameter::from_name(e.name).and_then(|p| truth.parameter(p));
+            let standard_error = Some(e.standard_error).filter(|s| s.is_finite() && *s > 0.0);
+            ParameterAccuracy {
                 name: e.name,
                 truth: truth_value,
                 estimate: e.value,
-                error_percent: 100.0 * (e.value / truth_value - 1.0),
-                error_in_standard_errors: (e.value - truth_value) / e.standard_error,
+                error_percent: truth_value.map(|t| 100.0 * (e.value / t - 1.0)),
+                error_in_standard_errors: truth_value
+                    .zip(standard_error)
+                    .map(|(t, s)| (e.value - t) / s),
             }
         })
         .collect();
     for e in &errors {
+        let truth = e
+            .truth
+            .map_or_else(|| "none".into(), |t| format!("{t:.4e}"));
+        let percent = e
+            .error_percent
+            .map_or_else(|| "no truth".into(), |p| format!("{p:+.3} %"));
+        let sigmas = e
+            .error_in_standard_errors
+            .map_or_else(|| "no σ".into(), |s| format!("{s:+.1} σ"));
         println!(
-            "{:<20} truth {:>11.4e}  fit {:>11.4e}  error {:+.3} % ({:+.1} σ)",
-            e.name, e.truth, e.estimate, e.error_percent, e.error_in_standard_errors
+            "{:<20} truth {truth:>11}  fit {:>11.4e}  error {percent} ({sigmas})",
+            e.name, e.estimate
         );
     }
     let held_out = output.fit.report.heldout.rmse;
@@ -104,7 +169,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     #[derive(Serialize)]
     struct Summary<'a> {
         fit_seconds: f64,
-        parameters: &'a [ParameterError],
+        parameters: &'a [ParameterAccuracy],
         heldout_rmse_q: f64,
         heldout_rmse_theta_m: f64,
         warnings: &'a [String],

@@ -21,17 +21,19 @@
 //! `position_control`'s) to `--out`.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::Parser;
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::ddp::Mpc;
 use sinew::executor::{
-    encoder_step, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw, LinearSensor, ModelFilter,
-    PolicyTerms, RunStats, SafeMode, SimBackend, SimSettings,
+    encoder_step, two_rate, ComputeDelay, EstimatorError, Executor, ExecutorConfig, ExecutorError,
+    FeedbackLaw, LimitsError, LinearSensor, ModelFilter, PolicyTerms, RunStats, SafeMode,
+    SimBackend, SimSettings,
 };
 use sinew::identify::servo::{DUTY_PER_RAD, GRAVITY, NOMINAL_PARAMETERS};
 use sinew::prelude::*;
-use sinew_cli::report::{self, Series, XAxis};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
 /// The servo-pendulum in continuous time: x = [q (rad, 0 hanging down), q̇ (rad/s)],
 /// u = [goal position (rad)].
@@ -142,7 +144,7 @@ fn deploy(
     target: f64,
     terms: PolicyTerms,
     duration_s: f64,
-) -> Result<(Trace, RunStats), Box<dyn std::error::Error>> {
+) -> Result<(Trace, RunStats), ServoPendulumError> {
     let task = OutputTracking {
         output: SVector::from([1.0, 0.0]),
         reference: StepReference {
@@ -194,13 +196,35 @@ fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
     (steady, overshoot, iae)
 }
 
-/// Mean and 99th percentile of the MPC tick compute times (µs).
-fn tick_times_us(stats: &RunStats) -> (f64, f64) {
-    let mut ticks: Vec<f64> = stats.mpc_compute_s.iter().map(|s| s * 1e6).collect();
-    ticks.sort_by(f64::total_cmp);
-    let mean = ticks.iter().sum::<f64>() / ticks.len() as f64;
-    let p99 = ticks[((ticks.len() as f64 * 0.99) as usize).min(ticks.len() - 1)];
-    (mean, p99)
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum ServoPendulumError {
+    /// `--duration` leaves no time after the step for the figures.
+    #[error("--duration {value} s must be finite and over {minimum} s (twice the step time)")]
+    Duration {
+        /// The value given (s).
+        value: f64,
+        /// The shortest accepted (s).
+        minimum: f64,
+    },
+    /// `--target` is zero (no step), not finite or beyond ±1.5 rad.
+    #[error("--target {0} rad must be finite, ≠ 0 and within ±1.5")]
+    Target(f64),
+    /// The MPC's problem is invalid.
+    #[error("the MPC problem: {0}")]
+    Problem(#[from] ProblemError),
+    /// The feedback law's goal limit is invalid.
+    #[error("the feedback law's goal limit: {0}")]
+    Limits(#[from] LimitsError),
+    /// The encoder or the extended Kalman filter is invalid.
+    #[error("the servo's sensor or filter: {0}")]
+    Estimator(#[from] EstimatorError),
+    /// A two-rate run failed.
+    #[error("the two-rate run: {0}")]
+    Executor(#[from] ExecutorError),
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
 }
 
 /// A position step of the servo-pendulum, deployed two-rate.
@@ -217,22 +241,25 @@ struct Args {
     duration: f64,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("servo_pendulum: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), ServoPendulumError> {
     if !(args.duration.is_finite() && args.duration > 2.0 * STEP_TIME) {
-        return Err(format!(
-            "--duration {} s must be > {} s",
-            args.duration,
-            2.0 * STEP_TIME
-        )
-        .into());
+        return Err(ServoPendulumError::Duration {
+            value: args.duration,
+            minimum: 2.0 * STEP_TIME,
+        });
     }
     if !(args.target.is_finite() && args.target != 0.0 && args.target.abs() < 1.5) {
-        return Err(format!(
-            "--target {} rad must be finite, ≠ 0 and within ±1.5",
-            args.target
-        )
-        .into());
+        return Err(ServoPendulumError::Target(args.target));
     }
     report::create_dir(&args.out)?;
     let nominal = ServoPendulum::nominal();
@@ -260,19 +287,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (name, real, terms) in runs {
         let (trace, stats) = deploy(nominal, real, args.target, terms, args.duration)?;
         let (steady, overshoot, iae) = step_figures(&trace, args.target);
-        let (mean, p99) = tick_times_us(&stats);
+        let ticks = two_rate::tick_times_us(&stats);
         let peak_goal = trace.iter().fold(0.0f64, |m, r| m.max(r[2].abs()));
         println!(
-            "  {name:<13} steady-state error {:7.2} mrad, overshoot {overshoot:5.1} %, IAE {iae:.4} rad·s, peak goal {peak_goal:.3} rad, MPC tick {mean:.0} µs (p99 {p99:.0} µs)",
-            steady * 1e3
+            "  {name:<13} steady-state error {:7.2} mrad, overshoot {overshoot:5.1} %, IAE {iae:.4} rad·s, peak goal {peak_goal:.3} rad, MPC tick {}",
+            steady * 1e3,
+            two_rate::format_tick_times(ticks)
         );
         summaries.push(serde_json::json!({
             "name": name,
             "steady_state_error_rad": steady,
             "overshoot_pct": overshoot,
             "integrated_abs_error_rad_s": iae,
-            "mpc_tick_us_mean": mean,
-            "mpc_tick_us_p99": p99,
+            "mpc_tick_us_mean": ticks.map(|t| t.mean),
+            "mpc_tick_us_p99": ticks.map(|t| t.p99),
             "peak_goal_rad": peak_goal,
             "mpc_errors": stats.mpc_errors,
             "safe_commands": stats.safe_commands,

@@ -12,14 +12,15 @@
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::Parser;
 use sinew::actuators::StiffSea;
 use sinew::prelude::*;
 use sinew_cli::analysis::{
-    bandwidth_hz, locked_torque_plant, lqr_torque_controller, torque_response,
+    bandwidth_hz, locked_torque_plant, lqr_torque_controller, torque_response, AnalysisError,
 };
-use sinew_cli::report::{self, Series, XAxis};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
 /// Closed-loop torque bandwidth of two series-elastic actuators.
 #[derive(Parser)]
@@ -42,8 +43,33 @@ struct Args {
 
 const DT: f64 = 1e-4; // s
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum TorqueBandwidthError {
+    /// The LQR torque controller of an actuator could not be designed.
+    #[error("the torque controller of the {actuator}: {source}")]
+    Controller {
+        /// Which actuator.
+        actuator: &'static str,
+        /// Why.
+        source: AnalysisError,
+    },
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("torque_bandwidth: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), TorqueBandwidthError> {
     let mut screw = ScrewCableSea::paper();
     let mut stiff = StiffSea::preset();
     if !args.with_coulomb {
@@ -80,7 +106,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             args.effort_ratio / (current_limit * current_limit),
         );
         weights.insert((*name).to_string(), serde_json::json!({"torque_per_nm2": torque_weight, "current_per_a2": current_weight, "peak_torque_nm": peak_torque}));
-        let controller = lqr_torque_controller(plant, torque_weight, current_weight, 2.0)?;
+        let controller =
+            lqr_torque_controller(plant, torque_weight, current_weight, 2.0).map_err(|source| {
+                TorqueBandwidthError::Controller {
+                    actuator: name,
+                    source,
+                }
+            })?;
         let dc = torque_response(plant, &controller, 0.0).norm();
         let mut magnitude = Vec::new();
         let mut phase = Vec::new();

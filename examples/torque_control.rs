@@ -11,19 +11,21 @@
 //! Writes `bias_<p>.csv`, `torque.svg`, `current.svg` and `summary.json` to `--out`.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use serde::Serialize;
-use sinew::actuators::tasks::McKibbenTorqueTracking;
-use sinew::actuators::tasks::{OutputTracking, TaskWeights};
+use sinew::actuators::tasks::{McKibbenTorqueTracking, OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::StepReference;
 use sinew::dynamics::Linearization;
-use sinew::executor::{ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBackend, SimConfig};
+use sinew::executor::{
+    EstimatorError, ExternalTorqueInput, PneumaticModel, PolicyTerms, SimBackend, SimConfig,
+};
 use sinew::prelude::*;
-use sinew_cli::report::{self, Series, XAxis};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
-use sinew::executor::two_rate::{self, Bias, MPC_DT};
+use sinew::executor::two_rate::{self, Bias, TickTimes, TwoRateError, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -137,10 +139,25 @@ struct RunSummary {
     peak_current_a: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     peak_pressure_mpa: Option<f64>,
-    mpc_tick_us_mean: f64,
-    mpc_tick_us_p99: f64,
+    mpc_tick_us_mean: Option<f64>,
+    mpc_tick_us_p99: Option<f64>,
 }
 
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum TorqueControlError {
+    /// The SEA's Kalman filter could not be built.
+    #[error("the Kalman filter: {0}")]
+    Estimator(#[from] EstimatorError),
+    /// A two-rate run (or the McKibben pair's rest state) failed.
+    #[error("the two-rate run: {0}")]
+    TwoRate(#[from] TwoRateError),
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+#[derive(Default)]
 struct Trace {
     time: Vec<f64>,
     torque: Vec<f64>,
@@ -161,10 +178,7 @@ struct Actuated<M> {
     effort_weight: f64,
 }
 
-fn runs<M>(
-    a: &Actuated<M>,
-    args: &Args,
-) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::error::Error>>
+fn runs<M>(a: &Actuated<M>, args: &Args) -> Result<Vec<(RunSummary, Trace)>, TorqueControlError>
 where
     M: ContinuousDynamics<4, 1> + ExternalTorqueInput + Copy + Send + 'static,
 {
@@ -206,11 +220,7 @@ where
             &sim,
         )?;
         let backend = SimBackend::new(environment(*plant), sim);
-        let mut trace = Trace {
-            time: Vec::new(),
-            torque: Vec::new(),
-            current: Vec::new(),
-        };
+        let mut trace = Trace::default();
         let stats = two_rate::run_two_rate(
             environment(a.nominal),
             estimator,
@@ -227,7 +237,7 @@ where
             },
         )?;
         let m = two_rate::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
-        let (mean, p99) = two_rate::tick_times_us(&stats);
+        let ticks = two_rate::tick_times_us(&stats);
         out.push((
             RunSummary {
                 name: format!("bias_{:.0}", level * 100.0),
@@ -239,8 +249,8 @@ where
                 integrated_abs_error_nm_s: m.integrated_abs_error,
                 peak_current_a: Some(trace.current.iter().fold(0.0, |m, i| m.max(i.abs()))),
                 peak_pressure_mpa: None,
-                mpc_tick_us_mean: mean,
-                mpc_tick_us_p99: p99,
+                mpc_tick_us_mean: ticks.map(|t| t.mean),
+                mpc_tick_us_p99: ticks.map(|t| t.p99),
             },
             trace,
         ));
@@ -297,7 +307,7 @@ impl PneumaticModel for McKibbenAgainstEnvironment {
 /// The McKibben torque steps: from rest at 1.90 rad held by the plant's own pressures
 /// (joint torque τ₀ = the gravity torque there), τ_ref steps from τ₀ to τ₀ + `--step`; the
 /// trace holds τ − τ₀ and P₁_ref (MPa).
-fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::error::Error>> {
+fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, TorqueControlError> {
     let nominal = McKibbenPair::preset();
     let start = two_rate::MCKIBBEN_REST_ANGLE;
     let environment = |pair: McKibbenPair| McKibbenAgainstEnvironment {
@@ -317,11 +327,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             step_knot: (STEP_TIME / two_rate::MCKIBBEN_MPC_DT).round() as usize,
         };
         let task = McKibbenTorqueTracking::new(nominal, reference);
-        let mut trace = Trace {
-            time: Vec::new(),
-            torque: Vec::new(),
-            current: Vec::new(),
-        };
+        let mut trace = Trace::default();
         let true_held = plant.joint_torque(&x0);
         let stats = two_rate::run_mckibben(
             environment(nominal),
@@ -341,7 +347,7 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
             },
         )?;
         let m = two_rate::step_metrics(&trace.time, &trace.torque, args.step(), STEP_TIME);
-        let (mean, p99) = two_rate::tick_times_us(&stats);
+        let ticks = two_rate::tick_times_us(&stats);
         out.push((
             RunSummary {
                 name: format!("bias_{:.0}", level * 100.0),
@@ -353,8 +359,8 @@ fn mckibben_runs(args: &Args) -> Result<Vec<(RunSummary, Trace)>, Box<dyn std::e
                 integrated_abs_error_nm_s: m.integrated_abs_error,
                 peak_current_a: None,
                 peak_pressure_mpa: Some(trace.current.iter().fold(0.0, |m, p| m.max(p.abs()))),
-                mpc_tick_us_mean: mean,
-                mpc_tick_us_p99: p99,
+                mpc_tick_us_mean: ticks.map(|t| t.mean),
+                mpc_tick_us_p99: ticks.map(|t| t.p99),
             },
             trace,
         ));
@@ -378,13 +384,22 @@ fn actuated<M: two_rate::TwoMassSea>(seed: u64, effort_weight: f64) -> Actuated<
     }
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("torque_control: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), TorqueControlError> {
     let results = match args.actuator {
         // The stiff SEA's current weight: see `Actuated::effort_weight`.
-        Actuator::ScrewCable => runs(&actuated::<ScrewCableSea>(args.seed, 1e-3), &args)?,
-        Actuator::StiffSea => runs(&actuated::<StiffSea>(args.seed, 1.0), &args)?,
-        Actuator::Mckibben => mckibben_runs(&args)?,
+        Actuator::ScrewCable => runs(&actuated::<ScrewCableSea>(args.seed, 1e-3), args)?,
+        Actuator::StiffSea => runs(&actuated::<StiffSea>(args.seed, 1.0), args)?,
+        Actuator::Mckibben => mckibben_runs(args)?,
     };
     let (input_name, input_title, input_axis, input_unit) = match args.actuator {
         Actuator::Mckibben => (
@@ -399,9 +414,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     report::create_dir(&args.out)?;
     println!("{:?} actuator, torque step 0 → {} N·m at t = {STEP_TIME} s against a {} N·m/rad environment:", args.actuator, args.step(), args.environment_stiffness);
     for (s, trace) in &results {
+        let peak = s.peak_current_a.or(s.peak_pressure_mpa);
+        let peak = peak.map_or_else(|| "none".into(), |p| format!("{p:5.2} {input_unit}"));
+        let ticks = s.mpc_tick_us_mean.zip(s.mpc_tick_us_p99);
+        let ticks = ticks.map(|(mean, p99)| TickTimes { mean, p99 });
         println!(
-            "  {:9} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {:5.2} {input_unit}  MPC tick {:5.0} µs (p99 {:5.0})",
-            s.name, two_rate::format_time(s.rise_time_s), two_rate::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, s.peak_current_a.or(s.peak_pressure_mpa).unwrap_or(f64::NAN), s.mpc_tick_us_mean, s.mpc_tick_us_p99
+            "  {:9} rise {:>11}  settle {:>11}  overshoot {:5.1} %  steady error {:.2e} N·m  IAE {:.4} N·m·s  peak {peak}  MPC tick {}",
+            s.name, two_rate::format_time(s.rise_time_s), two_rate::format_time(s.settling_time_s), s.overshoot_pct, s.steady_state_error_nm, s.integrated_abs_error_nm_s, two_rate::format_tick_times(ticks)
         );
         let rows: Vec<Vec<f64>> = (0..trace.time.len())
             .map(|k| {

@@ -13,16 +13,17 @@
 //! estimator's RMSE).
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::Parser;
 use serde::Serialize;
 use sinew::actuators::effects::AsymmetricStiffness;
-use sinew::actuators::{Effects, ScrewCableSea};
+use sinew::actuators::{Effects, ParameterError, ScrewCableSea};
 use sinew::identify::torque::{
     current_torque_estimate, spring_torque_estimate, static_load_measurements,
     FusedTorqueEstimator, FusionNoise, SensorModel, StaticLoad,
 };
-use sinew_cli::report::{self, Series, XAxis};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
 /// Torque estimation from encoders, current and both, on static load points.
 #[derive(Parser)]
@@ -50,15 +51,45 @@ struct Summary {
     rmse_fused: f64,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum TorqueEstimationError {
+    /// `--asymmetry` makes the preset's spring invalid.
+    #[error("--asymmetry {asymmetry}: {source}")]
+    Asymmetry {
+        /// The `--asymmetry` given.
+        asymmetry: f64,
+        /// What the model said.
+        source: ParameterError,
+    },
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("torque_estimation: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), TorqueEstimationError> {
     let nominal = ScrewCableSea::paper();
-    let truth = nominal.with_effects(Effects {
-        asymmetric_stiffness: Some(AsymmetricStiffness {
-            stiffness_difference: args.asymmetry * nominal.parameters.stiffness,
-        }),
-        ..Effects::default()
-    })?;
+    let truth = nominal
+        .with_effects(Effects {
+            asymmetric_stiffness: Some(AsymmetricStiffness {
+                stiffness_difference: args.asymmetry * nominal.parameters.stiffness,
+            }),
+            ..Effects::default()
+        })
+        .map_err(|source| TorqueEstimationError::Asymmetry {
+            asymmetry: args.asymmetry,
+            source,
+        })?;
     let sensors = SensorModel {
         motor_encoder_counts: 1 << 16,
         joint_encoder_counts: 1 << 18,

@@ -20,16 +20,17 @@
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::actuators::{McKibbenPair, StiffSea};
 use sinew::costs::TrajectoryReference;
-use sinew::executor::{PolicyTerms, SimBackend, SimConfig};
+use sinew::executor::{EstimatorError, PolicyTerms, SimBackend, SimConfig};
 use sinew::prelude::*;
-use sinew_cli::report::{self, Series, XAxis};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
-use sinew::executor::two_rate::{self, MPC_DT};
+use sinew::executor::two_rate::{self, TickTimes, TwoRateError, MPC_DT};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Actuator {
@@ -96,16 +97,35 @@ fn knee_trajectory(steps: usize, peak_speed: f64) -> Vec<f64> {
     q
 }
 
-/// (time (s), true q (rad), current (A), MPC tick mean and p99 (µs)).
-/// Time, q, command, MPC tick (mean, p99) and, for an SEA, the plant's largest spring
-/// deflection (rad) and motor speed (rad/s).
-type Tracked = (Vec<f64>, Vec<f64>, Vec<f64>, (f64, f64), Option<(f64, f64)>);
+/// Time (s), true q (rad), command (A or Pa), the MPC tick times (none without ticks) and, for
+/// an SEA, the plant's largest spring deflection (rad) and motor speed (rad/s).
+type Tracked = (
+    Vec<f64>,
+    Vec<f64>,
+    Vec<f64>,
+    Option<TickTimes>,
+    Option<(f64, f64)>,
+);
+
+/// Why the example failed.
+#[derive(Debug, thiserror::Error)]
+enum WalkingKneeError {
+    /// The SEA's Kalman filter could not be built or reset.
+    #[error("the Kalman filter: {0}")]
+    Estimator(#[from] EstimatorError),
+    /// The two-rate run (or the McKibben pair's rest state) failed.
+    #[error("the two-rate run: {0}")]
+    TwoRate(#[from] TwoRateError),
+    /// An output file could not be written (the error names it).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
 
 fn track<M: two_rate::TwoMassSea>(
     nominal: M,
     reference: &[f64],
     args: &Args,
-) -> Result<Tracked, Box<dyn std::error::Error>> {
+) -> Result<Tracked, WalkingKneeError> {
     let linear = nominal.linear();
     let two_rate::Design {
         reduction,
@@ -178,7 +198,7 @@ fn track_mckibben(
     reference: &[f64],
     offset: f64,
     args: &Args,
-) -> Result<Tracked, Box<dyn std::error::Error>> {
+) -> Result<Tracked, WalkingKneeError> {
     let nominal = McKibbenPair::preset();
     let stride = (two_rate::MCKIBBEN_MPC_DT / MPC_DT).round() as usize;
     let samples = reference
@@ -208,16 +228,25 @@ fn track_mckibben(
     Ok((time, q, current, two_rate::tick_times_us(&stats), None))
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("walking_knee: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), WalkingKneeError> {
     let reference = knee_trajectory(args.steps, args.peak_speed);
-    let (time, q, current, (tick_mean, tick_p99), peaks) = match args.actuator {
-        Actuator::ScrewCable => track(ScrewCableSea::paper(), &reference, &args)?,
-        Actuator::StiffSea => track(StiffSea::preset(), &reference, &args)?,
+    let (time, q, current, ticks, peaks) = match args.actuator {
+        Actuator::ScrewCable => track(ScrewCableSea::paper(), &reference, args)?,
+        Actuator::StiffSea => track(StiffSea::preset(), &reference, args)?,
         Actuator::Mckibben => track_mckibben(
             &reference,
             two_rate::MCKIBBEN_REST_ANGLE - KEYFRAMES[0],
-            &args,
+            args,
         )?,
     };
     let (command_name, command_unit, command_scale) = match args.actuator {
@@ -236,8 +265,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_abs = errors.iter().fold(0.0, |m: f64, e| m.max(e.abs()));
     let pct = 100.0 * mean_abs / range;
     println!(
-        "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak {command_name} {:.2} {command_unit}, MPC tick {:.0} µs (p99 {:.0})",
-        args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, command_scale * current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), tick_mean, tick_p99
+        "{:?}: stair-climbing knee, {} steps, range {:.3} rad, peak speed {} rad/s: mean |error| {:.2e} rad = {:.3} % of range (max {:.2e} rad), peak {command_name} {:.2} {command_unit}, MPC tick {}",
+        args.actuator, args.steps, range, args.peak_speed, mean_abs, pct, max_abs, command_scale * current.iter().fold(0.0, |m: f64, i| m.max(i.abs())), two_rate::format_tick_times(ticks)
     );
     if let Some((deflection, speed)) = peaks {
         println!("  max spring deflection {deflection:.3e} rad, max motor speed {speed:.1} rad/s");
@@ -297,8 +326,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "mean_abs_error_rad": mean_abs,
             "max_abs_error_rad": max_abs,
             "mean_abs_error_pct_of_range": pct,
-            "mpc_tick_us_mean": tick_mean,
-            "mpc_tick_us_p99": tick_p99,
+            "mpc_tick_us_mean": ticks.map(|t| t.mean),
+            "mpc_tick_us_p99": ticks.map(|t| t.p99),
             "max_spring_deflection_rad": peaks.map(|p| p.0),
             "max_motor_speed_rad_s": peaks.map(|p| p.1),
             "trajectory": "synthesised: min-jerk segments through 60°, 10°, 90° knee flexion (Riener et al. 2002 stair ascent), time-scaled to the peak speed",

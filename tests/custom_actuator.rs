@@ -1,13 +1,15 @@
-//! The user-written model of `examples/custom_actuator.rs` through the generic deployment
+//! The user-written model of `examples/custom_actuator` through the generic deployment
 //! parts: its extended Kalman filter, built from the model alone, converges to the simulated
 //! true state, and two-rate MPC with feedforward and feedback beats either term alone on the
 //! biased plant.
 
-#[path = "../examples/custom_actuator.rs"]
+#[path = "../examples/custom_actuator/main.rs"]
 #[allow(dead_code)]
 mod custom;
 
-use custom::{HarmonicDriveJoint, FEEDBACK_DT};
+use custom::deployment::{self, FEEDBACK_DT};
+use custom::identification;
+use custom::joint::HarmonicDriveJoint;
 use sinew::executor::{Backend, PolicyTerms, StateEstimator};
 use sinew::prelude::*;
 
@@ -16,8 +18,8 @@ fn the_filter_built_from_the_model_converges_to_the_true_state() {
     // The nominal plant under a current multisine, sampled by its quantised encoders with
     // current noise; the filter starts 0.1 rad and 5 rad/s off on the motor.
     let joint = HarmonicDriveJoint::preset();
-    let mut sim = custom::plant(joint, 5);
-    let mut filter = custom::filter(joint);
+    let mut sim = deployment::plant(joint, 5);
+    let mut filter = deployment::filter(joint);
     filter
         .reset(SVector::from([0.1, 5.0, 0.0, 0.0]), SMatrix::identity())
         .unwrap();
@@ -65,9 +67,9 @@ fn the_filter_built_from_the_model_converges_to_the_true_state() {
 fn feedforward_and_feedback_beat_either_alone_on_the_biased_plant() {
     let joint = HarmonicDriveJoint::preset();
     let iae = |terms: PolicyTerms| {
-        let (trace, stats) = custom::deploy(joint, joint.biased(), 0.5, terms, 0.6, 1).unwrap();
+        let (trace, stats) = deployment::deploy(joint, joint.biased(), 0.5, terms, 0.6, 1).unwrap();
         assert_eq!(stats.mpc_errors, 0);
-        custom::step_figures(&trace, 0.5).2
+        deployment::step_figures(&trace, 0.5).2
     };
     let ff = iae(PolicyTerms {
         feedforward: true,
@@ -88,7 +90,7 @@ fn the_user_model_is_identified_through_the_generic_fit_within_2_percent() {
     // datasheet; the fit from 20 % off, alternately above and below.
     let nominal = HarmonicDriveJoint::preset();
     let real = nominal.biased();
-    let logs = custom::bench_logs(real).unwrap();
+    let logs = identification::bench_logs(real).unwrap();
     let datasheet = real.with_identified(nominal.identified());
     let start: Vec<f64> = real
         .identified()
@@ -96,7 +98,7 @@ fn the_user_model_is_identified_through_the_generic_fit_within_2_percent() {
         .enumerate()
         .map(|(i, v)| v * if i % 2 == 0 { 1.2 } else { 0.8 })
         .collect();
-    let fit = custom::identify(datasheet, &logs, &start).unwrap();
+    let fit = identification::identify(datasheet, &logs, &start).unwrap();
     for (p, truth) in fit.parameters.iter().zip(real.identified()) {
         let error = (p.value - truth) / truth;
         println!(

@@ -9,29 +9,77 @@
 //! every DBC signal. For knot frames these come from the published policies themselves
 //! (f64, before the f32 encoding); for the other frames from the message structs.
 
-use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::time::Duration;
 
 use nalgebra::{SMatrix, SVector};
 use sinew_actuators::ScrewCableSea;
-use sinew_can::candump::{parse_line, CandumpWriter};
+use sinew_can::candump::{parse_line, CandumpWriter, LogError};
 use sinew_can::dbc::field_values;
 use sinew_can::node::{Node, NodeConfig};
 use sinew_can::profile::FrameProfile;
-use sinew_can::protocol::{decode, Message, NodeId};
-use sinew_can::{CanBackend, CanBackendConfig, InProcess, Logged};
+use sinew_can::protocol::{decode, DecodeError, Message, NodeId};
+use sinew_can::{CanBackend, CanBackendConfig, InProcess, Logged, TransportError};
 use sinew_executor::{
-    sim_estimator, Backend, FeedbackLaw, Policy, SafeMode, SimBackend, SimConfig,
+    sim_estimator, Backend, BackendError, FeedbackLaw, Policy, PolicyError, SafeMode, SimBackend,
+    SimConfig,
 };
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = PathBuf::from(
-        std::env::args()
-            .nth(1)
-            .ok_or("usage: record_candump OUT_DIR")?,
-    );
-    std::fs::create_dir_all(&out)?;
+/// Why the session could not be recorded.
+#[derive(Debug, thiserror::Error)]
+enum RecordError {
+    /// No output folder on the command line.
+    #[error("usage: record_candump OUT_DIR")]
+    Usage,
+    /// A file or folder could not be read or written.
+    #[error("{path}: {source}", path = .path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The candump log could not be opened.
+    #[error("opening the candump log: {0}")]
+    OpenLog(#[from] TransportError),
+    /// A policy of the session is invalid.
+    #[error("a policy of the session: {0}")]
+    Policy(#[from] PolicyError),
+    /// The host's link to the board failed.
+    #[error("the host's link to the board: {0}")]
+    Link(#[from] BackendError),
+    /// The virtual board's thread panicked.
+    #[error("the board thread panicked")]
+    Board,
+    /// A line of the recorded log does not parse.
+    #[error("reading back the log: {0}")]
+    ParseLog(#[from] LogError),
+    /// A recorded frame does not decode.
+    #[error("decoding a recorded frame: {0}")]
+    Decode(#[from] DecodeError),
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> RecordError + '_ {
+    move |source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("record_candump: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), RecordError> {
+    let out = PathBuf::from(std::env::args().nth(1).ok_or(RecordError::Usage)?);
+    std::fs::create_dir_all(&out).map_err(io(&out))?;
     let log_path = out.join("traffic.log");
     let id = NodeId::new(1).expect("1 is a node id");
 
@@ -80,10 +128,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     can.disable()?;
     drop(can); // flushes the log
-    board.join().map_err(|_| "the board thread panicked")?;
+    board.join().map_err(|_| RecordError::Board)?;
 
     let mut expected = String::new();
-    for line in std::fs::read_to_string(&log_path)?.lines() {
+    for line in std::fs::read_to_string(&log_path)
+        .map_err(io(&log_path))?
+        .lines()
+    {
         let (_, _, frame) = parse_line(line)?;
         let (_, message) = decode(&frame)?;
         let mut values = field_values(&message);
@@ -114,14 +165,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .iter()
             .map(|(n, v)| format!("\"{n}\": {v:e}"))
             .collect();
-        writeln!(
-            expected,
-            "{{\"id\": {}, \"signals\": {{{}}}}}",
+        expected.push_str(&format!(
+            "{{\"id\": {}, \"signals\": {{{}}}}}\n",
             frame.id(),
             signals.join(", ")
-        )?;
+        ));
     }
-    std::fs::write(out.join("expected.jsonl"), expected)?;
+    let expected_path = out.join("expected.jsonl");
+    std::fs::write(&expected_path, expected).map_err(io(&expected_path))?;
     println!(
         "wrote {} and {}",
         log_path.display(),

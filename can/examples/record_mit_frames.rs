@@ -6,17 +6,54 @@
 //!     cargo run -p sinew-can --example record_mit_frames -- OUT.jsonl
 
 use std::io::Write;
+use std::process::ExitCode;
 
 use sinew_can::mit::{
-    decode_command, decode_reply, encode_command, encode_reply, model, Command, MitMessage, Reply,
+    decode_command, decode_reply, encode_command, encode_reply, model, Command, MitDecodeError,
+    MitMessage, ModelTableError, Reply,
 };
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = std::env::args()
-        .nth(1)
-        .ok_or("usage: record_mit_frames OUT.jsonl")?;
+/// Why the frames could not be recorded.
+#[derive(Debug, thiserror::Error)]
+enum RecordError {
+    /// No output path on the command line.
+    #[error("usage: record_mit_frames OUT.jsonl")]
+    Usage,
+    /// The AK80-9 is missing from the shipped motor table.
+    #[error(transparent)]
+    Model(#[from] ModelTableError),
+    /// A frame just encoded did not decode.
+    #[error("decoding an encoded frame: {0}")]
+    Decode(#[from] MitDecodeError),
+    /// The output file could not be written.
+    #[error("writing {path}: {source}")]
+    Write {
+        /// The output path.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("record_mit_frames: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), RecordError> {
+    let path = std::env::args().nth(1).ok_or(RecordError::Usage)?;
+    let write = |source| RecordError::Write {
+        path: path.clone(),
+        source,
+    };
     let limits = model("AK80-9")?.limits;
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    let file = std::fs::File::create(&path).map_err(write)?;
+    let mut out = std::io::BufWriter::new(file);
     let hex = |b: &[u8]| b.iter().map(|b| format!("{b:02X}")).collect::<String>();
     let mut frames = 0;
     for k in 0..64 {
@@ -40,7 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 c.kp,
                 c.kd,
                 c.torque
-            )?;
+            )
+            .map_err(write)?;
             frames += 1;
         }
         let reply = Reply {
@@ -59,9 +97,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.position,
             r.velocity,
             r.torque
-        )?;
+        )
+        .map_err(write)?;
         frames += 1;
     }
+    out.flush().map_err(write)?;
     println!("wrote {frames} frames to {path}");
     Ok(())
 }

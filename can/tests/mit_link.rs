@@ -175,7 +175,7 @@ fn the_projection_is_the_full_law_on_a_rigid_joint_and_drops_the_deflection_feed
 type Task = OutputTracking<4, 1, StepReference<1>>;
 type Model = Discretized<StiffSea, SemiImplicitEuler>;
 
-/// The MPC of examples/position_control.rs on the stiff SEA (shorter run).
+/// The MPC of examples/position_control on the stiff SEA (shorter run).
 fn mpc() -> Mpc<Model, Task, 4, 1> {
     let p = plant().parameters;
     let task = OutputTracking {

@@ -29,9 +29,6 @@ const BEING_SPLIT: &[&str] = &[
     "ddp/src/solver.rs",
     // The board-side CAN node, reworked in the deployment work.
     "can/src/node.rs",
-    // Not split yet: two examples whose set-up is one long main.
-    "examples/custom_actuator.rs",
-    "examples/position_control.rs",
 ];
 
 /// Import cycles known and left for now, each by one file of the cycle, with why.

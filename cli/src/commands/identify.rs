@@ -73,13 +73,17 @@ pub fn run(args: &IdentifyArgs) -> Result<(), CliError> {
     );
     for e in report.parameters.iter().filter(|e| e.free) {
         println!(
-            "  {:<44} {:>12.5e} ± {:.2e} {}",
-            e.name, e.value, e.standard_error, e.unit
+            "  {:<44} {:>12.5e} {} {}",
+            e.name,
+            e.value,
+            plus_minus(e.standard_error),
+            e.unit
         );
     }
     println!(
-        "  μ·K_T = {:.5e} ± {:.2e} N·m/A",
-        report.motor_torque_gain.value, report.motor_torque_gain.standard_error
+        "  μ·K_T = {:.5e} {} N·m/A",
+        report.motor_torque_gain.value,
+        plus_minus(report.motor_torque_gain.standard_error)
     );
     for w in &report.warnings {
         println!("  warning: {w}");
@@ -92,4 +96,14 @@ pub fn run(args: &IdentifyArgs) -> Result<(), CliError> {
         args.out.display()
     );
     Ok(())
+}
+
+/// `± 1.23e-4`, or `(standard error not determined)` when the fit's covariance gave none
+/// (report.json has `null` there).
+fn plus_minus(standard_error: f64) -> String {
+    if standard_error.is_finite() {
+        format!("± {standard_error:.2e}")
+    } else {
+        "(standard error not determined)".to_string()
+    }
 }

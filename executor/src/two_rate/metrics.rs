@@ -2,18 +2,34 @@
 
 use crate::RunStats;
 
-/// Mean and 99th percentile of the MPC tick compute times (µs); (NaN, NaN) for a run
-/// without ticks.
-pub fn tick_times_us(stats: &RunStats) -> (f64, f64) {
+/// The MPC tick compute times of a run (µs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickTimes {
+    /// Mean (µs).
+    pub mean: f64,
+    /// 99th percentile (µs).
+    pub p99: f64,
+}
+
+/// Mean and 99th percentile of the MPC tick compute times; `None` for a run without ticks.
+pub fn tick_times_us(stats: &RunStats) -> Option<TickTimes> {
     if stats.mpc_compute_s.is_empty() {
-        return (f64::NAN, f64::NAN);
+        return None;
     }
     let mut ticks: Vec<f64> = stats.mpc_compute_s.iter().map(|s| s * 1e6).collect();
     ticks.sort_by(f64::total_cmp);
     let mean = ticks.iter().sum::<f64>() / ticks.len() as f64;
-    (
+    Some(TickTimes {
         mean,
-        ticks[((ticks.len() as f64 * 0.99) as usize).min(ticks.len() - 1)],
+        p99: ticks[((ticks.len() as f64 * 0.99) as usize).min(ticks.len() - 1)],
+    })
+}
+
+/// Tick times for a printed summary: `  123 µs (p99   150 µs)`, or `no MPC ticks`.
+pub fn format_tick_times(ticks: Option<TickTimes>) -> String {
+    ticks.map_or_else(
+        || "no MPC ticks".to_string(),
+        |t| format!("{:5.0} µs (p99 {:5.0} µs)", t.mean, t.p99),
     )
 }
 
@@ -109,6 +125,24 @@ mod tests {
         // The rectangle rule's error is about dt/(2τ) = 1e-4 relative.
         assert!((m.integrated_abs_error - amplitude * tau).abs() < 3e-4 * amplitude * tau);
         assert!(m.steady_state_error < 1e-12);
+    }
+
+    #[test]
+    fn tick_times_are_the_mean_and_the_99th_percentile_or_none_without_ticks() {
+        // 2, 4, …, 400 µs, shuffled: mean 201 µs; 99 % of 200 ticks is index 198 of the
+        // sorted times, 398 µs.
+        let stats = RunStats {
+            mpc_compute_s: (1..=200)
+                .map(|i| 2.0 * ((i * 37) % 200 + 1) as f64 * 1e-6)
+                .collect(),
+            ..RunStats::default()
+        };
+        let t = tick_times_us(&stats).expect("200 ticks");
+        assert!((t.mean - 201.0).abs() < 1e-9, "{t:?}");
+        assert!((t.p99 - 398.0).abs() < 1e-9, "{t:?}");
+        assert_eq!(format_tick_times(Some(t)), "  201 µs (p99   398 µs)");
+        assert_eq!(tick_times_us(&RunStats::default()), None);
+        assert_eq!(format_tick_times(None), "no MPC ticks");
     }
 
     #[test]

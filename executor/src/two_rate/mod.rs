@@ -65,7 +65,9 @@ pub use mckibben::{
     mckibben_rest_state, mckibben_task, run_mckibben, MCKIBBEN_MEAN_PRESSURE, MCKIBBEN_MPC_DT,
     MCKIBBEN_MPC_ITERATIONS, MCKIBBEN_REST_ANGLE,
 };
-pub use metrics::{format_time, step_metrics, tick_times_us, StepMetrics};
+pub use metrics::{
+    format_tick_times, format_time, step_metrics, tick_times_us, StepMetrics, TickTimes,
+};
 pub use run::{
     run_two_rate, run_two_rate_limited, HORIZON, MPC_CONSTRAINED_ITERATIONS, MPC_DT, MPC_ITERATIONS,
 };
