@@ -2,6 +2,7 @@
 //! over it, and a two-rate run (MPC + feedback law on an extended Kalman filter, simulated
 //! plant with biased parameters) through the executor.
 
+use sinew::executor::CommandMode;
 use sinew::prelude::*;
 use sinew_downstream::{GearedServo, RampTracking};
 
@@ -33,8 +34,10 @@ fn servo_problem<C: Cost<3, 1>>(
     .with_bounds(ControlBounds::symmetric(SVector::from([SUPPLY])))
 }
 
-// Truth: static balance at the end (v = 0, the motor torque holds gravity: i = mgl·sin q/(NK),
-// V = R·i) and the supply bound.
+// Truth: static balance while the link is held (v = 0, the motor torque holds gravity:
+// i = mgl·sin q/(NK), V = R·i), checked half-way through the hold, where the horizon's end does
+// not pull on the plan (the cost has no term after the last knot, so the plan lets the current
+// sag in its last milliseconds); the target at the end; the supply bound.
 #[test]
 fn a_ddp_solve_lifts_the_link_and_holds_it_against_gravity() {
     let horizon = 200;
@@ -45,17 +48,21 @@ fn a_ddp_solve_lifts_the_link_and_holds_it_against_gravity() {
     let end = s.x[horizon];
     assert!((end[0] - TARGET).abs() < 5e-3, "q_T = {}", end[0]);
     assert!(end[1].abs() < 0.05, "v_T = {}", end[1]);
-    let holding_current = servo.holding_voltage(end[0]) / servo.resistance;
+    // The ramp reaches the target at knot 75 (0.15 s); knot 150 is 0.15 s into the hold.
+    let held = s.x[150];
+    assert!((held[0] - TARGET).abs() < 5e-3, "q = {}", held[0]);
+    assert!(held[1].abs() < 1e-2, "v = {}", held[1]);
+    let holding_voltage = servo.holding_voltage(held[0]);
+    let holding_current = holding_voltage / servo.resistance;
     assert!(
-        (end[2] - holding_current).abs() < 0.05 * holding_current,
-        "i_T = {} A, gravity needs {holding_current} A",
-        end[2]
+        (held[2] - holding_current).abs() < 0.02 * holding_current,
+        "i = {} A, gravity needs {holding_current} A",
+        held[2]
     );
-    let last_u = s.u[horizon - 1][0];
-    let holding = servo.holding_voltage(end[0]);
+    let u = s.u[150][0];
     assert!(
-        (last_u - holding).abs() < 0.05 * holding,
-        "V = {last_u} vs {holding} V"
+        (u - holding_voltage).abs() < 0.02 * holding_voltage,
+        "V = {u} vs {holding_voltage} V"
     );
     assert!(s.max_abs_control() <= SUPPLY);
 }
@@ -73,7 +80,7 @@ fn mpc_over_a_borrowed_user_cost_follows_the_ramp() {
     let knots = 150;
     let mut worst_tracking_error: f64 = 0.0;
     for k in 1..=knots {
-        x = plant.step(&x, &mpc.solution().u);
+        x = plant.step(&x, &mpc.solution().u[0]);
         mpc.update(k as f64 * DT, &x).unwrap();
         if k > 25 {
             worst_tracking_error = worst_tracking_error.max((x[0] - cost.reference(k)).abs());
@@ -126,12 +133,29 @@ fn a_two_rate_run_on_a_biased_plant_reaches_the_target() {
         ..ExecutorConfig::default()
     };
     let mut executor = Executor::new(mpc, law, filter, plant, config).unwrap();
+    // The first policy reaches the board after the compute and bus delays: the ticks before
+    // it run the safe mode, every tick after it tracks.
+    let first_policy = 2e-4 + ExecutorConfig::default().bus_delay_s;
+    let (mut waiting, mut untracked) = (0, 0);
     let mut last = (0.0, SVector::<f64, 3>::zeros());
     let stats = executor
-        .run_simulated(0.4, |sample, sim| last = (sample.time, *sim.true_state()))
+        .run_simulated(0.4, |sample, sim| {
+            let tracking = sample.mode == CommandMode::Tracking;
+            if sample.time < first_policy - 1e-9 {
+                waiting += 1;
+            } else if !tracking {
+                untracked += 1;
+            }
+            last = (sample.time, *sim.true_state());
+        })
         .unwrap();
     assert!((last.0 - 0.4).abs() < 1e-3, "ran to t = {} s", last.0);
     assert!((last.1[0] - TARGET).abs() < 0.03, "q = {} rad", last.1[0]);
     assert_eq!(stats.mpc_errors, 0);
-    assert_eq!(stats.safe_commands, 0);
+    assert_eq!(
+        untracked, 0,
+        "ticks off the policy after the first one arrived"
+    );
+    assert_eq!(waiting, 2); // 0.4 ms at 5 kHz
+    assert_eq!(stats.safe_commands, waiting);
 }
