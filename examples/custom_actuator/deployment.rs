@@ -11,9 +11,11 @@ use sinew::prelude::*;
 use super::error::CustomActuatorError;
 use super::joint::HarmonicDriveJoint;
 
-/// Board (feedback and filter) period (s), MPC knot period (s) and horizon (knots).
+/// Board (feedback and filter) period (s).
 pub const FEEDBACK_DT: f64 = 2e-4;
+/// MPC knot period (s).
 pub const MPC_DT: f64 = 1e-3;
+/// MPC horizon (knots).
 pub const HORIZON: usize = 100;
 /// When the reference steps (s).
 pub const STEP_TIME: f64 = 0.05;

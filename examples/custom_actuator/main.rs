@@ -12,6 +12,9 @@
 //! Writes `trajectory.csv`, `position.svg`, `current.svg` (the DDP solve), `deployment.csv`,
 //! `deployment.svg` (the two-rate runs) and `summary.json` (with the identified parameters)
 //! to `--out`.
+//!
+//! What a user writes is `joint.rs`; `identification.rs` lists its parameters and signals for
+//! the generic fit; `deployment.rs` has the generic two-rate parts; `output.rs` the files.
 
 pub mod deployment;
 pub mod error;

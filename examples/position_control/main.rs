@@ -26,6 +26,10 @@
 //! output encoder.
 //!
 //! Writes `<run>.csv`, `position.svg`, `current.svg` and `summary.json` to `--out`.
+//!
+//! `options.rs` is the command line, `runs.rs` the runs (SEA, behind a backend, McKibben),
+//! `output.rs` what is printed and written.
+
 mod error;
 mod options;
 mod output;

@@ -128,7 +128,7 @@ mod tests {
     }
 
     #[test]
-    fn tick_times_are_the_mean_and_the_99th_percentile_or_none_without_ticks() {
+    fn tick_times_of_shuffled_ticks_print_and_none_without_ticks() {
         // 2, 4, …, 400 µs, shuffled: mean 201 µs; 99 % of 200 ticks is index 198 of the
         // sorted times, 398 µs.
         let stats = RunStats {
@@ -164,10 +164,10 @@ mod tests {
             safe_commands: 0,
             deadline_misses: 0,
         };
-        let (mean, p99) = tick_times_us(&stats);
+        let t = tick_times_us(&stats).expect("100 ticks");
         assert!(
-            (mean - 50.5).abs() < 1e-9 && (p99 - 100.0).abs() < 1e-9,
-            "{mean} {p99}"
+            (t.mean - 50.5).abs() < 1e-9 && (t.p99 - 100.0).abs() < 1e-9,
+            "{t:?}"
         );
     }
 }
