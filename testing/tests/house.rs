@@ -25,9 +25,6 @@ const BEING_SPLIT: &[&str] = &[
     "identify/src/diagnose/mod.rs",
     "identify/src/diagnose/screening.rs",
     "identify/src/fit/mod.rs",
-    // Not split yet: two examples whose set-up is one long main.
-    "examples/custom_actuator.rs",
-    "examples/position_control.rs",
 ];
 
 /// Import cycles known and left for now, each by one file of the cycle, with why.
