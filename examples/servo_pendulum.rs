@@ -200,7 +200,7 @@ pub fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
 
 /// Why the example failed.
 #[derive(Debug, thiserror::Error)]
-enum ServoPendulumError {
+pub enum ServoPendulumError {
     /// `--duration` leaves no time after the step for the figures.
     #[error("--duration {value} s must be finite and over {minimum} s (twice the step time)")]
     Duration {
