@@ -21,10 +21,6 @@ const MAX_LINES: usize = 500;
 /// Files over [`MAX_LINES`] that are being split in parallel work; each entry says by whom.
 /// Remove an entry once its file is under the limit (the test prints stale entries).
 const BEING_SPLIT: &[&str] = &[
-    // The discrepancy workflow and the fit, reworked in the identification work.
-    "identify/src/diagnose/mod.rs",
-    "identify/src/diagnose/screening.rs",
-    "identify/src/fit/mod.rs",
     // The DDP solver, reworked in the solver-tick work.
     "ddp/src/solver.rs",
     // The board-side CAN node, reworked in the deployment work.
@@ -36,11 +32,6 @@ const BEING_SPLIT: &[&str] = &[
 
 /// Import cycles known and left for now, each by one file of the cycle, with why.
 const KNOWN_CYCLES: &[&str] = &[
-    // The discrepancy workflow, the model registry and the servo effect library are being
-    // reworked in the identification work: their cycles go with that rework.
-    "identify/src/diagnose/mod.rs",
-    "identify/src/model/mod.rs",
-    "identify/src/generic_fit/mod.rs",
     // The Cost trait's default methods call its AD defaults, which take a Cost: merge
     // autodiff.rs into cost.rs once the trait's new signature (absolute knot index) lands.
     "costs/src/cost.rs",

@@ -3,59 +3,21 @@
 //! own constants, bounded Levenberg–Marquardt with Jacobians from dual numbers (one forward
 //! pass per parameter), and scores (MAE, RMSE) on logs the fit did not see.
 
+mod error;
 mod simulate;
-
-use std::path::PathBuf;
 
 use nalgebra::{Const, DMatrix, DVector, U1};
 use sinew_dynamics::num_dual::DualSVec64;
-
-/// Parameters per dual-number pass of the Jacobian.
-const CHUNK: usize = 4;
 
 use crate::lm::{levenberg_marquardt, StepTolerance, Stopping};
 use crate::model::{ParameterInfo, Parametric};
 use crate::named_log::SignalLog;
 
+pub use error::GenericFitError;
 pub use simulate::{simulate, simulate_with};
 
-/// Why a generic fit or evaluation failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GenericFitError {
-    /// No log was given.
-    #[error("no log to fit or evaluate")]
-    NoLogs,
-    /// The simulation left the finite numbers.
-    #[error("{file}: the simulation diverged at t = {t} s")]
-    Diverged {
-        /// The log.
-        file: PathBuf,
-        /// Time of the first non-finite state (s).
-        t: f64,
-    },
-    /// A parameter vector of the wrong length.
-    #[error("{found} parameter values for a model with {expected} parameters")]
-    ParameterCount {
-        /// The model's count.
-        expected: usize,
-        /// The count given.
-        found: usize,
-    },
-    /// A start value outside its bounds or not finite.
-    #[error("parameter `{name}` = {value} {unit} is outside its bounds [{lower}, {upper}]")]
-    OutOfBounds {
-        /// The parameter.
-        name: String,
-        /// Its value.
-        value: f64,
-        /// Its unit.
-        unit: String,
-        /// Lower bound.
-        lower: f64,
-        /// Upper bound.
-        upper: f64,
-    },
-}
+/// Parameters per dual-number pass of the Jacobian.
+const CHUNK: usize = 4;
 
 /// The loss of the output error a fit minimises.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

@@ -5,7 +5,7 @@
 use nalgebra::SVector;
 use sinew_dynamics::Scalar;
 
-use super::GenericFitError;
+use super::error::GenericFitError;
 use crate::model::Parametric;
 use crate::named_log::SignalLog;
 

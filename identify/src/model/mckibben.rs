@@ -16,7 +16,8 @@ use nalgebra::SVector;
 use sinew_actuators::{braid_coefficients, McKibbenCoefficients, McKibbenPair};
 use sinew_dynamics::Scalar;
 
-use super::{rk4, ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::runge_kutta::rk4;
 
 /// [`McKibbenPair`] for identification: x = [θ (rad), θ̇ (rad/s), P₁ (Pa), P₂ (Pa)]; log
 /// signals `agonist_reference`, `antagonist_reference` (Pa, inputs) and `joint_angle` (θ,

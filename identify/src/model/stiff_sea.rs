@@ -13,7 +13,8 @@ use nalgebra::SVector;
 use sinew_actuators::{StiffSea, StiffSeaCoefficients};
 use sinew_dynamics::Scalar;
 
-use super::{rk4, ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::runge_kutta::rk4;
 
 /// [`StiffSea`] for identification: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)]; log
 /// signals `current` (A, input), `external_torque` (N·m, disturbance), `motor_angle` (θm/N,

@@ -7,7 +7,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Load-dependent friction that differs between motor-driven and load-driven motion (adds to

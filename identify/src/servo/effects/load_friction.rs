@@ -3,7 +3,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Dry friction growing with the transmitted motor torque (adds to the friction budget).

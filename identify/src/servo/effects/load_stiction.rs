@@ -5,7 +5,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{inside, Balance, ServoEffect, StepContext};
+use super::effect::{inside, Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Extra load-dependent friction at low speed (adds to the friction budget).

@@ -4,7 +4,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Dry friction growing with the square of the motor torque (adds to the friction budget).

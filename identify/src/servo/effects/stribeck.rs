@@ -3,7 +3,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{inside, Balance, ServoEffect, StepContext};
+use super::effect::{inside, Balance, ServoEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Stribeck friction with a shape exponent (adds to the dry-friction budget).

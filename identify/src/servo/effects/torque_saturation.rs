@@ -3,7 +3,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{inside, Balance, ServoEffect};
+use super::effect::{inside, Balance, ServoEffect};
 use crate::model::{ParameterInfo, Sign};
 
 /// The motor torque clipped to ±τ_max.

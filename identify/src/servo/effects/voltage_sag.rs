@@ -3,7 +3,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::{Balance, ServoEffect};
+use super::effect::{Balance, ServoEffect};
 use crate::model::{ParameterInfo, Sign};
 
 /// The supply's internal resistance (the measured supply sags under load).

@@ -1,0 +1,306 @@
+//! The servo-pendulum model: its parameters, signals and constants, and its step (the
+//! equations of the [module documentation](super)).
+
+use nalgebra::SVector;
+use sinew_dynamics::Scalar;
+
+use super::effects::{EffectKind, StepContext};
+use crate::model::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+
+/// The model's name (`--model servo-pendulum`).
+pub const SERVO_PENDULUM: &str = "servo-pendulum";
+
+/// Standard gravity (m/s²).
+pub const GRAVITY: f64 = 9.80665;
+
+/// Duty per rad of position error per unit of kp: (4096/2π)/(256·885).
+pub const DUTY_PER_RAD: f64 = 4096.0 / (2.0 * std::f64::consts::PI) / (256.0 * 885.0);
+
+/// The friction law the model simulates and is identified with (written to params.toml).
+pub const FRICTION_LAW: &str = "stick-slip: the torque that stops the joint within the step, clipped to the dry-friction budget; viscous friction implicit";
+
+/// The nominal parameters, in the order of `theta`.
+pub const NOMINAL_PARAMETERS: [ParameterInfo; 6] = [
+    ParameterInfo {
+        name: "kt",
+        unit: "N·m/A",
+        lower: 0.1,
+        upper: 3.0,
+        start: 0.8,
+        sign: Sign::Positive,
+        effect: "nominal",
+    },
+    ParameterInfo {
+        name: "resistance",
+        unit: "Ω",
+        lower: 2.0,
+        upper: 5.0,
+        start: 3.5,
+        sign: Sign::Positive,
+        effect: "nominal",
+    },
+    ParameterInfo {
+        name: "armature",
+        unit: "kg·m²",
+        lower: 1e-4,
+        upper: 0.05,
+        start: 0.005,
+        sign: Sign::Positive,
+        effect: "nominal",
+    },
+    ParameterInfo {
+        name: "offset",
+        unit: "rad",
+        lower: -0.2,
+        upper: 0.2,
+        start: 0.0,
+        sign: Sign::Any,
+        effect: "nominal",
+    },
+    ParameterInfo {
+        name: "coulomb_friction",
+        unit: "N·m",
+        lower: 0.0,
+        upper: 1.0,
+        start: 0.05,
+        sign: Sign::NonNegative,
+        effect: "nominal",
+    },
+    ParameterInfo {
+        name: "viscous_friction",
+        unit: "N·m·s/rad",
+        lower: 0.0,
+        upper: 2.0,
+        start: 0.01,
+        sign: Sign::NonNegative,
+        effect: "nominal",
+    },
+];
+
+const SIGNALS: [SignalSpec; 3] = [
+    SignalSpec {
+        name: "goal_position",
+        default_column: "goal_position",
+        role: SignalRole::Input,
+        unit: "rad",
+    },
+    SignalSpec {
+        name: "torque_enable",
+        default_column: "torque_enable",
+        role: SignalRole::Disturbance,
+        unit: "1: driven, 0: free",
+    },
+    SignalSpec {
+        name: "position",
+        default_column: "position",
+        role: SignalRole::Output,
+        unit: "rad",
+    },
+];
+
+const CONSTANTS: [ConstantSpec; 4] = [
+    ConstantSpec {
+        key: "kp",
+        unit: "Dynamixel units",
+        description: "the servo's position P gain",
+    },
+    ConstantSpec {
+        key: "vin",
+        unit: "V",
+        description: "supply voltage",
+    },
+    ConstantSpec {
+        key: "mass",
+        unit: "kg",
+        description: "pendulum mass at the end of the arm",
+    },
+    ConstantSpec {
+        key: "length",
+        unit: "m",
+        description: "arm length",
+    },
+];
+
+/// The servo-pendulum model with a set of effects on top of Coulomb + viscous friction.
+///
+/// ```
+/// use sinew_identify::model::Parametric;
+/// use sinew_identify::servo::{effects::EffectKind, ServoPendulum};
+/// use nalgebra::SVector;
+///
+/// let model = ServoPendulum::new(vec![EffectKind::Stribeck]);
+/// assert_eq!(model.parameters().len(), 9);
+/// // Hanging at rest, goal 0, drive off: nothing moves.
+/// let theta: Vec<f64> = model.parameters().iter().map(|p| p.start).collect();
+/// let x = model.step(&theta, &[100.0, 7.4, 0.49, 0.1], &SVector::zeros(), &[0.0, 0.0], 0.005);
+/// assert_eq!(x, SVector::<f64, 2>::zeros());
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ServoPendulum {
+    effects: Vec<EffectKind>,
+    law: FrictionLaw,
+}
+
+/// How the stick–slip clip is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLaw {
+    /// The exact clip (what the model simulates and is scored with).
+    #[default]
+    StickSlip,
+    /// A smooth surrogate of the clip for fits, F·x/(1 + x⁸)^(1/8) with x = τ_stop/F: equal
+    /// to the clip to within 1 % for |x| < 0.55 and beyond 1.6, smooth between.
+    SmoothStickSlip,
+}
+
+impl ServoPendulum {
+    /// The model with these effects (in this order in `theta`, after the nominal six).
+    pub fn new(effects: Vec<EffectKind>) -> Self {
+        Self {
+            effects,
+            law: FrictionLaw::StickSlip,
+        }
+    }
+
+    /// Coulomb + viscous friction only.
+    pub fn nominal() -> Self {
+        Self::default()
+    }
+
+    /// The same model with another friction law.
+    pub fn with_law(&self, law: FrictionLaw) -> Self {
+        Self {
+            effects: self.effects.clone(),
+            law,
+        }
+    }
+
+    /// Its friction law.
+    pub fn law(&self) -> FrictionLaw {
+        self.law
+    }
+
+    /// Its effects.
+    pub fn effects(&self) -> &[EffectKind] {
+        &self.effects
+    }
+
+    /// The model with one more effect.
+    pub fn with(&self, effect: EffectKind) -> Self {
+        let mut effects = self.effects.clone();
+        effects.push(effect);
+        Self {
+            effects,
+            law: self.law,
+        }
+    }
+
+    /// Where each effect's parameters start in `theta`.
+    fn offsets(&self) -> impl Iterator<Item = (EffectKind, usize)> + '_ {
+        let mut at = NOMINAL_PARAMETERS.len();
+        self.effects.iter().map(move |&e| {
+            let start = at;
+            at += e.parameters().len();
+            (e, start)
+        })
+    }
+}
+
+impl Parametric<2, 1> for ServoPendulum {
+    fn name(&self) -> &str {
+        SERVO_PENDULUM
+    }
+
+    fn parameters(&self) -> Vec<ParameterInfo> {
+        let mut out = NOMINAL_PARAMETERS.to_vec();
+        for e in &self.effects {
+            out.extend_from_slice(e.parameters());
+        }
+        out
+    }
+
+    fn signals(&self) -> &[SignalSpec] {
+        &SIGNALS
+    }
+
+    fn constants(&self) -> &[ConstantSpec] {
+        &CONSTANTS
+    }
+
+    fn initial_state(&self, _constants: &[f64], y0: &[f64], _u0: &[f64]) -> SVector<f64, 2> {
+        SVector::from([y0[0], 0.0])
+    }
+
+    fn step<S: Scalar>(
+        &self,
+        theta: &[S],
+        constants: &[f64],
+        x: &SVector<S, 2>,
+        u: &[f64],
+        dt: f64,
+    ) -> SVector<S, 2> {
+        let [kp, vin, mass, length] = [constants[0], constants[1], constants[2], constants[3]];
+        let (kt, resistance, armature, offset) = (theta[0], theta[1], theta[2], theta[3]);
+        let (coulomb, viscous) = (theta[4], theta[5]);
+        let (q, dq) = (x[0], x[1]);
+        let (goal, enabled) = (u[0], u[1] > 0.5);
+
+        let mut tau_m = S::zero();
+        if enabled {
+            let raw = (S::from(goal) - q) * (DUTY_PER_RAD * kp);
+            let duty = if raw.re() > 1.0 {
+                S::one()
+            } else if raw.re() < -1.0 {
+                -S::one()
+            } else {
+                raw
+            };
+            let mut winding = resistance;
+            for (e, at) in self.offsets() {
+                winding += e.supply_resistance(&theta[at..]) * duty * duty;
+            }
+            tau_m = kt * (duty * vin - kt * dq) / winding;
+            for (e, at) in self.offsets() {
+                tau_m = e.motor_torque(&theta[at..], tau_m);
+            }
+        }
+        let tau_g = -(q + offset).sin() * (mass * GRAVITY * length);
+        let inertia = armature + mass * length * length;
+        let drive = tau_m + tau_g;
+        let tau_stop = inertia * dq / dt + drive;
+        let context = StepContext {
+            velocity: dq,
+            motor_torque: tau_m,
+            external_torque: tau_g,
+            stop_torque: tau_stop,
+        };
+        let mut budget = coulomb;
+        for (e, at) in self.offsets() {
+            budget += e.friction_budget(&theta[at..], &context);
+        }
+        let tau_f = if self.law == FrictionLaw::SmoothStickSlip && budget.re() > 1e-9 {
+            let x = tau_stop / budget;
+            -budget * x / (S::one() + x.powi(8)).powf(0.125)
+        } else if tau_stop.re() > budget.re() {
+            -budget
+        } else if tau_stop.re() < -budget.re() {
+            budget
+        } else {
+            -tau_stop
+        };
+        let dq_next = (dq + (drive + tau_f) * dt / inertia) / (S::one() + viscous * dt / inertia);
+        SVector::from([q + dq_next * dt, dq_next])
+    }
+
+    fn output<S: Scalar>(&self, x: &SVector<S, 2>) -> SVector<S, 1> {
+        SVector::from([x[0]])
+    }
+
+    fn plausible(&self, theta: &[f64]) -> Result<(), String> {
+        for (e, at) in self.offsets() {
+            e.plausible(&theta[at..at + e.parameters().len()])
+                .map_err(|why| format!("{}: {why}", e.name()))?;
+        }
+        Ok(())
+    }
+}
