@@ -18,7 +18,8 @@ use crate::windows::{WindowSet, Windows};
 use super::effects::EffectKind;
 use super::options::{DiagnoseOptions, BOUND_FACTOR};
 use super::report::{self, CandidateScore};
-use super::screening;
+use super::screening::Screened;
+use super::trial::Trial;
 
 /// `with_effect` moved back to the nested point: eq. (1) parameters as in `current`, the
 /// effect's amplitudes at 1 % (shape parameters and phases kept).
@@ -108,20 +109,20 @@ pub(super) fn partner_baseline(
 /// the lowest cost wins.
 pub(super) fn profile(
     kind: EffectKind,
-    trials: Vec<screening::Trial>,
+    trials: Vec<Trial>,
     log: &BenchLog,
     windows: &Windows,
     fit_options: &FitOptions,
     iterations: usize,
     nominal: &ScrewCableSea,
-) -> Option<screening::Screened> {
+) -> Option<Screened> {
     let name = kind.name();
     let keep = kind.profiled_shapes();
     let options = FitOptions {
         max_iterations: iterations,
         ..*fit_options
     };
-    let mut best: Option<(f64, screening::Screened)> = None;
+    let mut best: Option<(f64, Screened)> = None;
     for trial in trials.into_iter().take(keep) {
         let norm = trial.coefficients.iter().map(|c| c * c).sum::<f64>().sqrt();
         // A third of the unit amplitude along the regression's direction: its size is not
@@ -169,7 +170,7 @@ pub(super) fn profile(
         if best.as_ref().is_none_or(|(c, _)| cost < *c) {
             best = Some((
                 cost,
-                screening::Screened {
+                Screened {
                     model,
                     explained: trial.explained,
                     shape: trial.shape.clone(),
@@ -187,7 +188,7 @@ pub(super) fn profile(
 pub(super) fn unrefitted(
     kind: EffectKind,
     step: usize,
-    screened: &screening::Screened,
+    screened: &Screened,
     rank: usize,
 ) -> CandidateScore {
     CandidateScore {
@@ -213,7 +214,7 @@ pub(super) fn unrefitted(
 pub(super) fn score(
     kind: EffectKind,
     step: usize,
-    screened: &screening::Screened,
+    screened: &Screened,
     current: &Fit,
     current_heldout: &Evaluation,
     fit_log: &BenchLog,

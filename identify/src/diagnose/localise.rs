@@ -12,9 +12,9 @@ use crate::windows::Windows;
 
 use super::effects::{EffectKind, Revealing, RevealingResidual, RevealingSignal};
 pub use super::localisation::{ConditionBin, Localisation, RevealingPlot};
+use super::operating::Operating;
 use super::options::DiagnoseOptions;
 use super::report::FoundEffect;
-use super::screening::Operating;
 
 /// Per-sample output errors (θm, q) of `model` on all windows (NaN where no window).
 fn output_errors(

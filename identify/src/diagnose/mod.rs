@@ -11,9 +11,11 @@ mod floor;
 mod localisation;
 mod localise;
 mod nominal;
+mod operating;
 mod options;
 mod report;
 mod screening;
+mod trial;
 
 use std::collections::BTreeMap;
 
@@ -32,9 +34,10 @@ use candidates::Scored;
 use effects::EffectKind;
 pub use error::DiagnoseError;
 use nominal::{fit_nominal, head, resolve_sensors};
+use operating::Operating;
 use options::check;
 pub use options::DiagnoseOptions;
-use screening::{screen, Operating};
+use screening::screen;
 
 /// The outcome of [`diagnose`]: the report and what the figures need.
 #[derive(Clone, Debug)]

@@ -3,9 +3,9 @@
 use sinew_actuators::effects::Backlash;
 use sinew_actuators::{Effects, ScrewCableParameter as P, ScrewCableSea};
 
-use super::{with, Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::effect::{Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
 use crate::diagnose::options::DiagnoseOptions;
-use crate::diagnose::screening::Trial;
+use crate::diagnose::trial::{with, Trial};
 
 /// [`Backlash`] in the library; shape grid: half-widths β.
 pub(crate) struct BacklashEffect;

@@ -3,12 +3,10 @@
 use sinew_actuators::effects::CoggingTorque;
 use sinew_actuators::{Effects, ScrewCableParameter as P, ScrewCableSea};
 
-use super::{
-    friction_scale, motor_capacity, with, Balance, Effect, Revealing, RevealingResidual,
-    RevealingSignal,
-};
+use super::effect::{Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::sizes::{friction_scale, motor_capacity};
 use crate::diagnose::options::DiagnoseOptions;
-use crate::diagnose::screening::Trial;
+use crate::diagnose::trial::{with, Trial};
 
 /// [`CoggingTorque`] in the library; shape grid: cycles per motor revolution.
 pub(crate) struct CoggingTorqueEffect;

@@ -3,9 +3,9 @@
 use sinew_actuators::effects::HardeningSpring;
 use sinew_actuators::{Effects, ScrewCableParameter as P, ScrewCableSea};
 
-use super::{with, Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::effect::{Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
 use crate::diagnose::options::DiagnoseOptions;
-use crate::diagnose::screening::Trial;
+use crate::diagnose::trial::{with, Trial};
 
 /// [`HardeningSpring`] in the library (no shape grid).
 pub(crate) struct HardeningSpringEffect;

@@ -3,9 +3,10 @@
 use sinew_actuators::effects::LoadCoulombFriction;
 use sinew_actuators::{Effects, ScrewCableParameter as P, ScrewCableSea};
 
-use super::{motor_capacity, with, Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::effect::{Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::sizes::motor_capacity;
 use crate::diagnose::options::DiagnoseOptions;
-use crate::diagnose::screening::Trial;
+use crate::diagnose::trial::{with, Trial};
 
 /// [`LoadCoulombFriction`] in the library (no shape grid).
 pub(crate) struct LoadCoulombFrictionEffect;

@@ -4,12 +4,10 @@
 use sinew_actuators::effects::StribeckFriction;
 use sinew_actuators::{Effects, ScrewCableParameter as P, ScrewCableSea};
 
-use super::{
-    friction_scale, motor_capacity, with, Balance, Effect, Revealing, RevealingResidual,
-    RevealingSignal,
-};
+use super::effect::{Balance, Effect, Revealing, RevealingResidual, RevealingSignal};
+use super::sizes::{friction_scale, motor_capacity};
 use crate::diagnose::options::DiagnoseOptions;
-use crate::diagnose::screening::Trial;
+use crate::diagnose::trial::{with, Trial};
 
 /// [`StribeckFriction`] in the library; shape grid: Stribeck velocities.
 pub(crate) struct StribeckFrictionEffect;
