@@ -5,122 +5,31 @@
 //! warnings (docs/reference.md §5).
 
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
-use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
+use sinew_actuators::{ScrewCableParameter, ScrewCableSea};
 
 use crate::evaluation::{evaluation, lag1_autocorrelation};
 pub use crate::evaluation::{Evaluation, Signals};
-use crate::lm::{levenberg_marquardt, LmPass, StepTolerance, Stopping};
 use crate::log::BenchLog;
-use crate::problem::{Problem, Transform};
+use crate::problem::Problem;
 use crate::windows::{WindowSet, WindowTrace, Windows};
 
 pub(crate) mod options;
+mod parameters;
+mod passes;
+mod report;
 mod substeps;
+mod uncertainty;
 
 use options::check_options;
 pub use options::{FitError, FitOptions};
+pub use parameters::default_free_parameters;
+pub(crate) use parameters::Bounds;
+use parameters::{box_bounds, fitted_parameters, start_values};
+use passes::two_passes;
+use report::parameter_estimates;
+pub use report::{Fit, FitReport, MotorTorqueGain, ParameterEstimate};
 pub use substeps::{stable_substeps, stable_substeps_for_log};
-
-/// |correlation| above which a pair of estimates is flagged (docs/reference.md §5).
-const CORRELATION_LIMIT: f64 = 0.95;
-
-/// One parameter in a [`FitReport`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ParameterEstimate {
-    /// Its name ([`ScrewCableParameter::name`]).
-    pub name: &'static str,
-    /// Its SI unit.
-    pub unit: &'static str,
-    /// The start value.
-    pub initial: f64,
-    /// The fitted (or fixed) value.
-    pub value: f64,
-    /// True when fitted, false when held at its start value.
-    pub free: bool,
-    /// Standard error (unit of the parameter; 0 for a fixed one).
-    pub standard_error: f64,
-    /// Standard error / |value| (–).
-    pub relative_standard_error: f64,
-}
-
-/// μ·K_T, the identifiable product, with its standard error.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MotorTorqueGain {
-    /// μ·K_T (N·m/A).
-    pub value: f64,
-    /// Its standard error (N·m/A).
-    pub standard_error: f64,
-}
-
-/// The result of a fit, as written to `report.json`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FitReport {
-    /// `screw-cable`.
-    pub model: &'static str,
-    /// The dry-friction law of the simulations (`smooth` or `stick_slip`).
-    pub friction_law: &'static str,
-    /// The switched-on effects.
-    pub effects: Vec<&'static str>,
-    /// Every parameter of the model (free and fixed).
-    pub parameters: Vec<ParameterEstimate>,
-    /// The names of the fitted parameters, in the order of `correlation`.
-    pub free_parameters: Vec<&'static str>,
-    /// Number of fitted parameters p.
-    pub parameter_count: usize,
-    /// Correlation matrix of the fitted parameters (–).
-    pub correlation: Vec<Vec<f64>>,
-    /// μ·K_T.
-    pub motor_torque_gain: MotorTorqueGain,
-    /// On the training windows.
-    pub training: Evaluation,
-    /// On the held-out windows (zero samples when none are held out).
-    pub heldout: Evaluation,
-    /// The noise scales σ weighting the signals (rad): the training RMSE of the first pass.
-    pub signal_weights: Signals,
-    /// Lag-1 autocorrelation of the training residuals (–), for effective-N corrections
-    /// (docs/reference.md §5). The standard errors do not assume white residuals: they come from the
-    /// cluster-robust (sandwich) covariance over the training windows.
-    pub residual_autocorrelation: f64,
-    /// Condition number of the correlation matrix of the estimates (–).
-    pub condition_number: f64,
-    /// RK4 steps per sample used.
-    pub substeps: usize,
-    /// Levenberg–Marquardt iterations (both passes).
-    pub iterations: usize,
-    /// True when the last pass met the tolerance before the iteration limit.
-    pub converged: bool,
-    /// Identifiability and convergence warnings, in words.
-    pub warnings: Vec<String>,
-    /// Training and held-out window counts.
-    pub windows: (usize, usize),
-    /// The options used.
-    pub options: FitOptions,
-}
-
-/// A fitted model and its report.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Fit {
-    /// The model with the fitted parameters (effects and structure as given).
-    pub model: ScrewCableSea,
-    /// Estimates, uncertainties, errors, warnings.
-    pub report: FitReport,
-}
-
-/// The parameters fitted by default: eq. (1) without R (a design value) and μ (only μ·K_T is
-/// identifiable), plus every parameter of the switched-on effects.
-pub fn default_free_parameters(model: &ScrewCableSea) -> Vec<ScrewCableParameter> {
-    model
-        .available_parameters()
-        .into_iter()
-        .filter(|p| {
-            !matches!(
-                p,
-                ScrewCableParameter::Reduction | ScrewCableParameter::Efficiency
-            )
-        })
-        .collect()
-}
+use uncertainty::Uncertainty;
 
 /// Fits the `free` parameters of `initial` (its effects and every other parameter kept) to a
 /// bench log by output error over windows (see [`FitOptions`]).
@@ -161,15 +70,6 @@ pub fn fit(
     )
 }
 
-/// Box bounds for a fit: every free eq. (1) parameter (not an effect's) within `factor` of
-/// its value in `reference`, so that a refit cannot wander into a degenerate corner (e.g. a
-/// motor inertia ×1e5 that turns θm into a position source).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Bounds {
-    pub(crate) reference: ScrewCableSea,
-    pub(crate) factor: f64,
-}
-
 /// [`fit`] on given windows of `log` (e.g. a subset of its training windows), optionally
 /// bounded.
 pub(crate) fn fit_on_windows(
@@ -182,58 +82,12 @@ pub(crate) fn fit_on_windows(
 ) -> Result<Fit, FitError> {
     check_options(options)?;
     let mut warnings = Vec::new();
-    let mut free: Vec<ScrewCableParameter> = free.to_vec();
-    free.sort();
-    free.dedup();
-    if free.contains(&ScrewCableParameter::Efficiency)
-        && free.contains(&ScrewCableParameter::TorqueConstant)
-    {
-        free.retain(|&p| p != ScrewCableParameter::Efficiency);
-        warnings.push(format!(
-            "efficiency (μ) and torque_constant (K_T) enter the model only as their product μ·K_T: \
-             they cannot both be fitted; μ is held at {} and the product is fitted (motor_torque_gain)",
-            initial.parameters.efficiency
-        ));
-    }
-    let mut transforms = Vec::with_capacity(free.len());
-    let mut phi = DVector::zeros(free.len());
-    for (j, &p) in free.iter().enumerate() {
-        let value = initial
-            .parameter(p)
-            .ok_or(ParameterError::EffectOff { field: p.name() })?;
-        let transform = if p.is_signed() {
-            Transform::Linear(if value != 0.0 { value.abs() } else { 1.0 })
-        } else {
-            if value <= 0.0 {
-                return Err(FitError::NonPositiveStart {
-                    parameter: p.name(),
-                    value,
-                });
-            }
-            Transform::Log
-        };
-        phi[j] = transform.to_phi(value);
-        transforms.push(transform);
-    }
-    let box_bounds: Vec<(f64, f64)> = free
-        .iter()
-        .zip(&transforms)
-        .map(|(&p, t)| match (bounds, t) {
-            (Some(b), Transform::Log) if p.effect().is_none() => {
-                let centre = b.reference.parameter(p).unwrap_or(0.0);
-                if centre > 0.0 {
-                    (t.to_phi(centre / b.factor), t.to_phi(centre * b.factor))
-                } else {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                }
-            }
-            _ => (f64::NEG_INFINITY, f64::INFINITY),
-        })
-        .collect();
+    let free = fitted_parameters(initial, free, &mut warnings);
+    let (transforms, mut phi) = start_values(initial, &free)?;
+    let box_bounds = box_bounds(&free, &transforms, bounds);
     for (value, &(lo, hi)) in phi.iter_mut().zip(&box_bounds) {
         *value = value.clamp(lo, hi);
     }
-
     if windows.select(WindowSet::Training).next().is_none() {
         return Err(FitError::TooShort {
             file: log.source.display().to_string(),
@@ -254,57 +108,7 @@ pub(crate) fn fit_on_windows(
         },
         estimate_initial_state: true,
     };
-    // Weights: first balance the signals at the start values, then re-estimate the noise scale
-    // of each from the first pass's residuals and refit.
-    let diverged = |problem: &Problem<'_>| {
-        let t = problem
-            .windows
-            .select(WindowSet::Training)
-            .find(|w| {
-                let single = Windows {
-                    windows: vec![**w],
-                    ..problem.windows.clone()
-                };
-                let p = Problem {
-                    windows: &single,
-                    ..problem.clone()
-                };
-                p.residuals(&phi, WindowSet::All, None).is_none()
-            })
-            .map_or(log.t[0], |w| log.t[w.start]);
-        FitError::Diverged {
-            t,
-            what: "the model diverges on a training window from the start values".into(),
-        }
-    };
-    let start = problem
-        .residuals(&phi, WindowSet::Training, None)
-        .ok_or_else(|| diverged(&problem))?;
-    problem.weights = options
-        .weights
-        .unwrap_or_else(|| rms_weights(&start, problem.weights));
-    let warm_up_windows;
-    let first = if options.warm_up_window > 0.0 && options.warm_up_window < options.window {
-        warm_up_windows = windows.subdivided(options.warm_up_window, log.sample_period());
-        let warm_up = Problem {
-            windows: &warm_up_windows,
-            ..problem.clone()
-        };
-        pass(&warm_up, phi, &box_bounds, options)?
-    } else {
-        pass(&problem, phi, &box_bounds, options)?
-    };
-    let r = problem
-        .residuals(&first.theta, WindowSet::Training, None)
-        .ok_or_else(|| FitError::Diverged {
-            t: log.t[0],
-            what: "the model of the first (warm-up) pass diverges on the full training windows"
-                .into(),
-        })?;
-    if options.weights.is_none() {
-        problem.weights = rms_weights(&r, problem.weights);
-    }
-    let second = pass(&problem, first.theta, &box_bounds, options)?;
+    let (first, second) = two_passes(&mut problem, phi, &box_bounds, options)?;
     if !second.converged {
         warnings.push(format!(
             "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
@@ -317,7 +121,6 @@ pub(crate) fn fit_on_windows(
         what: "the fitted parameters left the model's valid range".into(),
     })?;
 
-    // Covariance σ̂²(JᵀJ)⁻¹ in φ, inflated for residual autocorrelation, mapped to values.
     let mut jacobian = DMatrix::zeros(0, 0);
     let r = problem
         .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
@@ -331,100 +134,10 @@ pub(crate) fn fit_on_windows(
         .map_or(evaluation(&DVector::zeros(0), problem.weights), |r| {
             evaluation(&r, problem.weights)
         });
-    let p = free.len();
     let rho = lag1_autocorrelation(&r);
-    // Cluster-robust (sandwich) covariance over windows, A⁻¹ (Σ_w g_w g_wᵀ) A⁻¹ · W/(W − 1)
-    // with g_w = J_wᵀ r_w: residuals are correlated within a window (the response to current
-    // noise, the quantisation of slow signals), hardly between windows.
-    let information = jacobian.tr_mul(&jacobian);
-    let inverse = information
-        .clone()
-        .pseudo_inverse(1e-14 * information.diagonal().max())
-        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::NAN));
-    let mut meat = DMatrix::zeros(p, p);
-    let mut row = 0;
-    let mut clusters = 0usize;
-    for window in windows.select(WindowSet::Training) {
-        let rows = problem.window_rows(window);
-        let g = jacobian.rows(row, rows).tr_mul(&r.rows(row, rows));
-        meat += &g * g.transpose();
-        row += rows;
-        clusters += 1;
-    }
-    let correction = clusters as f64 / (clusters.max(2) - 1) as f64;
-    let covariance = &inverse * meat * &inverse * correction;
-    let mut standard_errors = vec![0.0; p];
-    let mut correlation = vec![vec![0.0; p]; p];
-    for i in 0..p {
-        let value = model.parameter(free[i]).unwrap_or(0.0);
-        standard_errors[i] = problem.transforms[i].slope(value).abs() * covariance[(i, i)].sqrt();
-        for j in 0..p {
-            correlation[i][j] =
-                covariance[(i, j)] / (covariance[(i, i)] * covariance[(j, j)]).sqrt();
-        }
-    }
-    let condition_number = {
-        let c = DMatrix::from_fn(p, p, |i, j| correlation[i][j]);
-        let eigen = c.symmetric_eigenvalues();
-        let (lo, hi) = eigen.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
-            (lo.min(e), hi.max(e))
-        });
-        if lo > 0.0 {
-            hi / lo
-        } else {
-            f64::INFINITY
-        }
-    };
-    for i in 0..p {
-        for j in i + 1..p {
-            if correlation[i][j].abs() > CORRELATION_LIMIT {
-                warnings.push(format!(
-                    "`{}` and `{}` are correlated ({:.3}): the data hardly separate them; \
-                     excite differently or fix one",
-                    free[i], free[j], correlation[i][j]
-                ));
-            }
-        }
-        let value = model.parameter(free[i]).unwrap_or(0.0);
-        if standard_errors[i].is_nan() || standard_errors[i] >= 0.5 * value.abs() {
-            warnings.push(format!(
-                "`{}` is poorly determined: standard error {:.3e} for a value of {:.3e} {}",
-                free[i],
-                standard_errors[i],
-                value,
-                free[i].unit()
-            ));
-        }
-    }
-    if condition_number > 1e8 {
-        warnings.push(format!(
-            "the estimates' correlation matrix is ill-conditioned (condition number {condition_number:.2e}): \
-             some combination of parameters is not identifiable from this log"
-        ));
-    }
-
-    let parameters = model
-        .available_parameters()
-        .into_iter()
-        .map(|q| {
-            let value = model.parameter(q).unwrap_or(0.0);
-            let index = free.iter().position(|&f| f == q);
-            let standard_error = index.map_or(0.0, |i| standard_errors[i]);
-            ParameterEstimate {
-                name: q.name(),
-                unit: q.unit(),
-                initial: initial.parameter(q).unwrap_or(0.0),
-                value,
-                free: index.is_some(),
-                standard_error,
-                relative_standard_error: if value != 0.0 {
-                    standard_error / value.abs()
-                } else {
-                    0.0
-                },
-            }
-        })
-        .collect();
+    let uncertainty = Uncertainty::of(&problem, &model, &jacobian, &r);
+    warnings.extend(uncertainty.warnings(&problem, &model));
+    let standard_errors = uncertainty.standard_errors;
     let gain_error = free
         .iter()
         .position(|&f| f == ScrewCableParameter::TorqueConstant)
@@ -433,10 +146,10 @@ pub(crate) fn fit_on_windows(
         model: "screw-cable",
         friction_law: model.friction.name(),
         effects: model.effects.enabled(),
-        parameters,
+        parameters: parameter_estimates(initial, &model, &free, &standard_errors),
         free_parameters: free.iter().map(|p| p.name()).collect(),
-        parameter_count: p,
-        correlation,
+        parameter_count: free.len(),
+        correlation: uncertainty.correlation,
         motor_torque_gain: MotorTorqueGain {
             value: model.parameters.efficiency * model.parameters.torque_constant,
             standard_error: gain_error,
@@ -445,7 +158,7 @@ pub(crate) fn fit_on_windows(
         heldout,
         signal_weights: problem.weights,
         residual_autocorrelation: rho,
-        condition_number,
+        condition_number: uncertainty.condition_number,
         substeps: problem.substeps,
         iterations: first.iterations + second.iterations,
         converged: second.converged,
@@ -457,47 +170,6 @@ pub(crate) fn fit_on_windows(
         options: *options,
     };
     Ok(Fit { model, report })
-}
-
-/// One Levenberg–Marquardt pass of `problem` on its training windows from `phi`.
-fn pass(
-    problem: &Problem<'_>,
-    phi: DVector<f64>,
-    bounds: &[(f64, f64)],
-    options: &FitOptions,
-) -> Result<LmPass, FitError> {
-    levenberg_marquardt(
-        |phi, jacobian| {
-            problem
-                .residuals(phi, WindowSet::Training, jacobian)
-                .ok_or_else(|| FitError::Diverged {
-                    t: problem.log.t[0],
-                    what: "the model diverges or has non-finite sensitivities on the training \
-                           windows at the start of a Levenberg–Marquardt pass or after an \
-                           accepted step"
-                        .into(),
-                })
-        },
-        phi,
-        bounds,
-        &Stopping {
-            max_iterations: options.max_iterations,
-            tolerance: options.tolerance,
-            step: StepTolerance::RelativeToParameters,
-            stalls: 1,
-            max_damping: f64::INFINITY,
-        },
-    )
-}
-
-/// New signal weights: the RMS of each signal's residual, given residuals weighted by `old`.
-fn rms_weights(r: &DVector<f64>, old: Signals) -> Signals {
-    let e = evaluation(r, old);
-    let floor = |v: f64| if v > 0.0 { v } else { 1e-12 };
-    Signals {
-        theta_m: floor(e.rmse.theta_m),
-        q: floor(e.rmse.q),
-    }
 }
 
 /// Evaluates `model` on a set of windows with the given signal weights σ (rad): the same
