@@ -1,10 +1,12 @@
 //! The backward check of the stepwise selection: whether an effect added earlier still pays
-//! given the ones added after it.
+//! given the ones added after it, and the removal of those that no longer do.
 
 use sinew_actuators::ScrewCableSea;
 
 use super::candidates;
 use super::effects::EffectKind;
+use super::report::FoundEffect;
+use super::search::Search;
 use crate::fit::{default_free_parameters, fit_on_windows, Evaluation, Fit, FitOptions};
 use crate::log::BenchLog;
 use crate::windows::Windows;
@@ -13,7 +15,7 @@ use crate::windows::Windows;
 /// it refitted, and the ΔBIC and held-out gain of `current` over that (on the same RK4 grid).
 /// None when the reduced model cannot be fitted.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn still_pays(
+fn still_pays(
     kind: EffectKind,
     current: &Fit,
     current_heldout: &Evaluation,
@@ -50,4 +52,53 @@ pub(super) fn still_pays(
         - (current_heldout.weighted_rss / without_heldout.weighted_rss.max(f64::MIN_POSITIVE))
             .sqrt();
     Some((gain, heldout_gain, without, without_heldout))
+}
+
+/// The backward check after step `step` (stepwise selection): an effect added earlier may
+/// have stood in for the one just added; each one, oldest first, that no longer pays given
+/// the others (ΔBIC at most the threshold or too little held-out gain) is removed from
+/// `effects` and `current` (refitted without it) and its name added to `removed`.
+pub(super) fn backward_check(
+    search: &Search<'_>,
+    step: usize,
+    effects: &mut Vec<FoundEffect>,
+    removed: &mut Vec<&'static str>,
+    current: &mut Fit,
+    current_heldout: &mut Evaluation,
+    progress: &dyn Fn(String),
+) {
+    let options = search.options;
+    let heldout_of = |model: &_, substeps| search.heldout(model, substeps);
+    let mut i = 0;
+    while effects.len() >= 2 && i + 1 < effects.len() {
+        let name = effects[i].name;
+        let Some(kind) = EffectKind::from_name(name) else {
+            i += 1;
+            continue;
+        };
+        match still_pays(
+            kind,
+            current,
+            current_heldout,
+            search.fit_log,
+            &search.fit_options,
+            &heldout_of,
+            search.nominal,
+        ) {
+            Some((gain, heldout_gain, without, without_heldout))
+                if gain <= options.bic_threshold || heldout_gain < options.heldout_improvement =>
+            {
+                progress(format!(
+                    "step {step}: {name} no longer pays given the others (ΔBIC {gain:.1}, \
+                     held-out gain {:.1} %): removed",
+                    100.0 * heldout_gain
+                ));
+                effects.remove(i);
+                removed.push(name);
+                *current = without;
+                *current_heldout = without_heldout;
+            }
+            _ => i += 1,
+        }
+    }
 }

@@ -8,6 +8,7 @@ mod candidates;
 mod effects;
 mod error;
 mod floor;
+mod forward;
 mod localisation;
 mod localise;
 mod nominal;
@@ -15,13 +16,14 @@ mod operating;
 mod options;
 mod report;
 mod screening;
+mod search;
 mod trial;
 
 use std::collections::BTreeMap;
 
 use sinew_actuators::ScrewCableSea;
 
-use crate::fit::{evaluate, Evaluation, FitError, FitOptions, Signals};
+use crate::fit::{Evaluation, FitError, FitOptions, Signals};
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
 
@@ -29,15 +31,13 @@ pub use effects::Balance;
 pub use localisation::{ConditionBin, Localisation, RevealingPlot};
 pub use report::{CandidateScore, EffectEvidence, FoundEffect, Report, StepTiming, Verdict};
 
-use backward::still_pays;
-use candidates::Scored;
-use effects::EffectKind;
+use backward::backward_check;
 pub use error::DiagnoseError;
+use forward::{forward_step, Profiling};
 use nominal::{fit_nominal, head, resolve_sensors};
-use operating::Operating;
 use options::check;
 pub use options::DiagnoseOptions;
-use screening::screen;
+use search::Search;
 
 /// The outcome of [`diagnose`]: the report and what the figures need.
 #[derive(Clone, Debug)]
@@ -157,42 +157,24 @@ pub fn diagnose(
         max_iterations: options.candidate_iterations,
         ..options.fit
     };
-    let heldout_of = |model: &ScrewCableSea, substeps: usize| {
-        evaluate(
-            model,
-            log,
-            &full_windows,
-            WindowSet::Heldout,
-            weights,
-            substeps,
-        )
+    let search = Search {
+        log,
+        fit_log: &fit_log,
+        full_windows: &full_windows,
+        fit_options,
+        weights,
+        nominal,
+        sensors: &sensors,
+        options,
     };
-    let nominal_heldout =
-        heldout_of(&nominal_fit.model, nominal_substeps).ok_or_else(|| FitError::Diverged {
+    let nominal_heldout = search
+        .heldout(&nominal_fit.model, nominal_substeps)
+        .ok_or_else(|| FitError::Diverged {
             t: log.t[0],
             what: "the fitted nominal model diverges on the held-out windows of the whole log"
                 .into(),
         })?;
-    // The floor belongs to a model, not to the log: dry friction at the load, say, makes the
-    // output error more sensitive to each window's estimated initial velocities, so the true
-    // model of such a plant sits well above the floor of the nominal one. Each model is
-    // judged against its own.
-    let floor_of = |model: &ScrewCableSea, substeps: usize| {
-        floor::noise_floor(
-            model,
-            log,
-            substeps,
-            weights,
-            &sensors,
-            &options.fit,
-            options.seed,
-        )
-        .unwrap_or(Signals {
-            theta_m: 0.0,
-            q: 0.0,
-        })
-    };
-    let nominal_floor = floor_of(&nominal_fit.model, nominal_substeps);
+    let nominal_floor = search.floor(&nominal_fit.model, nominal_substeps);
     timed(
         "nominal held-out error and noise floor".into(),
         &mut timings,
@@ -210,7 +192,7 @@ pub fn diagnose(
     let at_floor = |e: &Evaluation, floor: &Signals| within(e, floor, options.noise_floor_factor);
     // The first effect is looked for whenever the nominal model is not right at its floor;
     // further ones only while the model is not complete by the verdict's rule.
-    let search = |e: &Evaluation, floor: &Signals, found: usize| {
+    let keep_searching = |e: &Evaluation, floor: &Signals, found: usize| {
         let factor = if found == 0 {
             options.search_floor_factor.min(options.noise_floor_factor)
         } else {
@@ -218,26 +200,7 @@ pub fn diagnose(
         };
         !within(e, floor, factor)
     };
-    let points = Operating::new(
-        &fit_log,
-        0..fit_log.len(),
-        options.fit.derivative_half_width,
-        options.screening_stride,
-    );
-
-    // A few training windows for the output-error profiles of the start values.
-    let profile_windows = {
-        let all = Windows::from_options(&fit_log, &options.fit);
-        let training: Vec<_> = all.select(WindowSet::Training).copied().collect();
-        let stride = training
-            .len()
-            .div_ceil(options.profile_windows.max(1))
-            .max(1);
-        Windows {
-            windows: training.into_iter().step_by(stride).collect(),
-            ..all
-        }
-    };
+    let profiling = Profiling::new(&fit_log, options);
     let mut current = nominal_fit.clone();
     let mut current_heldout = nominal_heldout;
     let mut current_floor = nominal_floor;
@@ -246,125 +209,19 @@ pub fn diagnose(
     let mut removed: Vec<&'static str> = Vec::new();
     let mut step = 0;
     while effects.len() < options.max_effects
-        && search(&current_heldout, &current_floor, effects.len())
+        && keep_searching(&current_heldout, &current_floor, effects.len())
     {
         step += 1;
-        let mut best: Option<Scored> = None;
-        // Screening and profiles are cheap; a refit of the whole model is not. Every effect
-        // is profiled, and only the ones whose profile lowers the cost on the profile windows
-        // most are refitted and scored.
-        let profile_before = evaluate(
-            &current.model,
-            &fit_log,
-            &profile_windows,
-            WindowSet::Training,
-            weights,
-            current.report.substeps,
-        )
-        .map_or(f64::INFINITY, |e| e.weighted_rss);
-        let mut profiled = Vec::new();
-        let mut baselines: Vec<(&'static [sinew_actuators::ScrewCableParameter], f64)> = Vec::new();
-        for kind in EffectKind::ALL {
-            let name = kind.name();
-            if kind.is_on(&current.model.effects) || removed.contains(&name) {
-                continue;
-            }
-            let trials = screen(kind, &current.model, &fit_log, &points, options);
-            let Some(mut screened) = candidates::profile(
-                kind,
-                trials,
-                &fit_log,
-                &profile_windows,
-                &fit_options,
-                options.profile_iterations,
-                nominal,
-            ) else {
-                continue;
-            };
-            let partners = kind.partners();
-            let baseline = match baselines.iter().find(|(p, _)| *p == partners) {
-                Some(&(_, cost)) => cost,
-                None => {
-                    let cost = candidates::partner_baseline(
-                        partners,
-                        &current.model,
-                        &fit_log,
-                        &profile_windows,
-                        &fit_options,
-                        options.profile_iterations,
-                        nominal,
-                    )
-                    .map_or(profile_before, |c| c.min(profile_before));
-                    baselines.push((partners, cost));
-                    cost
-                }
-            };
-            screened.profile_gain = 1.0 - screened.profile_cost / baseline;
-            progress(format!(
-                "step {step}: {name} ({}) explains {:.1} % of the equation error, its profile \
-                 {:.1} % of the output error",
-                screened.shape,
-                100.0 * screened.explained,
-                100.0 * screened.profile_gain
-            ));
-            profiled.push((kind, screened));
-        }
-        profiled.sort_by(|a, b| b.1.profile_gain.total_cmp(&a.1.profile_gain));
-        let best_gain = profiled.first().map_or(0.0, |(_, s)| s.profile_gain);
-        for (rank, (kind, screened)) in profiled.into_iter().enumerate() {
-            let name = kind.name();
-            if rank >= options.refits_per_step
-                || (rank > 0 && screened.profile_gain < options.refit_gain_fraction * best_gain)
-            {
-                candidates.push(candidates::unrefitted(kind, step, &screened, rank));
-                continue;
-            }
-            progress(format!(
-                "step {step}: refitting {name} from {:?}",
-                kind.parameters_in(&screened.model)
-            ));
-            let scored = candidates::score(
-                kind,
-                step,
-                &screened,
-                &current,
-                &current_heldout,
-                &fit_log,
-                &fit_options,
-                &heldout_of,
-                nominal,
-                options,
-            );
-            match scored {
-                Ok(scored) => {
-                    progress(format!(
-                        "step {step}: {name}: ΔBIC {:.1}, held-out gain {:.1} %{}",
-                        scored.score.criterion_gain,
-                        100.0 * scored.score.heldout_improvement,
-                        scored
-                            .score
-                            .rejection
-                            .as_ref()
-                            .map_or(String::new(), |r| format!(" (rejected: {r})"))
-                    ));
-                    candidates.push(scored.score.clone());
-                    if scored.score.rejection.is_none()
-                        && best
-                            .as_ref()
-                            .is_none_or(|b| scored.score.criterion_gain > b.score.criterion_gain)
-                    {
-                        best = Some(scored);
-                    }
-                }
-                Err(score) => {
-                    progress(format!(
-                        "step {step}: {name}: {}",
-                        score.rejection.clone().unwrap_or_default()
-                    ));
-                    candidates.push(*score);
-                }
-            }
-        }
+        let best = forward_step(
+            &search,
+            &profiling,
+            step,
+            &current,
+            &current_heldout,
+            &removed,
+            &mut candidates,
+            &progress,
+        );
         timed(
             format!("step {step}: screening, profiling and scoring"),
             &mut timings,
@@ -385,42 +242,16 @@ pub fn diagnose(
         ));
         current = best.fit;
         current_heldout = best.heldout;
-        // Backward check (stepwise selection): an effect added earlier may have stood in for
-        // the one just added; one that no longer pays given the others is removed.
-        let mut i = 0;
-        while effects.len() >= 2 && i + 1 < effects.len() {
-            let name = effects[i].name;
-            let Some(kind) = EffectKind::from_name(name) else {
-                i += 1;
-                continue;
-            };
-            match still_pays(
-                kind,
-                &current,
-                &current_heldout,
-                &fit_log,
-                &fit_options,
-                &heldout_of,
-                nominal,
-            ) {
-                Some((gain, heldout_gain, without, without_heldout))
-                    if gain <= options.bic_threshold
-                        || heldout_gain < options.heldout_improvement =>
-                {
-                    progress(format!(
-                        "step {step}: {name} no longer pays given the others (ΔBIC {gain:.1}, \
-                         held-out gain {:.1} %): removed",
-                        100.0 * heldout_gain
-                    ));
-                    effects.remove(i);
-                    removed.push(name);
-                    current = without;
-                    current_heldout = without_heldout;
-                }
-                _ => i += 1,
-            }
-        }
-        current_floor = floor_of(&current.model, current.report.substeps);
+        backward_check(
+            &search,
+            step,
+            &mut effects,
+            &mut removed,
+            &mut current,
+            &mut current_heldout,
+            &progress,
+        );
+        current_floor = search.floor(&current.model, current.report.substeps);
         timed(
             format!("step {step}: backward check and noise floor"),
             &mut timings,
