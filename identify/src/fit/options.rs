@@ -25,13 +25,14 @@ pub struct FitOptions {
     pub substeps: usize,
     /// Half-width of the Savitzky–Golay velocity filter (samples).
     pub derivative_half_width: usize,
-    /// Length of the windows of the first pass (s; 0: no such pass): the training windows cut
-    /// shorter, about two periods of the load mode, where output error is convex enough for a
-    /// start 20 % off.
+    /// Length of the windows of the first pass (s; 0, or at least `window`: the first pass
+    /// runs on the full windows): the training windows cut shorter, about two periods of the
+    /// load mode, where output error is convex enough for a start 20 % off.
     pub warm_up_window: f64,
     /// Levenberg–Marquardt iteration limit per pass. There are two passes: the first on the
     /// warm-up windows with the signals weighted by their RMS error at the start, the second
-    /// on the full windows with the weights re-estimated from the first one's residuals.
+    /// on the full windows with the weights re-estimated from the first one's residuals
+    /// (with `weights` given, both passes use those).
     pub max_iterations: usize,
     /// Stop when a step changes the transformed parameters by less than this (relative) or
     /// the cost by less than this fraction.

@@ -1,8 +1,9 @@
-//! The parametric-model trait: what identification needs to know about any model — its named
-//! free parameters (unit, bounds, sign, the effect each belongs to), the log signals it reads
-//! (inputs, known disturbances, measured outputs) and the per-log constants, and one step of
-//! its equations written for any scalar, so that dual numbers give the Jacobian of a whole
-//! simulated log with respect to the parameters.
+//! Models identification can fit (the built-in ones and any other implementing
+//! [`Parametric`]) and the parametric-model trait: what identification needs to know about a
+//! model — its named free parameters (unit, bounds, sign, the effect each belongs to), the
+//! log signals it reads (inputs, known disturbances, measured outputs) and the per-log
+//! constants, and one step of its equations written for any scalar, so that dual numbers
+//! give the Jacobian of a whole simulated log with respect to the parameters.
 //!
 //! Models are discrete in time because logs are: [`Parametric::step`] advances the state over
 //! one (possibly irregular) sampling interval. A continuous-time model integrates its
