@@ -57,6 +57,15 @@ impl<const NX: usize, const NU: usize> TransitionModel<NX, NU> for LinearTransit
 /// better one. A sample with a non-finite channel is skipped (predict only) and counted; a
 /// non-finite input component is replaced by its last finite value and counted.
 ///
+/// By default every channel corrects every state. [`KalmanFilter::with_correction_blocks`]
+/// splits states and channels into blocks (a decoupled update): each block's states are
+/// corrected by the best linear estimate from its own channels' innovations alone,
+/// K_b = P H_bᵀ (H_b P H_bᵀ + R_bb)⁻¹ on its rows, and since Joseph's form is the error
+/// covariance for any gain, P stays honest, cross-block correlations included. This keeps a
+/// state measured directly (e.g. a pressure) from being pulled by the innovation of another
+/// sensor whose model is biased (e.g. a joint encoder behind an uncertain torque model), at the
+/// price of the information that innovation carries on an exact model.
+///
 /// ```
 /// use nalgebra::{SMatrix, SVector};
 /// use sinew_executor::{KalmanFilter, LinearSensor, LinearTransition};
@@ -80,6 +89,10 @@ pub struct KalmanFilter<T, H, const NX: usize, const NU: usize, const NY: usize>
     q: SMatrix<f64, NX, NX>,
     x: SVector<f64, NX>,
     p: SMatrix<f64, NX, NX>,
+    /// 1 where channel j (column) may correct state i (row), else 0.
+    correction_mask: SMatrix<f64, NX, NY>,
+    /// 1 where channels j and k are in the same block, else 0: S is inverted block by block.
+    channel_mask: SMatrix<f64, NY, NY>,
     last_input: SVector<f64, NU>,
     rejected_measurements: u64,
     rejected_inputs: u64,
@@ -103,10 +116,35 @@ where
             q,
             x: SVector::zeros(),
             p: SMatrix::identity(),
+            correction_mask: SMatrix::from_element(1.0),
+            channel_mask: SMatrix::from_element(1.0),
             last_input: SVector::zeros(),
             rejected_measurements: 0,
             rejected_inputs: 0,
         })
+    }
+
+    /// The filter with a decoupled update: state i belongs to block `state_blocks[i]`, channel
+    /// j to block `channel_blocks[j]`, and a channel's innovation corrects only the states of
+    /// its block (the prediction still couples them all). Fails with
+    /// [`EstimatorError::ChannelCorrectsNothing`] if a channel's block holds no state.
+    pub fn with_correction_blocks(
+        mut self,
+        state_blocks: [u8; NX],
+        channel_blocks: [u8; NY],
+    ) -> Result<Self, EstimatorError> {
+        for (channel, &block) in channel_blocks.iter().enumerate() {
+            if !state_blocks.contains(&block) {
+                return Err(EstimatorError::ChannelCorrectsNothing { channel, block });
+            }
+            for (state, &state_block) in state_blocks.iter().enumerate() {
+                self.correction_mask[(state, channel)] = f64::from(u8::from(state_block == block));
+            }
+            for (other, &other_block) in channel_blocks.iter().enumerate() {
+                self.channel_mask[(channel, other)] = f64::from(u8::from(other_block == block));
+            }
+        }
+        Ok(self)
     }
 
     /// Restarts the filter from the estimate `x0` (state units) with covariance `p0` (state
@@ -164,13 +202,14 @@ where
         let h = self.sensor.jacobian(&self.x);
         let r = self.sensor.covariance();
         let p_ht = self.p * h.transpose();
-        // S = H P Hᵀ + R.
-        let s = h * p_ht + r;
+        // S = H P Hᵀ + R, without its cross-block entries when the update is decoupled (still
+        // positive definite: a block-diagonal of principal sub-matrices).
+        let s = (h * p_ht + r).component_mul(&self.channel_mask);
         let Some(s_inv) = spd_inverse(&s) else {
             return false;
         };
-        // K = P Hᵀ S⁻¹.
-        let gain = p_ht * s_inv;
+        // K = P Hᵀ S⁻¹, each block's rows from its own channels only.
+        let gain = (p_ht * s_inv).component_mul(&self.correction_mask);
         let innovation = y - self.sensor.output(&self.x);
         self.x += gain * innovation;
         // P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ.
@@ -198,6 +237,12 @@ where
     /// The sensor model.
     pub fn sensor(&self) -> &H {
         &self.sensor
+    }
+
+    /// Which states each channel corrects: entry (i, j) is 1 if channel j corrects state i,
+    /// else 0 (all 1 unless [`KalmanFilter::with_correction_blocks`] set blocks).
+    pub fn correction_mask(&self) -> &SMatrix<f64, NX, NY> {
+        &self.correction_mask
     }
 
     /// The process noise covariance Q (state units², per sample).

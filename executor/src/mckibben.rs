@@ -242,6 +242,14 @@ pub type McKibbenFilter<M> =
 /// enter as a white acceleration, a white pressure rate and, for d, a random walk
 /// ([`McKibbenNoise::disturbance_rate_intensity`]; off by default, and then d stays 0). A
 /// sample with a non-finite channel is skipped (predict only) and counted.
+///
+/// The update is decoupled ([`KalmanFilter::with_correction_blocks`]): each pressure is
+/// corrected by its own sensor only, and the encoder corrects [θ, θ̇, d] only. The pressures
+/// are measured directly, while the encoder sees them only through the Tondu–Lopez torque
+/// model; on a plant whose force scale or lags are off, the coupled update would read the
+/// persistent joint innovation as pressure error and pull the estimates away from the sensors
+/// (on the biased position run, a 16 % larger steady-state error). [`McKibbenEstimator::coupled`]
+/// is the fully coupled filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct McKibbenEstimator<M = McKibbenPair> {
     filter: McKibbenFilter<M>,
@@ -250,8 +258,19 @@ pub struct McKibbenEstimator<M = McKibbenPair> {
 
 impl<M: PneumaticModel> McKibbenEstimator<M> {
     /// An estimator of `model` sampled every `dt` (s, > 0) with the noise model `noise`,
-    /// starting at x = 0 with vague variances (1 rad², 1 (rad/s)², (P_max)²).
+    /// starting at x = 0 with vague variances (1 rad², 1 (rad/s)², (P_max)²); the decoupled
+    /// update.
     pub fn new(model: M, dt: f64, noise: McKibbenNoise) -> Self {
+        Self::build(model, dt, noise, true)
+    }
+
+    /// The same with the fully coupled update: the encoder's innovation also corrects the
+    /// pressures, and the pressure sensors' the joint. Optimal on an exact model.
+    pub fn coupled(model: M, dt: f64, noise: McKibbenNoise) -> Self {
+        Self::build(model, dt, noise, false)
+    }
+
+    fn build(model: M, dt: f64, noise: McKibbenNoise, decoupled: bool) -> Self {
         let vague = model.pair().pressure_limit().powi(2);
         #[rustfmt::skip]
         let h = SMatrix::<f64, 3, 5>::new(
@@ -280,6 +299,12 @@ impl<M: PneumaticModel> McKibbenEstimator<M> {
         let transition = Linearized(Discretized::new(JointDisturbance(model), Rk4, dt));
         let mut filter =
             KalmanFilter::new(transition, sensor, q).expect("McKibbenNoise intensities are ≥ 0");
+        if decoupled {
+            // States [θ, θ̇, P₁, P₂, d], channels [encoder, P₁ sensor, P₂ sensor].
+            filter = filter
+                .with_correction_blocks([0, 0, 1, 2, 0], [0, 1, 2])
+                .expect("every channel's block holds a state");
+        }
         filter
             .reset(SVector::zeros(), Self::prior(&noise, 1.0, 1.0, vague))
             .expect("a valid prior");

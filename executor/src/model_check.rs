@@ -70,6 +70,14 @@ pub enum EstimatorError {
         /// The joint-side stiffness k (N·m/rad).
         stiffness: f64,
     },
+    /// A channel of [`KalmanFilter::with_correction_blocks`](crate::KalmanFilter::with_correction_blocks)
+    /// is in a block that holds no state, so it would correct nothing.
+    ChannelCorrectsNothing {
+        /// The channel (index into y).
+        channel: usize,
+        /// Its block.
+        block: u8,
+    },
 }
 
 impl fmt::Display for EstimatorError {
@@ -101,6 +109,10 @@ impl fmt::Display for EstimatorError {
                 f,
                 "spring needs a finite reduction ≠ 0 and a finite stiffness > 0, \
                  got R = {reduction}, k = {stiffness} N·m/rad"
+            ),
+            Self::ChannelCorrectsNothing { channel, block } => write!(
+                f,
+                "measurement channel {channel} is in correction block {block}, which holds no state"
             ),
         }
     }

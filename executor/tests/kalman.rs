@@ -1,12 +1,14 @@
 //! The generic Kalman filter against independent truths: the two-mass filter as it was
 //! written before it became an instance of the generic one (its code kept here, verbatim in
 //! its arithmetic), the general S⁻¹ against nalgebra's inverse, and an extended filter on a
-//! nonlinear model converging to the simulated true state.
+//! nonlinear model converging to the simulated true state; the decoupled update against the
+//! scalar filter of a directly measured state.
 
 use nalgebra::{Matrix2, Matrix4, SMatrix, SVector, Vector2, Vector4};
 use sinew_dynamics::{models::Pendulum, Discretized, Dynamics, Rk4};
 use sinew_executor::{
-    Estimator, KalmanFilter, LinearSensor, LinearTransition, Linearized, MeasurementModel,
+    Estimator, EstimatorError, KalmanFilter, LinearSensor, LinearTransition, Linearized,
+    MeasurementModel,
 };
 
 const DT: f64 = 2e-4;
@@ -202,4 +204,52 @@ fn an_extended_filter_on_a_nonlinear_model_converges_to_the_true_state() {
     // = 1.4 rad/s of noise) could not give.
     assert!(worst_angle < 5e-4, "{worst_angle:e}");
     assert!(worst_velocity < 2e-2, "{worst_velocity:e}");
+}
+
+#[test]
+fn a_decoupled_update_corrects_a_directly_measured_state_from_its_own_sensor_only() {
+    // x⁺ = [x₀ + 0.5 x₁, x₁], both states measured: x₁ drives x₀, so after one prediction
+    // they are correlated and the coupled update moves x₁ with x₀'s innovation too.
+    let a = SMatrix::<f64, 2, 2>::new(1.0, 0.5, 0.0, 1.0);
+    let model = LinearTransition {
+        a,
+        b: SMatrix::<f64, 2, 1>::zeros(),
+    };
+    let (r0, r1) = (0.04_f64, 0.25_f64);
+    let sensor = LinearSensor::new(
+        SMatrix::identity(),
+        SVector::from([r0.sqrt(), r1.sqrt()]),
+        SVector::zeros(),
+    )
+    .unwrap();
+    let coupled = KalmanFilter::new(model, sensor, SMatrix::zeros()).unwrap();
+    let mut decoupled = coupled.with_correction_blocks([0, 1], [0, 1]).unwrap();
+    let mut coupled = coupled;
+    // From x = 0, P = I: x₁⁻ = 0 with variance 1, and x₀'s innovation is far off.
+    let (y, u) = (SVector::from([3.0, 0.2]), SVector::from([0.0]));
+    let x_coupled = *coupled.update(&y, &u);
+    let x_decoupled = *decoupled.update(&y, &u);
+    // The scalar filter of x₁ alone: gain 1/(1 + r₁), posterior variance r₁/(1 + r₁).
+    let gain = 1.0 / (1.0 + r1);
+    assert!((x_decoupled[1] - gain * 0.2).abs() < 1e-14, "{x_decoupled}");
+    assert!(
+        (decoupled.covariance()[(1, 1)] - r1 / (1.0 + r1)).abs() < 1e-14,
+        "{}",
+        decoupled.covariance()
+    );
+    assert!((x_coupled[1] - gain * 0.2).abs() > 0.1, "{x_coupled}");
+    // The decoupled gain is not the optimal one, so its posterior variance of x₀ is larger.
+    assert!(decoupled.covariance()[(0, 0)] > coupled.covariance()[(0, 0)]);
+    assert_eq!(
+        decoupled.correction_mask(),
+        &SMatrix::<f64, 2, 2>::identity()
+    );
+    // A channel in a block with no state is refused, by name.
+    assert_eq!(
+        coupled.with_correction_blocks([0, 0], [0, 3]).unwrap_err(),
+        EstimatorError::ChannelCorrectsNothing {
+            channel: 1,
+            block: 3
+        }
+    );
 }

@@ -273,3 +273,55 @@ fn offset_free_mpc_removes_most_of_the_steady_state_error_on_a_heavier_link() {
         "mean |θ − θ_ref| over the last 0.5 s: {offset_free} rad offset-free vs {plain} rad"
     );
 }
+
+/// The position example's biased run (`position_control --actuator mckibben`, seed 7, ±50 %
+/// bias, feedforward + feedback, 0.5 rad step at 0.05 s, 1 s) through the two-rate set-up.
+fn biased_position_run() -> sinew_executor::two_rate::StepMetrics {
+    use sinew_executor::two_rate;
+    let (seed, step, step_time) = (7, 0.5, 0.05);
+    let nominal = McKibbenPair::preset();
+    let plant = two_rate::biased_mckibben(&nominal, &mut two_rate::Bias::new(seed, 0.5));
+    let start = two_rate::MCKIBBEN_REST_ANGLE;
+    let reference = StepReference {
+        before: SVector::from([start]),
+        after: SVector::from([start + step]),
+        step_knot: (step_time / two_rate::MCKIBBEN_MPC_DT).round() as usize,
+    };
+    let x0 = two_rate::mckibben_rest_state(&plant, start).unwrap();
+    let (mut time, mut displacement) = (Vec::new(), Vec::new());
+    let stats = two_rate::run_mckibben(
+        nominal,
+        plant,
+        two_rate::mckibben_task(reference),
+        sinew_executor::PolicyTerms::BOTH,
+        1.0,
+        x0,
+        seed,
+        false,
+        |sample, backend| {
+            time.push(sample.time);
+            displacement.push(backend.true_state()[0] - start);
+        },
+    )
+    .unwrap();
+    assert_eq!(stats.mpc_errors, 0);
+    two_rate::step_metrics(&time, &displacement, step, step_time)
+}
+
+#[test]
+fn the_biased_position_run_keeps_the_decoupled_estimators_steady_error() {
+    // The biased force model leaves the link short whatever the estimator; the hand-written
+    // estimator with decoupled pressure filters left it 0.179 rad short. The coupled update
+    // (the encoder's innovation also correcting the pressures) left it 0.208 rad short.
+    let m = biased_position_run();
+    println!(
+        "biased position run: steady error {} rad, IAE {} rad·s",
+        m.steady_state_error, m.integrated_abs_error
+    );
+    let former = 0.179;
+    assert!(
+        (m.steady_state_error - former).abs() <= 0.05 * former,
+        "steady error {} rad against the decoupled estimator's {former} rad",
+        m.steady_state_error
+    );
+}
