@@ -4,7 +4,7 @@
 //! the in-process two-rate run.
 
 use std::f64::consts::TAU;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use nalgebra::{SMatrix, SVector};
 use sinew_actuators::tasks::{OutputTracking, TaskWeights};
@@ -315,7 +315,8 @@ fn the_mpc_step_through_an_mit_motor_tracks_like_the_in_process_run_in_process_a
 #[test]
 fn in_real_time_the_motor_answers_at_once_and_a_silent_host_trips_the_watchdog() {
     use sinew_executor::Backend;
-    let (host, mut bus) = InProcess::pair();
+    let (host, bus) = InProcess::pair();
+    let idle = Duration::from_millis(300);
     let node = std::thread::spawn(move || {
         // A 20 ms watchdog: the host's 5 kHz ticks on a shared machine jitter by milliseconds.
         let mut m = motor(SimConfig::default());
@@ -323,12 +324,24 @@ fn in_real_time_the_motor_answers_at_once_and_a_silent_host_trips_the_watchdog()
         config.watchdog_s = 2e-2;
         m = MitMotor::new(config, SimBackend::new(plant(), SimConfig::default())).unwrap();
         let mut node = MitNode::new(m, PERIOD).unwrap();
-        node.run_realtime(&mut bus, Duration::from_millis(100))
-            .unwrap();
+        let mut bus = Heard {
+            inner: bus,
+            last: None,
+        };
+        // A node that gives up after 300 ms of silence: a host stalled by a loaded machine
+        // for less than that still finds its motor.
+        let started = Instant::now();
+        node.run_realtime(&mut bus, idle).unwrap();
+        let (ran, heard) = (
+            started.elapsed(),
+            bus.last.expect("frames").duration_since(started),
+        );
         (
             node.motor().counters(),
             node.motor().mode(),
             node.motor().time(),
+            ran,
+            heard,
         )
     });
     let p = plant().parameters;
@@ -360,15 +373,37 @@ fn in_real_time_the_motor_answers_at_once_and_a_silent_host_trips_the_watchdog()
     );
     assert_eq!(backend.counters().replies, 101);
     // The host goes silent (but keeps the link open): the watchdog trips on the wall clock.
-    std::thread::sleep(Duration::from_millis(200));
+    std::thread::sleep(Duration::from_millis(400));
     drop(backend);
-    let (counters, mode, time) = node.join().unwrap();
+    let (counters, mode, time, ran, heard) = node.join().unwrap();
     assert_eq!(counters.commands, 100);
     assert!(counters.watchdog_trips >= 1);
     assert_eq!(mode, MotorMode::Safe);
-    // 20 ms of commands, then 100 ms of silence before the node gives up.
+    // The motor's clock follows the node's wall clock: it ran through the silence after the
+    // last frame the node heard, and never ahead of the wall clock (one loop tick of slack).
+    let (ran, heard) = (ran.as_secs_f64(), heard.as_secs_f64());
     assert!(
-        time > 0.115,
-        "the motor's clock follows the wall clock: {time} s"
+        time >= heard + idle.as_secs_f64() - 1e-4 && time <= ran + 1e-4,
+        "motor clock {time} s, last frame at {heard} s, node ran {ran} s"
     );
+}
+
+/// The node's end of the bus, noting the wall time of the last frame it received.
+struct Heard<T> {
+    inner: T,
+    last: Option<Instant>,
+}
+
+impl<T: Transport> Transport for Heard<T> {
+    fn send(&mut self, frame: &Frame) -> Result<(), sinew_can::TransportError> {
+        self.inner.send(frame)
+    }
+
+    fn receive(&mut self, timeout: Duration) -> Result<Option<Frame>, sinew_can::TransportError> {
+        let frame = self.inner.receive(timeout)?;
+        if frame.is_some() {
+            self.last = Some(Instant::now());
+        }
+        Ok(frame)
+    }
 }

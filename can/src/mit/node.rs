@@ -117,7 +117,8 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
 
     /// Real time: the motor's clock follows the wall clock (its loop catching up between
     /// frames), every frame is answered at once, the watchdog counts wall time. Returns when no
-    /// frame came for `idle` (before the first command, for [`FIRST_FRAME_WAIT`] at least).
+    /// frame came for `idle` (before the first command, for [`FIRST_FRAME_WAIT`] at least) or
+    /// the link closed, the motor advanced to that moment.
     pub fn run_realtime<T: Transport + ?Sized>(
         &mut self,
         link: &mut T,
@@ -147,12 +148,16 @@ impl<M: ContinuousDynamics<4, 1> + ExternalTorqueInput> MitNode<M> {
                     }
                 }
                 Ok(None) => {}
-                Err(TransportError::Closed) => return Ok(()),
+                Err(TransportError::Closed) => break,
                 Err(e) => return Err(e.into()),
             }
             if heard.elapsed() > limit {
-                return Ok(());
+                break;
             }
         }
+        // The silence (or the close) came after the last advance: bring the motor up to now.
+        self.motor
+            .advance_to(origin + start.elapsed().as_secs_f64())?;
+        Ok(())
     }
 }
