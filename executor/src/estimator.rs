@@ -6,7 +6,9 @@
 use nalgebra::{Matrix2, Matrix4, SVector, Vector4};
 
 use crate::measurement::two_mass_encoders;
-use crate::model_check::{check_covariance, check_finite};
+#[cfg(feature = "std")]
+use crate::model_check::check_covariance;
+use crate::model_check::check_finite;
 use crate::{
     EstimatorError, KalmanFilter, LinearSensor, LinearTransition, MeasurementModel, ModelMatrix,
 };
