@@ -222,6 +222,7 @@ pub(super) fn score(
     heldout_of: &dyn Fn(&ScrewCableSea, usize) -> Option<Evaluation>,
     nominal: &ScrewCableSea,
     options: &DiagnoseOptions,
+    critical: f64,
 ) -> Result<Scored, Box<CandidateScore>> {
     let mut score = CandidateScore {
         step,
@@ -362,7 +363,7 @@ pub(super) fn score(
             100.0 * options.heldout_improvement
         ))
     } else {
-        report::implausible(kind, &candidate, nominal)
+        report::implausible(kind, &candidate, nominal, critical)
     };
     Ok(Scored {
         kind,

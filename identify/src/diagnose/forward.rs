@@ -10,6 +10,7 @@ use super::options::DiagnoseOptions;
 use super::report::CandidateScore;
 use super::screening::{screen, Screened};
 use super::search::Search;
+use super::significance::critical_value;
 use crate::fit::{evaluate, Evaluation, Fit};
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -60,11 +61,17 @@ pub(super) fn forward_step(
     candidates: &mut Vec<CandidateScore>,
     progress: &dyn Fn(String),
 ) -> Option<Scored> {
-    let profiled = profile_all(search, profiling, step, current, removed, progress);
+    let (profiled, hypotheses) = profile_all(search, profiling, step, current, removed, progress);
+    let critical = critical_value(search.options.significance_level, hypotheses);
+    progress(format!(
+        "step {step}: {hypotheses} shapes screened: an amplitude needs {critical:.2} standard \
+         errors"
+    ));
     refit_best(
         search,
         step,
         profiled,
+        critical,
         current,
         current_heldout,
         candidates,
@@ -73,7 +80,8 @@ pub(super) fn forward_step(
 }
 
 /// Every effect not in `current` nor in `removed`, screened and profiled, with its profile's
-/// gain over the current model with only the effect's partners refitted; best gain first.
+/// gain over the current model with only the effect's partners refitted, best gain first;
+/// and the number of shapes screened (the hypotheses of the step's significance test).
 fn profile_all(
     search: &Search<'_>,
     profiling: &Profiling,
@@ -81,7 +89,7 @@ fn profile_all(
     current: &Fit,
     removed: &[&'static str],
     progress: &dyn Fn(String),
-) -> Vec<(EffectKind, Screened)> {
+) -> (Vec<(EffectKind, Screened)>, usize) {
     let (fit_log, options) = (search.fit_log, search.options);
     let profile_before = evaluate(
         &current.model,
@@ -93,6 +101,7 @@ fn profile_all(
     )
     .map_or(f64::INFINITY, |e| e.weighted_rss);
     let mut profiled = Vec::new();
+    let mut hypotheses = 0;
     let mut baselines: Vec<(&'static [sinew_actuators::ScrewCableParameter], f64)> = Vec::new();
     for kind in EffectKind::ALL {
         let name = kind.name();
@@ -100,6 +109,7 @@ fn profile_all(
             continue;
         }
         let trials = screen(kind, &current.model, fit_log, &profiling.points, options);
+        hypotheses += trials.len();
         let Some(mut screened) = candidates::profile(
             kind,
             trials,
@@ -140,16 +150,19 @@ fn profile_all(
         profiled.push((kind, screened));
     }
     profiled.sort_by(|a, b| b.1.profile_gain.total_cmp(&a.1.profile_gain));
-    profiled
+    (profiled, hypotheses)
 }
 
 /// Refits and scores the first `options.refits_per_step` of `profiled` (best first) whose
 /// gain is within `options.refit_gain_fraction` of the best one's, and reports the others
-/// unrefitted: the best that passes the acceptance rules, by ΔBIC.
+/// unrefitted: the best that passes the acceptance rules (amplitudes `critical` standard
+/// errors from 0), by ΔBIC.
+#[allow(clippy::too_many_arguments)]
 fn refit_best(
     search: &Search<'_>,
     step: usize,
     profiled: Vec<(EffectKind, Screened)>,
+    critical: f64,
     current: &Fit,
     current_heldout: &Evaluation,
     candidates: &mut Vec<CandidateScore>,
@@ -182,11 +195,15 @@ fn refit_best(
             &heldout_of,
             search.nominal,
             options,
+            critical,
         );
         match scored {
             Ok(scored) => {
+                let z = super::report::amplitude(kind, &scored.fit)
+                    .map_or(f64::NAN, |(size, error)| size / error);
                 progress(format!(
-                    "step {step}: {name}: ΔBIC {:.1}, held-out gain {:.1} %{}",
+                    "step {step}: {name}: ΔBIC {:.1}, held-out gain {:.1} %, amplitude {z:.2} \
+                     standard errors{}",
                     scored.score.criterion_gain,
                     100.0 * scored.score.heldout_improvement,
                     scored

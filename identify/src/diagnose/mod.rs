@@ -17,6 +17,7 @@ mod options;
 mod report;
 mod screening;
 mod search;
+mod significance;
 mod trial;
 
 use std::collections::BTreeMap;

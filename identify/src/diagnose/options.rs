@@ -23,6 +23,12 @@ pub struct DiagnoseOptions {
     pub bic_threshold: f64,
     /// Relative improvement of the held-out weighted RMS error an effect must bring (–).
     pub heldout_improvement: f64,
+    /// Family-wise significance level of the effect amplitude's Wald test (–, in (0, 1)):
+    /// the refitted amplitude over its cluster-robust standard error must exceed the
+    /// Bonferroni critical value for every shape of every effect screened at the step
+    /// (about 3.3 for the default grids at 0.05). The best of many shapes fitted to noise
+    /// alone is what it guards against.
+    pub significance_level: f64,
     /// The model is complete when its held-out RMSE of both signals is within this factor of
     /// the noise floor (–).
     pub noise_floor_factor: f64,
@@ -45,11 +51,11 @@ pub struct DiagnoseOptions {
     pub law_selection_duration: f64,
     /// The search for a missing effect starts when the nominal model's held-out RMSE of a
     /// signal exceeds this factor of its noise floor (–, ≤ `noise_floor_factor`): an effect
-    /// can be real and significant below the verdict's factor (the held-out-gain and ΔBIC
-    /// rules decide), and a model within this factor has nothing left to find. The default
-    /// equals `noise_floor_factor` (2): at 1.1 the workflow names the small effects of the
-    /// independent bench (current lag, load-dependent friction at 1.3–1.5× their floor), but
-    /// also a spurious cogging torque (held-out gain 8 %) on Sinew's own null log.
+    /// can be real and significant below the verdict's factor (the held-out-gain, ΔBIC and
+    /// significance rules decide), and a model within this factor has nothing left to find.
+    /// At 1.1 the workflow names the small effects of the independent bench (current lag,
+    /// load-dependent friction at 1.3–1.5× their floor); the amplitude's significance test
+    /// (`significance_level`) keeps the search from naming noise on a log without one.
     pub search_floor_factor: f64,
     /// Motor revolutions per screw revolution (–), for position-dependent friction.
     pub screw_ratio: f64,
@@ -98,6 +104,7 @@ impl Default for DiagnoseOptions {
             fit_duration: 6.0,
             bic_threshold: 10.0,
             heldout_improvement: 0.05,
+            significance_level: 0.05,
             noise_floor_factor: 2.0,
             max_effects: 3,
             current_noise: None,
@@ -106,7 +113,7 @@ impl Default for DiagnoseOptions {
             friction_laws: vec![FrictionLaw::Smooth, FrictionLaw::StickSlip],
             law_selection_iterations: 8,
             law_selection_duration: 2.0,
-            search_floor_factor: 2.0,
+            search_floor_factor: 1.1,
             screw_ratio: 1.0,
             harmonics: (1..=6).collect(),
             cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
@@ -160,6 +167,13 @@ pub(super) fn check(options: &DiagnoseOptions) -> Result<(), DiagnoseError> {
             "search_floor_factor",
             options.search_floor_factor,
             "must be finite and ≥ 1",
+        );
+    }
+    if !(options.significance_level > 0.0 && options.significance_level < 1.0) {
+        return bad(
+            "significance_level",
+            options.significance_level,
+            "must be in (0, 1)",
         );
     }
     if !(options.screw_ratio.is_finite() && options.screw_ratio > 0.0) {

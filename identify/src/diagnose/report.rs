@@ -178,16 +178,21 @@ pub(crate) fn found_effect(
     }
 }
 
-/// Why the refitted effect is not physically plausible or not determined (`None`: fine): its
-/// amplitude's confidence interval (±2 standard errors) must exclude 0, and its size must be
-/// within physical bounds (docs/reference.md §4's typical sizes, widened).
+/// Why the refitted effect is not physically plausible or not significant (`None`: fine): its
+/// amplitude must exceed `critical` (–) standard errors (the step's family-wise Wald test,
+/// [`critical_value`](super::significance::critical_value)), and its size must be within
+/// physical bounds (docs/reference.md §4's typical sizes, widened).
 ///
 /// The eq. (1) parameters must also stay within a factor 3 of the nominal model's (the user's
 /// values, not the nominal fit's, which may have absorbed the effect): a refit that moves them
 /// further compensates the effect by a degenerate direction (e.g. the whole motor
 /// equation scaled up, which makes θm a position source), not by physics.
-pub(crate) fn implausible(kind: EffectKind, fit: &Fit, nominal: &ScrewCableSea) -> Option<String> {
-    let name = kind.name();
+pub(crate) fn implausible(
+    kind: EffectKind,
+    fit: &Fit,
+    nominal: &ScrewCableSea,
+    critical: f64,
+) -> Option<String> {
     let model = &fit.model;
     for p in ScrewCableParameter::ALL
         .into_iter()
@@ -205,30 +210,40 @@ pub(crate) fn implausible(kind: EffectKind, fit: &Fit, nominal: &ScrewCableSea) 
             }
         }
     }
-    let estimates: Vec<_> = fit
+    let undetermined = || -> Option<String> {
+        let (size, error) = amplitude(kind, fit)?;
+        // Written so that a NaN standard error rejects.
+        let significant = size > critical * error;
+        (!significant).then(|| {
+            format!(
+                "amplitude {size:.3e} not significant: {:.2} standard errors ({error:.3e}), \
+                 {critical:.2} needed",
+                size / error
+            )
+        })
+    };
+    kind.out_of_range(model).or_else(undetermined)
+}
+
+/// The size of the refitted effect's amplitude parameters (the norm of their values; shape
+/// parameters such as v_s may be loosely determined and are left out) and its standard error
+/// (the largest of theirs), in their units; `None` when no amplitude was fitted.
+pub(crate) fn amplitude(kind: EffectKind, fit: &Fit) -> Option<(f64, f64)> {
+    let name = kind.name();
+    let found: Vec<_> = fit
         .report
         .parameters
         .iter()
         .filter(|e| e.free && e.name.starts_with(name))
+        .filter(|e| kind.amplitudes().iter().any(|f| e.name.ends_with(f)))
         .collect();
-    // Amplitude parameters (shape parameters such as v_s may be loosely determined).
-    let amplitude = |field: &str| estimates.iter().find(|e| e.name.ends_with(field));
-    let undetermined = |fields: &[&str]| -> Option<String> {
-        let found: Vec<_> = fields.iter().filter_map(|f| amplitude(f)).collect();
-        if found.is_empty() {
-            return None;
-        }
-        let size = found.iter().map(|e| e.value * e.value).sum::<f64>().sqrt();
-        let error = found
-            .iter()
-            .map(|e| e.standard_error)
-            .fold(0.0f64, f64::max);
-        let distinct = size > 2.0 * error;
-        (!distinct).then(|| {
-            format!("amplitude {size:.3e} not distinct from 0 (standard error {error:.3e})")
-        })
-    };
-    let out_of_range = kind.out_of_range(model);
-    let fields = kind.amplitudes();
-    out_of_range.or_else(|| undetermined(fields))
+    if found.is_empty() {
+        return None;
+    }
+    let size = found.iter().map(|e| e.value * e.value).sum::<f64>().sqrt();
+    let error = found
+        .iter()
+        .map(|e| e.standard_error)
+        .fold(0.0f64, f64::max);
+    Some((size, error))
 }
