@@ -89,7 +89,12 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         let e = self.error(k, x);
         let w = self.weights.tracking;
         let effort = &self.weights.effort;
-        out.value = w * e * e + u.component_mul(u).dot(effort);
+        // As `running` computes it, operation for operation: the solver takes it as l.
+        let mut value = e * e * w;
+        for i in 0..NU {
+            value += u[i] * u[i] * effort[i];
+        }
+        out.value = value;
         out.l_x = self.output * (2.0 * w * e);
         out.l_u = u.component_mul(effort) * 2.0;
         out.l_xx = self.output * self.output.transpose() * (2.0 * w);
@@ -106,7 +111,11 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         let e = self.error(k, x);
         let w = self.weights.terminal_tracking;
         let ws = &self.weights.terminal_state;
-        out.value = w * e * e + x.component_mul(x).dot(ws);
+        let mut value = e * e * w;
+        for i in 0..NX {
+            value += x[i] * x[i] * ws[i];
+        }
+        out.value = value;
         out.l_x = self.output * (2.0 * w * e) + x.component_mul(ws) * 2.0;
         out.l_xx =
             self.output * self.output.transpose() * (2.0 * w) + SMatrix::from_diagonal(&(ws * 2.0));

@@ -145,6 +145,9 @@ pub trait Cost<const NX: usize, const NU: usize> {
 
     /// Value, gradient and Hessian of the running cost at absolute knot k. Default: three AD
     /// passes.
+    ///
+    /// `value` must be [`running`](Cost::running)`(k, x, u)` (up to rounding): solvers take it
+    /// as the running cost when they linearise along a rollout.
     fn running_derivatives(
         &self,
         k: usize,
@@ -156,7 +159,8 @@ pub trait Cost<const NX: usize, const NU: usize> {
     }
 
     /// Value, gradient and Hessian of the terminal cost at absolute knot k. Default: one AD
-    /// pass.
+    /// pass. `value` must be [`terminal`](Cost::terminal)`(k, x)` (up to rounding), which
+    /// solvers take it for.
     fn terminal_derivatives(
         &self,
         k: usize,

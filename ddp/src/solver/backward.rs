@@ -4,6 +4,7 @@ use nalgebra::{Cholesky, SMatrix, SVector};
 use sinew_costs::Cost;
 use sinew_dynamics::{Dynamics, SecondOrder};
 
+use super::expansion::{expand, value_update, QExpansion};
 use super::state::Solver;
 use crate::error::non_finite;
 use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError, Status};
@@ -43,16 +44,15 @@ where
             let lin = &self.linearizations[k];
             let c = &self.cost_derivatives[k];
             let (f_x, f_u) = (&lin.f_x, &lin.f_u);
-            let f_u_t = f_u.transpose();
-            let v_xx_f_x = v_xx * f_x;
-            let v_xx_f_u = v_xx * f_u;
 
             // (9)–(13), Gauss–Newton part.
-            let q_x = c.l_x + f_x.transpose() * v_x;
-            let q_u = c.l_u + f_u_t * v_x;
-            let mut q_xx = c.l_xx + f_x.transpose() * v_xx_f_x;
-            let mut q_ux = c.l_ux + f_u_t * v_xx_f_x;
-            let mut q_uu = c.l_uu + f_u_t * v_xx_f_u;
+            let QExpansion {
+                q_x,
+                q_u,
+                mut q_xx,
+                mut q_ux,
+                mut q_uu,
+            } = expand(c, lin, &v_x, &v_xx);
             if full_ddp {
                 // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13).
                 let (x, u) = (&self.solution.x[k], &self.solution.u[k]);
@@ -66,7 +66,8 @@ where
                         "backward pass",
                     ));
                 }
-                q_xx += second_order.xx;
+                // The value update reads Q_xx's upper triangle: keep it symmetric.
+                q_xx += (second_order.xx + second_order.xx.transpose()) * 0.5;
                 q_ux += second_order.ux;
                 q_uu += second_order.uu;
             }
@@ -77,6 +78,7 @@ where
                     (q_uu + SMatrix::<f64, NU, NU>::identity() * lambda, q_ux)
                 }
                 RegularizationKind::State => {
+                    let f_u_t = f_u.transpose();
                     (q_uu + f_u_t * f_u * lambda, q_ux + f_u_t * f_x * lambda)
                 }
             };
@@ -125,14 +127,14 @@ where
             }
 
             // (15)–(17), in the form that stays exact when the step is clamped (Tassa 2014).
-            let gain_t = gain.transpose();
-            let q_uu_step = q_uu * step;
-            expected[0] += step.dot(&q_u);
-            expected[1] += 0.5 * step.dot(&q_uu_step);
-            v_x = q_x + gain_t * q_uu_step + gain_t * q_u + q_ux.transpose() * step;
-            let cross = gain_t * q_ux;
-            v_xx = q_xx + gain_t * q_uu * gain + cross + cross.transpose();
-            v_xx = (v_xx + v_xx.transpose()) * 0.5;
+            let q = QExpansion {
+                q_x,
+                q_u,
+                q_xx,
+                q_ux,
+                q_uu,
+            };
+            value_update(&q, &step, &gain, &mut expected, &mut v_x, &mut v_xx);
 
             let u = &self.solution.u[k];
             gradient_norm = step
@@ -200,6 +202,19 @@ fn interior_newton_step<const NX: usize, const NU: usize>(
     u: &SVector<f64, NU>,
     bounds: &ControlBounds<NU>,
 ) -> Option<(SVector<f64, NU>, SMatrix<f64, NU, NX>)> {
+    if NU == 1 {
+        // One control: Q_uu is a number, positive definite when > 0 (false for NaN), and one
+        // division serves the step and every gain.
+        let curvature = q_uu[(0, 0)];
+        if !(curvature > 0.0) {
+            return None;
+        }
+        let scale = -1.0 / curvature;
+        let step = q_u * scale;
+        let inside =
+            !bounded || (bounds.lower[0] - u[0] <= step[0] && step[0] <= bounds.upper[0] - u[0]);
+        return inside.then(|| (step, q_ux * scale));
+    }
     let factor = Cholesky::new(*q_uu)?;
     let step = -factor.solve(q_u);
     let inside = !bounded

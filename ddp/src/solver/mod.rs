@@ -10,6 +10,7 @@
 
 mod backward;
 mod derivatives;
+mod expansion;
 mod iterate;
 mod line_search;
 mod outer;

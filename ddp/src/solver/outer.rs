@@ -82,6 +82,13 @@ where
                 al.penalty = (al.penalty * settings.penalty_factor).min(settings.penalty_max);
             }
             previous_violation = violation;
+            self.derivatives_stale = true;
+            self.policy_fresh = false;
+            // An MPC tick updates λ once per trajectory it holds; the solve then reports the
+            // cost without constraint terms, so the merit under the new λ is not needed.
+            if status == Status::MaxIterations || self.fixed_penalty {
+                return Ok(());
+            }
             // The merit of the held trajectory under the new λ and ρ.
             let rows = al.rows;
             let mut merit = self.plain_cost;
@@ -94,12 +101,6 @@ where
                 );
             }
             self.solution.cost = merit;
-            self.derivatives_stale = true;
-            self.policy_fresh = false;
-            // An MPC tick updates λ once per trajectory it holds.
-            if status == Status::MaxIterations || self.fixed_penalty {
-                return Ok(());
-            }
         }
     }
 }

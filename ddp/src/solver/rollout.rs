@@ -39,8 +39,9 @@ where
     /// Rolls out the warm-start controls from x0 into the trial buffers, then adopts them.
     ///
     /// Without path constraints the first iteration's derivatives are taken along the way: the
-    /// linearisation's f is the next state, so the rollout costs no extra model evaluation
-    /// (with 4 sub-steps of semi-implicit Euler, 8 of the 16 per knot in an MPC tick). A
+    /// linearisation's f is the next state and the cost derivatives' value the running cost,
+    /// so the rollout costs no extra model or cost evaluation (with 4 sub-steps of
+    /// semi-implicit Euler, 8 of the 16 model evaluations per knot in an MPC tick). A
     /// non-finite derivative on the (finite, adopted) trajectory comes back as
     /// [`Linearized::NonFinite`], after the rollout's own errors, as when the derivatives were a
     /// separate pass.
@@ -83,41 +84,38 @@ where
             };
             self.u_trial[k] = u;
             let x = self.x_trial[k];
-            let l = problem.cost.running(problem.start_knot + k, &x, &u);
+            let knot = problem.start_knot + k;
+            // Linearising, the cost's derivatives bring its value along.
+            let (l, next) = if linearize {
+                let lin = &mut self.linearizations[k];
+                problem.dynamics.linearize(&x, &u, lin);
+                let cd = &mut self.cost_derivatives[k];
+                problem.cost.running_derivatives(knot, &x, &u, cd);
+                if derivative_error.is_none() {
+                    derivative_error = derivatives_error(k, lin, cd);
+                }
+                (cd.value, lin.f)
+            } else {
+                (
+                    problem.cost.running(knot, &x, &u),
+                    problem.dynamics.step(&x, &u),
+                )
+            };
             if !l.is_finite() {
                 return Err(non_finite(k, Quantity::RunningCost, "initial rollout"));
             }
             cost += l;
-            let next = if linearize {
-                let lin = &mut self.linearizations[k];
-                problem.dynamics.linearize(&x, &u, lin);
-                let cd = &mut self.cost_derivatives[k];
-                problem
-                    .cost
-                    .running_derivatives(problem.start_knot + k, &x, &u, cd);
-                if derivative_error.is_none() {
-                    derivative_error = derivatives_error(k, lin, cd);
-                }
-                lin.f
-            } else {
-                problem.dynamics.step(&x, &u)
-            };
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(non_finite(k, Quantity::State, "initial rollout"));
             }
             self.x_trial[k + 1] = next;
         }
-        let terminal = problem
-            .cost
-            .terminal(problem.start_knot + t, &self.x_trial[t]);
-        if !terminal.is_finite() {
-            return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
-        }
-        if linearize {
+        let terminal_knot = problem.start_knot + t;
+        let terminal = if linearize {
             let td = &mut self.terminal_derivatives;
             problem
                 .cost
-                .terminal_derivatives(problem.start_knot + t, &self.x_trial[t], td);
+                .terminal_derivatives(terminal_knot, &self.x_trial[t], td);
             if derivative_error.is_none() && !td.is_finite() {
                 derivative_error = Some(non_finite(
                     t,
@@ -125,6 +123,12 @@ where
                     "derivatives",
                 ));
             }
+            td.value
+        } else {
+            problem.cost.terminal(terminal_knot, &self.x_trial[t])
+        };
+        if !terminal.is_finite() {
+            return Err(non_finite(t, Quantity::TerminalCost, "initial rollout"));
         }
         let plain = cost + terminal;
         let penalty = self.trial_penalty();
