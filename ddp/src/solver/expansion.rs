@@ -109,3 +109,84 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic, well-scaled test numbers in (−1, 1).
+    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    fn close<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f64, R, C>) {
+        let scale = b.amax().max(1.0);
+        assert!((a - b).amax() <= 1e-13 * scale, "{a} vs {b}");
+    }
+
+    /// The loops against the textbook products (eq. 9–13, 15–17 with nalgebra's operators and
+    /// an explicit symmetrisation), for NX = 4 with one and with two controls.
+    fn against_products<const NU: usize>(seed: u64) {
+        let mut r = numbers(seed);
+        let lin = Linearization::<4, NU> {
+            f: SVector::from_fn(|_, _| r()),
+            f_x: SMatrix::from_fn(|_, _| r()),
+            f_u: SMatrix::from_fn(|_, _| r()),
+        };
+        let a = SMatrix::<f64, 4, 4>::from_fn(|_, _| r());
+        let l_xx = a * a.transpose();
+        let b = SMatrix::<f64, NU, NU>::from_fn(|_, _| r());
+        let c = CostDerivatives::<4, NU> {
+            value: r(),
+            l_x: SVector::from_fn(|_, _| r()),
+            l_u: SVector::from_fn(|_, _| r()),
+            l_xx,
+            l_uu: b * b.transpose() + SMatrix::identity(),
+            l_ux: SMatrix::from_fn(|_, _| r()),
+        };
+        let v = SMatrix::<f64, 4, 4>::from_fn(|_, _| r());
+        let v_xx = v * v.transpose();
+        let v_x = SVector::<f64, 4>::from_fn(|_, _| r());
+        let (f_x, f_u) = (lin.f_x, lin.f_u);
+
+        let q = expand(&c, &lin, &v_x, &v_xx);
+        close(&q.q_x, &(c.l_x + f_x.transpose() * v_x));
+        close(&q.q_u, &(c.l_u + f_u.transpose() * v_x));
+        close(&q.q_xx, &(c.l_xx + f_x.transpose() * v_xx * f_x));
+        assert_eq!(q.q_xx, q.q_xx.transpose());
+        close(&q.q_ux, &(c.l_ux + f_u.transpose() * v_xx * f_x));
+        close(&q.q_uu, &(c.l_uu + f_u.transpose() * v_xx * f_u));
+
+        let step = SVector::<f64, NU>::from_fn(|_, _| r());
+        let gain = SMatrix::<f64, NU, 4>::from_fn(|_, _| r());
+        let (mut expected, mut new_v_x, mut new_v_xx) = ([0.0; 2], v_x, v_xx);
+        value_update(&q, &step, &gain, &mut expected, &mut new_v_x, &mut new_v_xx);
+        let (q_uu, q_ux) = (q.q_uu, q.q_ux);
+        let q_uu_step = q_uu * step;
+        let want_v_x = q.q_x
+            + gain.transpose() * q_uu_step
+            + gain.transpose() * q.q_u
+            + q_ux.transpose() * step;
+        let cross = gain.transpose() * q_ux;
+        let want_v_xx = q.q_xx + gain.transpose() * q_uu * gain + cross + cross.transpose();
+        close(&new_v_x, &want_v_x);
+        close(&new_v_xx, &((want_v_xx + want_v_xx.transpose()) * 0.5));
+        assert_eq!(new_v_xx, new_v_xx.transpose());
+        assert!((expected[0] - step.dot(&q.q_u)).abs() <= 1e-14);
+        assert!((expected[1] - 0.5 * step.dot(&q_uu_step)).abs() <= 1e-14);
+    }
+
+    #[test]
+    fn loops_match_the_matrix_products() {
+        for seed in 1..20 {
+            against_products::<1>(seed);
+            against_products::<2>(seed);
+        }
+    }
+}
