@@ -184,18 +184,15 @@ pub fn deploy(
 }
 
 /// Steady-state error (rad, mean |q − target| over the last 10 %), overshoot (% of the step)
-/// and ∫|q − target| dt (rad·s), after the step.
+/// and ∫|q − target| dt (rad·s), after the step, by [`two_rate::step_metrics`].
 pub fn step_figures(trace: &[[f64; 3]], target: f64) -> (f64, f64, f64) {
-    let after: Vec<&[f64; 3]> = trace.iter().filter(|r| r[0] >= STEP_TIME).collect();
-    let tail = &after[after.len() * 9 / 10..];
-    let steady = tail.iter().map(|r| (r[1] - target).abs()).sum::<f64>() / tail.len() as f64;
-    let peak = after.iter().map(|r| r[1]).fold(f64::NEG_INFINITY, f64::max);
-    let overshoot = 100.0 * ((peak - target) / target).max(0.0);
-    let iae = after
-        .iter()
-        .map(|r| (r[1] - target).abs() * FEEDBACK_DT)
-        .sum();
-    (steady, overshoot, iae)
+    let (time, q): (Vec<f64>, Vec<f64>) = trace.iter().map(|r| (r[0], r[1])).unzip();
+    let m = two_rate::step_metrics(&time, &q, target, STEP_TIME);
+    (
+        m.steady_state_error,
+        m.overshoot_pct,
+        m.integrated_abs_error,
+    )
 }
 
 /// Why the example failed.
