@@ -2,7 +2,13 @@
 //! (100 knots of 1 ms): one MPC update (shift, warm start, bounded iterations; held at rest after
 //! a 0.5 rad step, where the smoothed friction makes the model stiffest) and one 5 kHz board tick
 //! (Kalman estimator update + feedback law).
+//!
+//! On a shared machine the wall time of a tick counts the time the thread waits for a core; the
+//! `[thread CPU time]` benches time the same tick and iteration by the thread's own CPU clock,
+//! which counts only the time the tick runs (still inflated by other processes' cache traffic,
+//! so an upper bound of the time at rest).
 
+use criterion::measurement::Measurement;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -38,7 +44,11 @@ fn mpc_for<I: Integrator + Copy>(
     Mpc::new(problem, options, iterations).unwrap()
 }
 
-fn tick<D: Dynamics<4, 1>, C: Cost<4, 1>>(c: &mut Criterion, name: &str, mut mpc: Mpc<D, C, 4, 1>) {
+fn tick<M: Measurement + 'static, D: Dynamics<4, 1>, C: Cost<4, 1>>(
+    c: &mut Criterion<M>,
+    name: &str,
+    mut mpc: Mpc<D, C, 4, 1>,
+) {
     mpc.initialize(0.0, &SVector::zeros()).unwrap();
     let mut t = 0.0;
     c.bench_function(name, |b| {
@@ -69,29 +79,37 @@ fn mpc_ticks(c: &mut Criterion) {
     );
 }
 
-/// The phases of the examples' tick on its trajectory at rest (0.5 rad, a 1 mrad motor-angle
-/// offset at knot 0): the derivatives along the horizon (f_x, f_u by the chain rule through the
-/// 4 sub-steps, the cost's gradient and Hessian), one backward pass, one rollout with the cost
-/// (what the line search does per trial step), and one whole iteration of the solver (one
-/// tick: rollout and derivatives from the new state, backward pass, line search).
-fn tick_phases(c: &mut Criterion) {
+/// The examples' problem solved at rest (0.5 rad), then one iteration from a 1 mrad motor-angle
+/// offset at knot 0: the trajectory the phases and the iteration benches start from.
+fn phase_solver() -> (
+    Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
+    SVector<f64, 4>,
+) {
     let sea = ScrewCableSea::paper();
-    let problem = || {
-        let task = tasks::position(&sea, SVector::from([0.5]));
-        let dynamics = Discretized::new(sea, SemiImplicitEuler, DT).with_substeps(4);
-        Problem::new(dynamics, task, HORIZON)
-            .with_bounds(ControlBounds::symmetric(SVector::from([10.0])))
-    };
+    let task = tasks::position(&sea, SVector::from([0.5]));
+    let dynamics = Discretized::new(sea, SemiImplicitEuler, DT).with_substeps(4);
+    let problem = Problem::new(dynamics, task, HORIZON)
+        .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
     let options = Options {
         exact_policy: false,
         ..Options::default()
     };
     let rest = SVector::from([0.5 * sea.parameters.reduction, 0.0, 0.5, 0.0]);
     let x0 = rest + SVector::from([1e-3, 0.0, 0.0, 0.0]);
-    let mut solver = Solver::new(problem(), options.clone()).unwrap();
+    let mut solver = Solver::new(problem, options).unwrap();
     solver.solve(&rest, WarmStart::Zeros).unwrap();
     solver.set_iteration_limit(1);
     solver.solve(&x0, WarmStart::Previous).unwrap();
+    (solver, x0)
+}
+
+/// The phases of the examples' tick on its trajectory at rest (0.5 rad, a 1 mrad motor-angle
+/// offset at knot 0): the derivatives along the horizon (f_x, f_u by the chain rule through the
+/// 4 sub-steps, the cost's gradient and Hessian), one backward pass, one rollout with the cost
+/// (what the line search does per trial step), and one whole iteration of the solver (one
+/// tick: rollout and derivatives from the new state, backward pass, line search).
+fn tick_phases(c: &mut Criterion) {
+    let (mut solver, x0) = phase_solver();
     c.bench_function("tick phase: derivatives, T=100", |b| {
         b.iter(|| solver.compute_derivatives().unwrap())
     });
@@ -110,8 +128,23 @@ fn tick_phases(c: &mut Criterion) {
             cost + p.cost().terminal(u.len(), &x)
         })
     });
+    one_iteration(
+        c,
+        "one iteration, T=100 (from the held controls)",
+        solver,
+        x0,
+    );
+}
+
+/// One whole solver iteration from the controls it holds (the phases' set-up), repeated.
+fn one_iteration<M: Measurement + 'static, D: Dynamics<4, 1>, C: Cost<4, 1>>(
+    c: &mut Criterion<M>,
+    name: &str,
+    mut solver: Solver<D, C, 4, 1>,
+    x0: SVector<f64, 4>,
+) {
     let held = solver.solution().u.clone();
-    c.bench_function("one iteration, T=100 (from the held controls)", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             let s = solver.solve(&x0, WarmStart::Controls(&held)).unwrap();
             black_box(s.cost)
@@ -154,9 +187,106 @@ fn feedback_tick(c: &mut Criterion) {
     });
 }
 
+#[cfg(target_os = "linux")]
+mod thread_cpu {
+    use criterion::measurement::{Measurement, ValueFormatter};
+    use criterion::Throughput;
+    use std::time::Duration;
+
+    /// The calling thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`, ns resolution on Linux).
+    pub struct ThreadCpuTime;
+
+    fn now() -> Duration {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid timespec for the call to write; the clock id is a constant
+        // every Linux kernel since 2.6.12 supports.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+        assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+        Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+    }
+
+    impl Measurement for ThreadCpuTime {
+        type Intermediate = Duration;
+        type Value = Duration;
+        fn start(&self) -> Duration {
+            now()
+        }
+        fn end(&self, start: Duration) -> Duration {
+            now().saturating_sub(start)
+        }
+        fn add(&self, a: &Duration, b: &Duration) -> Duration {
+            *a + *b
+        }
+        fn zero(&self) -> Duration {
+            Duration::ZERO
+        }
+        fn to_f64(&self, value: &Duration) -> f64 {
+            value.as_nanos() as f64
+        }
+        fn formatter(&self) -> &dyn ValueFormatter {
+            &Microseconds
+        }
+    }
+
+    /// Values in ns shown in µs (the ticks' scale).
+    struct Microseconds;
+
+    impl ValueFormatter for Microseconds {
+        fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
+            values.iter_mut().for_each(|v| *v *= 1e-3);
+            "µs"
+        }
+        fn scale_throughputs(
+            &self,
+            _typical: f64,
+            _throughput: &Throughput,
+            values: &mut [f64],
+        ) -> &'static str {
+            values.iter_mut().for_each(|v| *v *= 1e-3);
+            "µs"
+        }
+        fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+            "ns"
+        }
+    }
+}
+
+/// The examples' tick and one iteration from held controls, timed by the thread's CPU clock.
+#[cfg(target_os = "linux")]
+fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
+    tick(
+        c,
+        "mpc tick, examples' scheme (semi-implicit Euler x4, 1 iteration) [thread CPU time]",
+        mpc_for(SemiImplicitEuler, 4, 1, false),
+    );
+    let (solver, x0) = phase_solver();
+    one_iteration(
+        c,
+        "one iteration, T=100 (from the held controls) [thread CPU time]",
+        solver,
+        x0,
+    );
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
     targets = mpc_ticks, tick_phases, feedback_tick
 }
+
+#[cfg(target_os = "linux")]
+criterion_group! {
+    name = cpu_benches;
+    config = Criterion::default()
+        .sample_size(20)
+        .with_measurement(thread_cpu::ThreadCpuTime);
+    targets = cpu_time_ticks
+}
+
+#[cfg(target_os = "linux")]
+criterion_main!(benches, cpu_benches);
+#[cfg(not(target_os = "linux"))]
 criterion_main!(benches);
