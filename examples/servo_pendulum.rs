@@ -129,10 +129,9 @@ pub const STEP_TIME: f64 = 0.1;
 const GOAL_LIMIT: f64 = std::f64::consts::PI;
 
 /// The servo's encoder: 4096 counts per turn.
-fn sensor() -> LinearSensor<2, 1> {
+fn sensor() -> Result<LinearSensor<2, 1>, EstimatorError> {
     let h = nalgebra::SMatrix::<f64, 1, 2>::new(1.0, 0.0);
     LinearSensor::new(h, SVector::zeros(), SVector::from([encoder_step(4096)]))
-        .expect("a valid encoder")
 }
 
 /// [t (s), q (rad), goal (rad)] of every feedback tick.
@@ -166,8 +165,9 @@ pub fn deploy(
     let mpc = Mpc::new(problem, Options::default(), 2)?;
     let law =
         FeedbackLaw::<2, 1, HORIZON>::symmetric(SVector::from([GOAL_LIMIT]), SafeMode::ZeroInput)?;
-    let filter = ModelFilter::for_model(nominal, FEEDBACK_DT, sensor(), SVector::from([0.0, 1e3]))?;
-    let plant = SimBackend::new(real, SimSettings::new(sensor()));
+    let filter =
+        ModelFilter::for_model(nominal, FEEDBACK_DT, sensor()?, SVector::from([0.0, 1e3]))?;
+    let plant = SimBackend::new(real, SimSettings::new(sensor()?));
     let config = ExecutorConfig {
         feedback_rate_hz: 1.0 / FEEDBACK_DT,
         mpc_rate_hz: 1.0 / MPC_DT,

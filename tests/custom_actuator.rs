@@ -18,8 +18,8 @@ fn the_filter_built_from_the_model_converges_to_the_true_state() {
     // The nominal plant under a current multisine, sampled by its quantised encoders with
     // current noise; the filter starts 0.1 rad and 5 rad/s off on the motor.
     let joint = HarmonicDriveJoint::preset();
-    let mut sim = deployment::plant(joint, 5);
-    let mut filter = deployment::filter(joint);
+    let mut sim = deployment::plant(joint, 5).unwrap();
+    let mut filter = deployment::filter(joint).unwrap();
     filter
         .reset(SVector::from([0.1, 5.0, 0.0, 0.0]), SMatrix::identity())
         .unwrap();

@@ -3,8 +3,9 @@
 use sinew::actuators::tasks::{OutputTracking, TaskWeights};
 use sinew::ddp::Mpc;
 use sinew::executor::{
-    encoder_step, two_mass_encoders, two_rate, ComputeDelay, Executor, ExecutorConfig, FeedbackLaw,
-    LinearSensor, ModelFilter, PolicyTerms, RunStats, SafeMode, SimBackend, SimSettings,
+    encoder_step, two_mass_encoders, two_rate, ComputeDelay, EstimatorError, Executor,
+    ExecutorConfig, FeedbackLaw, LinearSensor, ModelFilter, PolicyTerms, RunStats, SafeMode,
+    SimBackend, SimSettings,
 };
 use sinew::prelude::*;
 
@@ -23,27 +24,32 @@ pub const STEP_TIME: f64 = 0.05;
 pub const CURRENT_LIMIT: f64 = 5.0;
 
 /// The joint's sensors: a 4096-count motor encoder and a 2^14-count joint encoder.
-pub fn sensor() -> LinearSensor<4, 2> {
+pub fn sensor() -> Result<LinearSensor<4, 2>, EstimatorError> {
     let steps = SVector::from([encoder_step(4096), encoder_step(1 << 14)]);
-    LinearSensor::new(two_mass_encoders(), SVector::zeros(), steps).expect("valid encoders")
+    LinearSensor::new(two_mass_encoders(), SVector::zeros(), steps)
 }
 
 /// The board's extended Kalman filter on the nominal model (RK4 at 5 kHz, AD Jacobian),
 /// random accelerations of intensity 10⁴ (rad/s²)²·s on the motor and 10² on the link for
 /// what the model gets wrong.
-pub fn filter(model: HarmonicDriveJoint) -> ModelFilter<HarmonicDriveJoint, 4, 1, 2> {
+pub fn filter(
+    model: HarmonicDriveJoint,
+) -> Result<ModelFilter<HarmonicDriveJoint, 4, 1, 2>, EstimatorError> {
     let intensity = SVector::from([0.0, 1e4, 0.0, 1e2]);
-    ModelFilter::for_model(model, FEEDBACK_DT, sensor(), intensity).expect("valid noise")
+    ModelFilter::for_model(model, FEEDBACK_DT, sensor()?, intensity)
 }
 
 /// The simulated plant: RK4 at 20 kHz, the sensors above, 10 mA of current noise.
-pub fn plant(model: HarmonicDriveJoint, seed: u64) -> SimBackend<HarmonicDriveJoint, 4, 1, 2> {
+pub fn plant(
+    model: HarmonicDriveJoint,
+    seed: u64,
+) -> Result<SimBackend<HarmonicDriveJoint, 4, 1, 2>, EstimatorError> {
     let settings = SimSettings {
         input_noise_std: SVector::from([0.01]),
         seed,
-        ..SimSettings::new(sensor())
+        ..SimSettings::new(sensor()?)
     };
-    SimBackend::new(model, settings)
+    Ok(SimBackend::new(model, settings))
 }
 
 /// [t (s), q (rad), i (A)] of every 5 kHz tick of a run.
@@ -93,7 +99,7 @@ pub fn deploy(
         compute_delay: ComputeDelay::Fixed(2e-4),
         ..ExecutorConfig::default()
     };
-    let mut executor = Executor::new(mpc, law, filter(nominal), plant(real, seed), config)?;
+    let mut executor = Executor::new(mpc, law, filter(nominal)?, plant(real, seed)?, config)?;
     let mut trace = Vec::new();
     let stats = executor.run_simulated(duration_s, |sample, sim| {
         trace.push([sample.time, sim.true_state()[2], sample.command[0]]);
