@@ -315,9 +315,21 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         }
     }
 
+    /// Eq. (1)'s Jacobian: θ̈m reads θm, θ̇m and q; q̈ reads θm, q and q̇.
+    #[inline]
+    fn jacobian_nonzeros(&self) -> [[bool; 4]; 4] {
+        [
+            [false, true, false, false],
+            [true, true, true, false],
+            [false, false, false, true],
+            [true, false, true, true],
+        ]
+    }
+
     /// Analytic for eq. (1) alone (the MPC's model: several times cheaper than AD through an
     /// integrator). With any effect on (other than `current_lag`, which only the 5-state form
     /// has), false: AD differentiates the effects.
+    #[inline]
     fn jacobian(
         &self,
         x: &SVector<f64, 4>,

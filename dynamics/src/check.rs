@@ -111,9 +111,10 @@ pub fn max_relative_error(a: &[f64], b: &[f64]) -> f64 {
 
 /// The largest [`max_relative_error`] between a model's analytic
 /// [`ContinuousDynamics::jacobian`] (ẋ, ∂ẋ/∂x, ∂ẋ/∂u) and forward-mode AD of its `derivative`
-/// at (x, u), and on the rows the model declares read off the state
-/// ([`velocity_of`](ContinuousDynamics::velocity_of)); `None` when the model provides no
-/// analytic Jacobian there.
+/// at (x, u), on the rows the model declares read off the state
+/// ([`velocity_of`](ContinuousDynamics::velocity_of)) and on the entries it declares
+/// structural zeros ([`jacobian_nonzeros`](ContinuousDynamics::jacobian_nonzeros)); `None`
+/// when the model provides no analytic Jacobian there.
 ///
 /// ```
 /// use sinew_dynamics::{check, models::Pendulum, SVector};
@@ -154,6 +155,13 @@ where
             analytic.f_u.as_slice(),
             ad.f_u.as_slice(),
         ));
+    // The entries the model says are structural zeros of ∂ẋ/∂x.
+    let nonzeros = model.jacobian_nonzeros();
+    for i in 0..NX {
+        for l in (0..NX).filter(|&l| !nonzeros[i][l]) {
+            error = error.max(max_relative_error(&[0.0], &[ad.f_x[(i, l)]]));
+        }
+    }
     // The rates the model says are state components: ẋ_i = x_j, so row i of ∂ẋ/∂x is e_j.
     for i in 0..NX {
         if let Some(j) = model.velocity_of(i) {

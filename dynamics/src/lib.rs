@@ -32,16 +32,16 @@
 pub mod check;
 mod continuous;
 mod dynamics;
+mod integrators;
 pub mod math;
 pub mod models;
 mod scalar;
 pub mod seed;
 mod time_step;
 
-pub use continuous::{
-    ContinuousDynamics, Discretized, ExplicitEuler, Integrator, Rk4, SemiImplicitEuler,
-};
+pub use continuous::{ContinuousDynamics, Discretized, Integrator};
 pub use dynamics::{all_finite, Dynamics, Linearization, SecondOrder};
+pub use integrators::{ExplicitEuler, Rk4, SemiImplicitEuler};
 pub use time_step::{Sampled, TimeStep};
 
 pub use nalgebra::{SMatrix, SVector};
