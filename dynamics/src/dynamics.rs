@@ -33,30 +33,78 @@ impl<const NX: usize, const NU: usize> Linearization<NX, NU> {
     /// True when every entry is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        all_finite(&[self.f.as_slice(), self.f_x.as_slice(), self.f_u.as_slice()])
+        self.entry_sum().is_finite()
+            || all_finite(&[self.f.as_slice(), self.f_x.as_slice(), self.f_u.as_slice()])
+    }
+
+    /// The [`EntrySum`] of f, f_x and f_u.
+    #[inline(always)]
+    pub fn entry_sum(&self) -> EntrySum {
+        EntrySum::default()
+            .add(self.f.as_slice())
+            .add(self.f_x.as_slice())
+            .add(self.f_u.as_slice())
     }
 }
 
-/// True when every entry of `parts` is finite, without a branch per entry: an entry is NaN or
-/// ±∞ exactly when its exponent bits are all ones, and the OR of those tests vectorises.
+/// True when every entry of `parts` is finite, with one test on their sum (see [`EntrySum`]);
+/// a non-finite sum (which finite entries give only by overflow) is settled entry by entry.
 /// Solvers check every derivative block of every knot with it.
 ///
 /// ```
 /// use sinew_dynamics::all_finite;
 /// assert!(all_finite(&[&[1.0, -2.0], &[f64::MAX, f64::MIN_POSITIVE / 2.0]]));
+/// assert!(all_finite(&[&[f64::MAX, f64::MAX, f64::MAX, f64::MAX, f64::MAX]])); // sum overflows
 /// assert!(!all_finite(&[&[1.0], &[0.0, f64::NAN]]));
 /// assert!(!all_finite(&[&[f64::NEG_INFINITY]]));
+/// assert!(!all_finite(&[&[f64::INFINITY, f64::NEG_INFINITY]]));
 /// ```
 #[inline]
 pub fn all_finite(parts: &[&[f64]]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    let mut non_finite = false;
-    for part in parts {
-        for v in *part {
-            non_finite |= v.to_bits() & EXPONENT == EXPONENT;
+    let sum = parts
+        .iter()
+        .fold(EntrySum::default(), |sum, part| sum.add(part));
+    sum.is_finite() || parts.iter().all(|part| part.iter().all(|v| v.is_finite()))
+}
+
+/// A sum of f64 entries for finiteness checks: a NaN or ±∞ entry makes the sum NaN or ±∞, so a
+/// finite sum means finite entries (the converse fails only by overflow: check the entries
+/// then). It runs in four lanes, which vectorise; add fixed-size blocks one call each, so that
+/// each call unrolls.
+///
+/// ```
+/// use sinew_dynamics::EntrySum;
+/// assert!(EntrySum::default().add(&[1.0, 2.0, 3.0, 4.0, 5.0]).add(&[-1e300]).is_finite());
+/// assert!(!EntrySum::default().add(&[1.0]).add(&[f64::NAN, 0.0]).is_finite());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EntrySum {
+    lanes: [f64; 4],
+}
+
+impl EntrySum {
+    /// The sum with `part`'s entries added.
+    #[inline(always)]
+    #[must_use]
+    pub fn add(mut self, part: &[f64]) -> Self {
+        let mut chunks = part.chunks_exact(4);
+        for chunk in &mut chunks {
+            for (lane, v) in self.lanes.iter_mut().zip(chunk) {
+                *lane += v;
+            }
         }
+        for (lane, v) in self.lanes.iter_mut().zip(chunks.remainder()) {
+            *lane += v;
+        }
+        self
     }
-    !non_finite
+
+    /// True when the sum is finite: then every entry added is.
+    #[inline(always)]
+    pub fn is_finite(&self) -> bool {
+        let [a, b, c, d] = self.lanes;
+        ((a + b) + (c + d)).is_finite()
+    }
 }
 
 /// The second-order terms of full DDP: the Hessian of the contraction λᵀf(x, u)

@@ -40,7 +40,7 @@ pub mod seed;
 mod time_step;
 
 pub use continuous::{ContinuousDynamics, Discretized, Integrator};
-pub use dynamics::{all_finite, Dynamics, Linearization, SecondOrder};
+pub use dynamics::{all_finite, Dynamics, EntrySum, Linearization, SecondOrder};
 pub use integrators::{ExplicitEuler, Rk4, SemiImplicitEuler};
 pub use time_step::{Sampled, TimeStep};
 

@@ -102,6 +102,10 @@ fn every_scalar_type_has_the_f64_value_and_the_derivatives_of_one_minus_tanh_squ
         assert!((third.v1 - s).abs() <= 1e-15);
         assert!((third.v2 - (-2.0 * t * s)).abs() <= 1e-14, "d²/dz² at {z}");
         let exact = -2.0 * s * (1.0 - 3.0 * t * t);
-        assert!((third.v3 - exact).abs() <= 1e-13, "d³/dz³ at {z}: {}", third.v3);
+        assert!(
+            (third.v3 - exact).abs() <= 1e-13,
+            "d³/dz³ at {z}: {}",
+            third.v3
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! current trajectory, each checked finite.
 
 use sinew_costs::{Cost, CostDerivatives};
-use sinew_dynamics::{all_finite, Dynamics, Linearization};
+use sinew_dynamics::{Dynamics, EntrySum, Linearization};
 
 use super::state::Solver;
 use crate::error::non_finite;
@@ -82,17 +82,24 @@ where
     }
 }
 
-/// [`CostDerivatives::is_finite`] without a branch per entry.
+/// [`CostDerivatives::is_finite`] with one test on the entries' sum.
 #[inline]
 fn cost_derivatives_finite<const NX: usize, const NU: usize>(cd: &CostDerivatives<NX, NU>) -> bool {
-    all_finite(&[
-        std::slice::from_ref(&cd.value),
-        cd.l_x.as_slice(),
-        cd.l_u.as_slice(),
-        cd.l_xx.as_slice(),
-        cd.l_uu.as_slice(),
-        cd.l_ux.as_slice(),
-    ])
+    cost_entry_sum(EntrySum::default(), cd).is_finite() || cd.is_finite()
+}
+
+/// `sum` with every entry of `cd` added.
+#[inline(always)]
+fn cost_entry_sum<const NX: usize, const NU: usize>(
+    sum: EntrySum,
+    cd: &CostDerivatives<NX, NU>,
+) -> EntrySum {
+    sum.add(std::slice::from_ref(&cd.value))
+        .add(cd.l_x.as_slice())
+        .add(cd.l_u.as_slice())
+        .add(cd.l_xx.as_slice())
+        .add(cd.l_uu.as_slice())
+        .add(cd.l_ux.as_slice())
 }
 
 /// The derivative pass's error for a non-finite linearisation or running-cost derivative at
@@ -102,9 +109,12 @@ pub(super) fn derivatives_error<const NX: usize, const NU: usize>(
     lin: &Linearization<NX, NU>,
     cd: &CostDerivatives<NX, NU>,
 ) -> Option<SolveError> {
-    if !lin.is_finite() {
+    // One test on both blocks; which one is not finite is looked for only when one is not.
+    if cost_entry_sum(lin.entry_sum(), cd).is_finite() {
+        None
+    } else if !lin.is_finite() {
         Some(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"))
-    } else if !cost_derivatives_finite(cd) {
+    } else if !cd.is_finite() {
         Some(non_finite(
             k,
             Quantity::RunningCostDerivatives,
