@@ -293,11 +293,73 @@ impl ScrewCableSea {
     }
 }
 
+impl ScrewCableSea {
+    /// True when no effect changes the 4-state form's eq. (1) (`current_lag` adds the 5th state
+    /// only). Field by field, not by comparing whole `Effects` values (which copies and compares
+    /// every parameter of every effect, on each of the MPC's 800 model calls per tick). No
+    /// `..`: a new effect must be placed here.
+    #[inline(always)]
+    fn eq1_only(&self) -> bool {
+        matches!(
+            self.effects,
+            Effects {
+                position_dependent_friction: None,
+                stribeck_friction: None,
+                load_coulomb_friction: None,
+                load_dependent_friction: None,
+                cogging_torque: None,
+                asymmetric_stiffness: None,
+                hardening_spring: None,
+                backlash: None,
+                current_lag: _,
+            }
+        )
+    }
+
+    /// Eq. (1) alone: the motor and joint accelerations (rad/s²) at x for a current `current`
+    /// (A), and the smooth sign tanh(c·θ̇m). The operations of the general form with every
+    /// effect off, in its order, so the values are bit for bit its values.
+    #[inline(always)]
+    fn eq1_accelerations<S: Scalar>(&self, x: &[S; 4], current: S) -> (S, S, S) {
+        let p = &self.parameters;
+        let [motor_angle, motor_velocity, joint_angle, joint_velocity] = *x;
+        let inverse_reduction = p.reduction.recip();
+        let spring = (motor_angle * inverse_reduction - joint_angle) * p.stiffness;
+        let direction = tanh(motor_velocity * p.sign_sharpness);
+        let motor_torque = current * (p.efficiency * p.torque_constant)
+            - spring * inverse_reduction
+            - motor_velocity * p.motor_damping
+            - direction * p.coulomb_friction;
+        let joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
+        (
+            motor_torque / p.motor_inertia,
+            joint_torque / p.load_inertia,
+            direction,
+        )
+    }
+}
+
+impl ScrewCableSea {
+    /// The general form's accelerations with `self`'s coefficients. Not inlined: inlined, the
+    /// set-up of its effects would be hoisted into the loops of callers that take
+    /// [`eq1_accelerations`](Self::eq1_accelerations) (the rollouts' sub-steps).
+    #[inline(never)]
+    fn accelerations_with_effects<S: Scalar>(&self, x: &[S; 4], current: S) -> (S, S) {
+        self.accelerations(&|p| self.coefficient(p), x, current)
+    }
+}
+
 impl ContinuousDynamics<4, 1> for ScrewCableSea {
     #[inline]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
-        let get = |p| self.coefficient(p);
-        let (motor_acc, joint_acc) = self.accelerations(&get, &[x[0], x[1], x[2], x[3]], u[0]);
+        let x4 = [x[0], x[1], x[2], x[3]];
+        let (motor_acc, joint_acc) = if self.eq1_only() {
+            // The MPC's model: none of the general form's effect branches and coefficients.
+            let (motor_acc, joint_acc, _) = self.eq1_accelerations(&x4, u[0]);
+            (motor_acc, joint_acc)
+        } else {
+            self.accelerations_with_effects(&x4, u[0])
+        };
         SVector::from([x[1], motor_acc, x[3], joint_acc])
     }
 
@@ -336,47 +398,20 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         u: &SVector<f64, 1>,
         out: &mut Linearization<4, 1>,
     ) -> bool {
-        // Field by field, not by comparing whole `Effects` values (which copies and compares
-        // every parameter of every effect, on each of the MPC's 400 calls per tick). No `..`:
-        // a new effect must be placed here.
-        let only_eq1 = matches!(
-            self.effects,
-            Effects {
-                position_dependent_friction: None,
-                stribeck_friction: None,
-                load_coulomb_friction: None,
-                load_dependent_friction: None,
-                cogging_torque: None,
-                asymmetric_stiffness: None,
-                hardening_spring: None,
-                backlash: None,
-                current_lag: _,
-            }
-        );
-        if !only_eq1 {
+        if !self.eq1_only() {
             return false;
         }
         let p = &self.parameters;
-        let (r, k) = (p.reduction, p.stiffness);
-        let [motor_angle, motor_velocity, joint_angle, joint_velocity] = [x[0], x[1], x[2], x[3]];
-        let (inv_jm, inv_jl, inv_r) = (1.0 / p.motor_inertia, 1.0 / p.load_inertia, 1.0 / r);
-        let spring = k * self.spring_deflection(motor_angle, joint_angle);
-        let direction = tanh(motor_velocity * p.sign_sharpness);
-        let motor_torque = u[0] * (p.efficiency * p.torque_constant)
-            - spring * inv_r
-            - motor_velocity * p.motor_damping
-            - p.coulomb_friction * direction;
-        let joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
+        let (k, inv_r) = (p.stiffness, p.reduction.recip());
+        let (inv_jm, inv_jl) = (1.0 / p.motor_inertia, 1.0 / p.load_inertia);
+        let [motor_velocity, joint_velocity] = [x[1], x[3]];
+        let (motor_acc, joint_acc, direction) =
+            self.eq1_accelerations(&[x[0], x[1], x[2], x[3]], u[0]);
         // d tanh(c·v)/dv = c·(1 − tanh²): the smoothed Coulomb friction's local damping.
         let friction_damping =
             p.coulomb_friction * p.sign_sharpness * (1.0 - direction * direction);
-        // The same operations as `derivative`, so that f is bit for bit the rollout's ẋ.
-        out.f = SVector::from([
-            motor_velocity,
-            motor_torque / p.motor_inertia,
-            joint_velocity,
-            joint_torque / p.load_inertia,
-        ]);
+        // `derivative`'s own accelerations, so that f is bit for bit the rollout's ẋ.
+        out.f = SVector::from([motor_velocity, motor_acc, joint_velocity, joint_acc]);
         let (k_m, k_l) = (k * inv_r * inv_jm, k * inv_jl);
         #[rustfmt::skip]
         let f_x = SMatrix::<f64, 4, 4>::new(
