@@ -144,6 +144,28 @@ pub trait Integrator {
         out.f = step.f;
         true
     }
+
+    /// f, f_x, f_u of `steps` steps of `dt` (s) each from x (≥ 1; [`Discretized`]'s sub-steps):
+    /// [`linearize`](Integrator::linearize), then [`propagate`](Integrator::propagate) for the
+    /// others (the default). Returns false (leaving `out` unspecified) when either does. A rule
+    /// may run the steps in one loop instead, where what does not change from one step to the
+    /// next (the model's coefficients and switches) is computed once.
+    #[inline]
+    fn linearize_steps<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        steps: usize,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        self.linearize(model, x, u, dt, out)
+            && (1..steps).all(|_| self.propagate(model, u, dt, out))
+    }
 }
 
 /// A continuous model turned into a discrete [`Dynamics`] with step `dt` (s), optionally split
@@ -213,13 +235,11 @@ where
     ) {
         let n = self.substeps.max(1);
         let h = self.dt / n as f64;
-        if !self.integrator.linearize(&self.model, x, u, h, out) {
-            return crate::dynamics::linearize(self, x, u, out);
-        }
-        for _ in 1..n {
-            if !self.integrator.propagate(&self.model, u, h, out) {
-                return crate::dynamics::linearize(self, x, u, out);
-            }
+        if !self
+            .integrator
+            .linearize_steps(&self.model, x, u, h, n, out)
+        {
+            crate::dynamics::linearize(self, x, u, out);
         }
     }
 }

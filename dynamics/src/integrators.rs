@@ -209,13 +209,32 @@ impl Integrator for SemiImplicitEuler {
     {
         semi_implicit_tangents(model, u, dt, false, out)
     }
+
+    /// The steps in one loop around one inlined copy of the step, so that the model's
+    /// coefficients and switches are read and checked once (hoisted out of the loop).
+    fn linearize_steps<M, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        dt: f64,
+        steps: usize,
+        out: &mut Linearization<NX, NU>,
+    ) -> bool
+    where
+        M: ContinuousDynamics<NX, NU> + ?Sized,
+    {
+        out.f = *x;
+        out.f_x = SMatrix::identity();
+        out.f_u = SMatrix::zeros();
+        (0..steps.max(1)).all(|step| semi_implicit_tangents(model, u, dt, step == 0, out))
+    }
 }
 
 /// One semi-implicit Euler step of `out` (state and tangents, see
 /// [`Integrator::propagate`]); `from_identity` when the tangents on entry are (I, 0), which
-/// makes stage 1's products trivial. Not inlined: one copy of the model's Jacobian, inlined
-/// here, serves the first sub-step and the others.
-#[inline(never)]
+/// makes stage 1's products trivial.
+#[inline(always)]
 fn semi_implicit_tangents<M, const NX: usize, const NU: usize>(
     model: &M,
     u: &SVector<f64, NU>,
