@@ -102,24 +102,20 @@ fn cost_entry_sum<const NX: usize, const NU: usize>(
         .add(cd.l_ux.as_slice())
 }
 
-/// The derivative pass's error for a non-finite linearisation or running-cost derivative at
-/// knot `k` (without constraint terms), if any.
-pub(super) fn derivatives_error<const NX: usize, const NU: usize>(
-    k: usize,
+/// Which of the linearisation and the running-cost derivatives (without constraint terms) of
+/// a knot is not finite, if one is: the derivative pass's error then names it.
+#[inline]
+pub(super) fn non_finite_derivatives<const NX: usize, const NU: usize>(
     lin: &Linearization<NX, NU>,
     cd: &CostDerivatives<NX, NU>,
-) -> Option<SolveError> {
+) -> Option<Quantity> {
     // One test on both blocks; which one is not finite is looked for only when one is not.
     if cost_entry_sum(lin.entry_sum(), cd).is_finite() {
         None
     } else if !lin.is_finite() {
-        Some(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"))
+        Some(Quantity::DynamicsDerivatives)
     } else if !cd.is_finite() {
-        Some(non_finite(
-            k,
-            Quantity::RunningCostDerivatives,
-            "derivatives",
-        ))
+        Some(Quantity::RunningCostDerivatives)
     } else {
         None
     }

@@ -5,7 +5,7 @@ use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use super::derivatives::derivatives_error;
+use super::derivatives::non_finite_derivatives;
 use super::state::Solver;
 use crate::error::non_finite;
 use crate::{Quantity, SolveError};
@@ -92,7 +92,8 @@ where
                 let cd = &mut self.cost_derivatives[k];
                 problem.cost.running_derivatives(knot, &x, &u, cd);
                 if derivative_error.is_none() {
-                    derivative_error = derivatives_error(k, lin, cd);
+                    derivative_error = non_finite_derivatives(lin, cd)
+                        .map(|quantity| non_finite(k, quantity, "derivatives"));
                 }
                 (cd.value, lin.f)
             } else {
