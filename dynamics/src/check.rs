@@ -157,8 +157,8 @@ where
         ));
     // The entries the model says are structural zeros of ∂ẋ/∂x.
     let nonzeros = model.jacobian_nonzeros();
-    for i in 0..NX {
-        for l in (0..NX).filter(|&l| !nonzeros[i][l]) {
+    for (i, row) in nonzeros.iter().enumerate() {
+        for l in (0..NX).filter(|&l| !row[l]) {
             error = error.max(max_relative_error(&[0.0], &[ad.f_x[(i, l)]]));
         }
     }

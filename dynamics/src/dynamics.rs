@@ -41,9 +41,9 @@ impl<const NX: usize, const NU: usize> Linearization<NX, NU> {
     #[inline(always)]
     pub fn entry_sum(&self) -> EntrySum {
         EntrySum::default()
-            .add(self.f.as_slice())
-            .add(self.f_x.as_slice())
-            .add(self.f_u.as_slice())
+            .plus(self.f.as_slice())
+            .plus(self.f_x.as_slice())
+            .plus(self.f_u.as_slice())
     }
 }
 
@@ -63,7 +63,7 @@ impl<const NX: usize, const NU: usize> Linearization<NX, NU> {
 pub fn all_finite(parts: &[&[f64]]) -> bool {
     let sum = parts
         .iter()
-        .fold(EntrySum::default(), |sum, part| sum.add(part));
+        .fold(EntrySum::default(), |sum, part| sum.plus(part));
     sum.is_finite() || parts.iter().all(|part| part.iter().all(|v| v.is_finite()))
 }
 
@@ -74,8 +74,8 @@ pub fn all_finite(parts: &[&[f64]]) -> bool {
 ///
 /// ```
 /// use sinew_dynamics::EntrySum;
-/// assert!(EntrySum::default().add(&[1.0, 2.0, 3.0, 4.0, 5.0]).add(&[-1e300]).is_finite());
-/// assert!(!EntrySum::default().add(&[1.0]).add(&[f64::NAN, 0.0]).is_finite());
+/// assert!(EntrySum::default().plus(&[1.0, 2.0, 3.0, 4.0, 5.0]).plus(&[-1e300]).is_finite());
+/// assert!(!EntrySum::default().plus(&[1.0]).plus(&[f64::NAN, 0.0]).is_finite());
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EntrySum {
@@ -86,7 +86,7 @@ impl EntrySum {
     /// The sum with `part`'s entries added.
     #[inline(always)]
     #[must_use]
-    pub fn add(mut self, part: &[f64]) -> Self {
+    pub fn plus(mut self, part: &[f64]) -> Self {
         let mut chunks = part.chunks_exact(4);
         for chunk in &mut chunks {
             for (lane, v) in self.lanes.iter_mut().zip(chunk) {

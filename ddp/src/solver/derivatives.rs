@@ -94,12 +94,12 @@ fn cost_entry_sum<const NX: usize, const NU: usize>(
     sum: EntrySum,
     cd: &CostDerivatives<NX, NU>,
 ) -> EntrySum {
-    sum.add(std::slice::from_ref(&cd.value))
-        .add(cd.l_x.as_slice())
-        .add(cd.l_u.as_slice())
-        .add(cd.l_xx.as_slice())
-        .add(cd.l_uu.as_slice())
-        .add(cd.l_ux.as_slice())
+    sum.plus(std::slice::from_ref(&cd.value))
+        .plus(cd.l_x.as_slice())
+        .plus(cd.l_u.as_slice())
+        .plus(cd.l_xx.as_slice())
+        .plus(cd.l_uu.as_slice())
+        .plus(cd.l_ux.as_slice())
 }
 
 /// Which of the linearisation and the running-cost derivatives (without constraint terms) of
