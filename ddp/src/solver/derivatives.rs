@@ -2,7 +2,7 @@
 //! current trajectory, each checked finite.
 
 use sinew_costs::{Cost, CostDerivatives};
-use sinew_dynamics::{all_finite, Dynamics, Linearization};
+use sinew_dynamics::{Dynamics, EntrySum, Linearization};
 
 use super::state::Solver;
 use crate::error::non_finite;
@@ -82,34 +82,40 @@ where
     }
 }
 
-/// [`CostDerivatives::is_finite`] without a branch per entry.
+/// [`CostDerivatives::is_finite`] with one test on the entries' sum.
 #[inline]
 fn cost_derivatives_finite<const NX: usize, const NU: usize>(cd: &CostDerivatives<NX, NU>) -> bool {
-    all_finite(&[
-        std::slice::from_ref(&cd.value),
-        cd.l_x.as_slice(),
-        cd.l_u.as_slice(),
-        cd.l_xx.as_slice(),
-        cd.l_uu.as_slice(),
-        cd.l_ux.as_slice(),
-    ])
+    cost_entry_sum(EntrySum::default(), cd).is_finite() || cd.is_finite()
 }
 
-/// The derivative pass's error for a non-finite linearisation or running-cost derivative at
-/// knot `k` (without constraint terms), if any.
-pub(super) fn derivatives_error<const NX: usize, const NU: usize>(
-    k: usize,
+/// `sum` with every entry of `cd` added.
+#[inline(always)]
+fn cost_entry_sum<const NX: usize, const NU: usize>(
+    sum: EntrySum,
+    cd: &CostDerivatives<NX, NU>,
+) -> EntrySum {
+    sum.plus(std::slice::from_ref(&cd.value))
+        .plus(cd.l_x.as_slice())
+        .plus(cd.l_u.as_slice())
+        .plus(cd.l_xx.as_slice())
+        .plus(cd.l_uu.as_slice())
+        .plus(cd.l_ux.as_slice())
+}
+
+/// Which of the linearisation and the running-cost derivatives (without constraint terms) of
+/// a knot is not finite, if one is: the derivative pass's error then names it.
+#[inline]
+pub(super) fn non_finite_derivatives<const NX: usize, const NU: usize>(
     lin: &Linearization<NX, NU>,
     cd: &CostDerivatives<NX, NU>,
-) -> Option<SolveError> {
-    if !lin.is_finite() {
-        Some(non_finite(k, Quantity::DynamicsDerivatives, "derivatives"))
-    } else if !cost_derivatives_finite(cd) {
-        Some(non_finite(
-            k,
-            Quantity::RunningCostDerivatives,
-            "derivatives",
-        ))
+) -> Option<Quantity> {
+    // One test on both blocks; which one is not finite is looked for only when one is not.
+    if cost_entry_sum(lin.entry_sum(), cd).is_finite() {
+        None
+    } else if !lin.is_finite() {
+        Some(Quantity::DynamicsDerivatives)
+    } else if !cd.is_finite() {
+        Some(Quantity::RunningCostDerivatives)
     } else {
         None
     }
