@@ -56,9 +56,10 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
         println!("  {c:?}");
     }
     assert!(!d.effects.is_empty(), "{:?}", d.verdict);
-    // Measured: 42.4 mrad against 72.4 mrad for Coulomb + viscous (README, "Real logs").
+    // Measured: 36.1 mrad against 71.0 mrad for Coulomb + viscous (README, "Real logs"); one
+    // integration step per logged interval gave 42.4 mrad.
     assert!(
-        mean_mae(&diagnosed) < 0.65 * mean_mae(&nominal) && mean_mae(&diagnosed) < 0.047,
+        mean_mae(&diagnosed) < 0.6 * mean_mae(&nominal) && mean_mae(&diagnosed) < 0.040,
         "diagnosed {} vs nominal {} rad",
         mean_mae(&diagnosed),
         mean_mae(&nominal)
@@ -78,7 +79,7 @@ fn sweep() {
         (FrictionLaw::SmoothStickSlip, 2),
     ] {
         let options = ServoDiagnoseOptions {
-            extra_starts: extra,
+            starts_per_parameter: 1 + extra,
             fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
@@ -118,6 +119,13 @@ fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
     let text = params.to_toml() + "\n[effects.backlash]\nwidth = 1.0\n";
     let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
     assert!(e.contains("[effects.backlash]"), "{e}");
+    // The shipped model is integrated in sub-steps, and a bad sub-step is named.
+    assert!(params.model.max_substep().is_some());
+    let text = params
+        .to_toml()
+        .replace("max_substep_s = 1e-3", "max_substep_s = -1e-3");
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("max_substep_s = -0.001"), "{e}");
     let e = ServoParams::parse(&path, "model = \"screw-cable\"\n")
         .unwrap_err()
         .to_string();

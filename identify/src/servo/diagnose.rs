@@ -2,7 +2,7 @@
 //! friction, then add the library's effects one at a time while one lowers the error on logs
 //! the fit did not see (cross-validation by log), refit the kept model on all logs.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::effects::EffectKind;
 use super::{FrictionLaw, ServoParams, ServoPendulum};
@@ -22,11 +22,17 @@ pub struct ServoDiagnoseOptions {
     pub folds: usize,
     /// Relative decrease of the held-out mean MAE an effect must bring to be kept.
     pub min_gain: f64,
-    /// Extra starts of each candidate's fit (its first parameter at 3× and at 0.3× the
-    /// library's start): the output-error cost of a stick–slip model has local minima.
-    pub extra_starts: usize,
+    /// Starts of each candidate's fit per parameter of the new effect: the library's start,
+    /// then 3× and 0.3× it (within bounds), the first `starts_per_parameter` of these for every
+    /// parameter, all combinations; the best training fit is kept. The output-error cost of a
+    /// stick–slip model has local minima.
+    pub starts_per_parameter: usize,
     /// The friction law of the fits (scores always use the exact stick–slip law).
     pub fit_law: FrictionLaw,
+    /// Longest integration sub-step inside each logged interval (`None`: one step per
+    /// interval). Stick–slip resolved over the 3–6 ms of a servo's log misplaces the
+    /// instants the joint sticks and slips.
+    pub max_substep: Option<Duration>,
 }
 
 impl Default for ServoDiagnoseOptions {
@@ -38,8 +44,9 @@ impl Default for ServoDiagnoseOptions {
             },
             folds: 3,
             min_gain: 0.03,
-            extra_starts: 0,
+            starts_per_parameter: 1,
             fit_law: FrictionLaw::StickSlip,
+            max_substep: Some(Duration::from_millis(1)),
         }
     }
 }
@@ -164,11 +171,12 @@ fn extend(from: &ServoParams, model: &ServoPendulum) -> Vec<f64> {
 /// Nominal fits from a few starts of the motor constants (the output-error cost has local
 /// minima in k_t, R); the best is kept.
 fn fit_nominal(
+    model: &ServoPendulum,
     logs: &[SignalLog],
     options: &GenericFitOptions,
     law: FrictionLaw,
 ) -> Result<ServoParams, GenericFitError> {
-    let model = ServoPendulum::nominal();
+    let model = model.clone();
     let fitted = model.with_law(law);
     let mut best: Option<(f64, Vec<f64>)> = None;
     for (kt, armature) in [(0.8, 0.005), (1.6, 0.002), (0.4, 0.01)] {
@@ -199,32 +207,43 @@ fn fit_from(
     fit_from_starts(model, logs, from, options, 0, law)
 }
 
-/// The best of fits from `from` with the new effects at the library's start and, for
-/// `extra` more, the last effect's first parameter moved by ×3 and ×0.3 (within bounds).
+/// The best of fits from `from` with the new effects at the library's start and, with
+/// `per_parameter` > 1, the last (new) effect's parameters on a grid of ×1, ×3, ×0.3 their
+/// start (within bounds).
 fn fit_from_starts(
     model: &ServoPendulum,
     logs: &[SignalLog],
     from: &ServoParams,
     options: &GenericFitOptions,
-    extra: usize,
+    per_parameter: usize,
     law: FrictionLaw,
 ) -> Result<ServoParams, GenericFitError> {
     let fitted = model.with_law(law);
     let base = extend(from, model);
     let infos = model.parameters();
-    let last = model
+    let new = model
         .effects()
         .last()
         .filter(|e| !from.model.effects().contains(e))
-        .map(|e| infos.len() - e.parameters().len());
-    let mut starts = vec![base.clone()];
-    if let Some(at) = last {
-        for factor in [3.0, 0.3].into_iter().take(extra) {
-            let mut start = base.clone();
-            start[at] = (start[at] * factor).clamp(infos[at].lower, infos[at].upper);
-            starts.push(start);
-        }
+        .map_or(infos.len()..infos.len(), |e| {
+            infos.len() - e.parameters().len()..infos.len()
+        });
+    let factors = &[1.0, 3.0, 0.3][..per_parameter.clamp(1, 3)];
+    let mut starts = vec![base];
+    for at in new {
+        let info = &infos[at];
+        starts = starts
+            .iter()
+            .flat_map(|start| {
+                factors.iter().map(move |f| {
+                    let mut s = start.clone();
+                    s[at] = (s[at] * f).clamp(info.lower, info.upper);
+                    s
+                })
+            })
+            .collect();
     }
+    starts.dedup();
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut last_error = None;
     for start in starts {
@@ -244,6 +263,31 @@ fn fit_from_starts(
         (None, Some(e)) => Err(e),
         (None, None) => Err(GenericFitError::NoLogs),
     }
+}
+
+/// Runs `fit(fold, its training logs)` for every fold, one thread per fold.
+fn per_fold<F>(folds: &Folds, fit: F) -> Result<Vec<ServoParams>, GenericFitError>
+where
+    F: Fn(usize, &[SignalLog]) -> Result<ServoParams, GenericFitError> + Sync,
+{
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = folds
+            .train
+            .iter()
+            .enumerate()
+            .map(|(f, train)| {
+                let fit = &fit;
+                scope.spawn(move || fit(f, train))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    })
 }
 
 struct Folds {
@@ -300,15 +344,14 @@ pub fn diagnose_servo(
     };
 
     let folds = Folds::new(logs, folds_n);
-    let mut current: Vec<ServoParams> = folds
-        .train
-        .iter()
-        .map(|train| fit_nominal(train, &options.fit, options.fit_law))
-        .collect::<Result<_, _>>()?;
+    let nominal_model = ServoPendulum::nominal().with_max_substep(options.max_substep);
+    let mut current = per_fold(&folds, |_, train| {
+        fit_nominal(&nominal_model, train, &options.fit, options.fit_law)
+    })?;
     let nominal_heldout = folds.heldout(&current)?;
     lap("nominal fit (held-out folds)".into(), &mut timings);
 
-    let mut model = ServoPendulum::nominal();
+    let mut model = nominal_model.clone();
     let mut heldout = nominal_heldout;
     let mut candidates = Vec::new();
     let mut round = 0;
@@ -324,21 +367,16 @@ pub fn diagnose_servo(
                 continue;
             }
             let trial_model = model.with(effect);
-            let fitted: Vec<ServoParams> = folds
-                .train
-                .iter()
-                .zip(&current)
-                .map(|(train, from)| {
-                    fit_from_starts(
-                        &trial_model,
-                        train,
-                        from,
-                        &options.fit,
-                        options.extra_starts,
-                        options.fit_law,
-                    )
-                })
-                .collect::<Result<_, _>>()?;
+            let fitted = per_fold(&folds, |f, train| {
+                fit_from_starts(
+                    &trial_model,
+                    train,
+                    &current[f],
+                    &options.fit,
+                    options.starts_per_parameter,
+                    options.fit_law,
+                )
+            })?;
             let score = folds.heldout(&fitted)?;
             let implausible = fitted
                 .iter()
@@ -369,24 +407,33 @@ pub fn diagnose_servo(
         heldout = score;
     }
 
-    let nominal = fit_nominal(logs, &options.fit, options.fit_law)?;
+    let nominal = fit_nominal(&nominal_model, logs, &options.fit, options.fit_law)?;
     let nominal_per_log = evaluate_model(&nominal.model, &nominal.theta, logs)?;
     let final_model = if model.effects().is_empty() {
         nominal.clone()
     } else {
-        fit_from(&model, logs, &nominal, &options.fit, options.fit_law).and_then(|staged| {
-            // The kept effects were fitted one after another in the folds: start from the
-            // folds' parameters too and keep the better fit.
-            let alternative = fit_from(&model, logs, &current[0], &options.fit, options.fit_law)?;
-            let cost = |p: &ServoParams| -> Result<f64, GenericFitError> {
-                Ok(mean_mae(&evaluate_model(&p.model, &p.theta, logs)?))
-            };
-            Ok(if cost(&alternative)? < cost(&staged)? {
-                alternative
-            } else {
+        // The kept effects were fitted one after another in the folds: start from the
+        // nominal fit and from the first fold's parameters, keep the better fit.
+        let (staged, alternative) = std::thread::scope(|scope| {
+            let staged =
+                scope.spawn(|| fit_from(&model, logs, &nominal, &options.fit, options.fit_law));
+            let alternative = fit_from(&model, logs, &current[0], &options.fit, options.fit_law);
+            (
                 staged
-            })
-        })?
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                alternative,
+            )
+        });
+        let (staged, alternative) = (staged?, alternative?);
+        let cost = |p: &ServoParams| -> Result<f64, GenericFitError> {
+            Ok(mean_mae(&evaluate_model(&p.model, &p.theta, logs)?))
+        };
+        if cost(&alternative)? < cost(&staged)? {
+            alternative
+        } else {
+            staged
+        }
     };
     let final_per_log = evaluate_model(&final_model.model, &final_model.theta, logs)?;
     lap("final refit on all logs".into(), &mut timings);

@@ -1,8 +1,9 @@
 //! The `servo-pendulum` model: a position-controlled geared servo (Dynamixel XL330 class)
 //! driving a pendulum, with stick–slip dry friction, and its effect library.
 //!
-//! Equations (SI units; q = 0 hanging down), for one sampling interval Δt with the goal and
-//! the drive-enable flag held:
+//! Equations (SI units; q = 0 hanging down), for one step of length Δt with the goal and the
+//! drive-enable flag held (a logged interval, or, with a longest sub-step set, each of the
+//! equal sub-steps it is cut into):
 //!
 //! - duty d = clip(g·kp·(goal − q), −1, 1), g = (4096/2π)/(256·885) per rad (encoder counts
 //!   per rad over the firmware's gain scaling and its PWM limit);

@@ -1,8 +1,10 @@
-//! `params.toml` of the servo-pendulum model: `model`, `friction_law`, the nominal
-//! `[parameters]` and one `[effects.NAME]` table per effect.
+//! `params.toml` of the servo-pendulum model: `model`, `friction_law`, the integration's
+//! `max_substep_s` (absent: one step per logged interval), the nominal `[parameters]` and one
+//! `[effects.NAME]` table per effect.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use super::effects::EffectKind;
 use super::{ServoPendulum, FRICTION_LAW, NOMINAL_PARAMETERS, SERVO_PENDULUM};
@@ -45,6 +47,14 @@ pub enum ServoParamsError {
         /// The library's names.
         known: String,
     },
+    /// `max_substep_s` is not a positive number of seconds.
+    #[error("{file}: max_substep_s = {found}: expected a positive number of seconds")]
+    BadSubstep {
+        /// The file.
+        file: PathBuf,
+        /// What the file says.
+        found: String,
+    },
     /// A parameter is missing or not a number.
     #[error("{file}: [{table}] {key}: missing or not a number ({unit})")]
     MissingParameter {
@@ -72,9 +82,15 @@ impl ServoParams {
     /// The file's text.
     pub fn to_toml(&self) -> String {
         let infos = self.model.parameters();
-        let mut s = format!(
-            "model = \"{SERVO_PENDULUM}\"\nfriction_law = \"{FRICTION_LAW}\"\n\n[parameters]\n"
-        );
+        let mut s = format!("model = \"{SERVO_PENDULUM}\"\nfriction_law = \"{FRICTION_LAW}\"\n");
+        if let Some(h) = self.model.max_substep() {
+            let _ = writeln!(
+                s,
+                "max_substep_s = {:e}  # s, integration sub-step inside each logged interval",
+                h.as_secs_f64()
+            );
+        }
+        s.push_str("\n[parameters]\n");
         let mut at = 0;
         for info in &infos[..NOMINAL_PARAMETERS.len()] {
             let _ = writeln!(s, "{} = {:.9e}  # {}", info.name, self.theta[at], info.unit);
@@ -125,6 +141,20 @@ impl ServoParams {
                     unit: unit.to_string(),
                 })
         };
+        let max_substep = match value.get("max_substep_s") {
+            None => None,
+            Some(v) => {
+                let seconds = v
+                    .as_float()
+                    .or_else(|| v.as_integer().map(|i| i as f64))
+                    .filter(|h| h.is_finite() && *h > 0.0 && *h < 1e3)
+                    .ok_or_else(|| ServoParamsError::BadSubstep {
+                        file: file.to_path_buf(),
+                        found: v.to_string(),
+                    })?;
+                Some(Duration::from_secs_f64(seconds))
+            }
+        };
         let parameters = value.get("parameters");
         let mut theta = Vec::new();
         for info in &NOMINAL_PARAMETERS {
@@ -151,7 +181,7 @@ impl ServoParams {
             }
         }
         Ok(Self {
-            model: ServoPendulum::new(effects),
+            model: ServoPendulum::new(effects).with_max_substep(max_substep),
             theta,
         })
     }

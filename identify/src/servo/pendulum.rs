@@ -1,6 +1,8 @@
 //! The servo-pendulum model: its parameters, signals and constants, and its step (the
 //! equations of the [module documentation](super)).
 
+use std::time::Duration;
+
 use nalgebra::SVector;
 use sinew_dynamics::Scalar;
 
@@ -139,6 +141,7 @@ const CONSTANTS: [ConstantSpec; 4] = [
 pub struct ServoPendulum {
     effects: Vec<EffectKind>,
     law: FrictionLaw,
+    max_substep: Option<Duration>,
 }
 
 /// How the stick–slip clip is computed.
@@ -159,6 +162,7 @@ impl ServoPendulum {
         Self {
             effects,
             law: FrictionLaw::StickSlip,
+            max_substep: None,
         }
     }
 
@@ -172,7 +176,23 @@ impl ServoPendulum {
         Self {
             effects: self.effects.clone(),
             law,
+            max_substep: self.max_substep,
         }
+    }
+
+    /// The same model integrated in equal sub-steps of at most `max` inside each sampling
+    /// interval (goal and drive flag held), or over the whole interval with `None`.
+    pub fn with_max_substep(&self, max: Option<Duration>) -> Self {
+        Self {
+            effects: self.effects.clone(),
+            law: self.law,
+            max_substep: max.filter(|h| !h.is_zero()),
+        }
+    }
+
+    /// Its longest integration sub-step (`None`: one step per sampling interval).
+    pub fn max_substep(&self) -> Option<Duration> {
+        self.max_substep
     }
 
     /// Its friction law.
@@ -192,6 +212,7 @@ impl ServoPendulum {
         Self {
             effects,
             law: self.law,
+            max_substep: self.max_substep,
         }
     }
 
@@ -232,6 +253,41 @@ impl Parametric<2, 1> for ServoPendulum {
     }
 
     fn step<S: Scalar>(
+        &self,
+        theta: &[S],
+        constants: &[f64],
+        x: &SVector<S, 2>,
+        u: &[f64],
+        dt: f64,
+    ) -> SVector<S, 2> {
+        let substeps = match self.max_substep {
+            Some(h) => (dt / h.as_secs_f64()).ceil().max(1.0) as usize,
+            None => 1,
+        };
+        let h = dt / substeps as f64;
+        let mut x = *x;
+        for _ in 0..substeps {
+            x = self.substep(theta, constants, &x, u, h);
+        }
+        x
+    }
+
+    fn output<S: Scalar>(&self, x: &SVector<S, 2>) -> SVector<S, 1> {
+        SVector::from([x[0]])
+    }
+
+    fn plausible(&self, theta: &[f64]) -> Result<(), String> {
+        for (e, at) in self.offsets() {
+            e.plausible(&theta[at..at + e.parameters().len()])
+                .map_err(|why| format!("{}: {why}", e.name()))?;
+        }
+        Ok(())
+    }
+}
+
+impl ServoPendulum {
+    /// One semi-implicit step of length `dt` with the goal and the drive flag held.
+    fn substep<S: Scalar>(
         &self,
         theta: &[S],
         constants: &[f64],
@@ -290,17 +346,5 @@ impl Parametric<2, 1> for ServoPendulum {
         };
         let dq_next = (dq + (drive + tau_f) * dt / inertia) / (S::one() + viscous * dt / inertia);
         SVector::from([q + dq_next * dt, dq_next])
-    }
-
-    fn output<S: Scalar>(&self, x: &SVector<S, 2>) -> SVector<S, 1> {
-        SVector::from([x[0]])
-    }
-
-    fn plausible(&self, theta: &[f64]) -> Result<(), String> {
-        for (e, at) in self.offsets() {
-            e.plausible(&theta[at..at + e.parameters().len()])
-                .map_err(|why| format!("{}: {why}", e.name()))?;
-        }
-        Ok(())
     }
 }
