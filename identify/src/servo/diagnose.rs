@@ -33,6 +33,8 @@ pub struct ServoDiagnoseOptions {
     /// interval). Stick–slip resolved over the 3–6 ms of a servo's log misplaces the
     /// instants the joint sticks and slips.
     pub max_substep: Option<Duration>,
+    /// The effects tried, in this order (default: the whole library).
+    pub library: &'static [EffectKind],
 }
 
 impl Default for ServoDiagnoseOptions {
@@ -47,6 +49,7 @@ impl Default for ServoDiagnoseOptions {
             starts_per_parameter: 1,
             fit_law: FrictionLaw::StickSlip,
             max_substep: Some(Duration::from_millis(1)),
+            library: &EffectKind::ALL,
         }
     }
 }
@@ -358,7 +361,7 @@ pub fn diagnose_servo(
     loop {
         round += 1;
         let mut best: Option<(usize, Vec<ServoParams>, f64)> = None;
-        for effect in EffectKind::ALL {
+        for &effect in options.library {
             if model
                 .effects()
                 .iter()
@@ -412,11 +415,20 @@ pub fn diagnose_servo(
     let final_model = if model.effects().is_empty() {
         nominal.clone()
     } else {
-        // The kept effects were fitted one after another in the folds: start from the
-        // nominal fit and from the first fold's parameters, keep the better fit.
+        // The kept effects were fitted one after another in the folds: add them one after
+        // another to the nominal fit on all logs too (each fit from the previous one), and
+        // start once from the first fold's parameters; keep the better fit.
+        let staged_fit = || {
+            let mut at = nominal.clone();
+            for n in 1..=model.effects().len() {
+                let partial = ServoPendulum::new(model.effects()[..n].to_vec())
+                    .with_max_substep(options.max_substep);
+                at = fit_from(&partial, logs, &at, &options.fit, options.fit_law)?;
+            }
+            Ok::<_, GenericFitError>(at)
+        };
         let (staged, alternative) = std::thread::scope(|scope| {
-            let staged =
-                scope.spawn(|| fit_from(&model, logs, &nominal, &options.fit, options.fit_law));
+            let staged = scope.spawn(staged_fit);
             let alternative = fit_from(&model, logs, &current[0], &options.fit, options.fit_law);
             (
                 staged

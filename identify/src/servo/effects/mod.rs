@@ -2,6 +2,7 @@
 //! effect implementing [`ServoEffect`]: the balance it enters, its parameters with bounds,
 //! its plausibility rule and its terms, written for any scalar.
 
+mod command_delay;
 mod directional_load_friction;
 mod effect;
 mod load_friction;
@@ -11,6 +12,7 @@ mod stribeck;
 mod torque_saturation;
 mod voltage_sag;
 
+pub use command_delay::CommandDelay;
 pub use directional_load_friction::DirectionalLoadFriction;
 pub use effect::{Balance, ServoEffect, StepContext};
 pub use load_friction::LoadFriction;
@@ -42,6 +44,8 @@ pub enum EffectKind {
     TorqueSaturation,
     /// [`VoltageSag`].
     VoltageSag,
+    /// [`CommandDelay`].
+    CommandDelay,
 }
 
 macro_rules! dispatch {
@@ -75,13 +79,17 @@ macro_rules! dispatch {
                 type $t = VoltageSag;
                 $body
             }
+            EffectKind::CommandDelay => {
+                type $t = CommandDelay;
+                $body
+            }
         }
     };
 }
 
 impl EffectKind {
     /// Every effect, in the order candidates are tried.
-    pub const ALL: [EffectKind; 7] = [
+    pub const ALL: [EffectKind; 8] = [
         EffectKind::Stribeck,
         EffectKind::LoadFriction,
         EffectKind::DirectionalLoadFriction,
@@ -89,6 +97,7 @@ impl EffectKind {
         EffectKind::QuadraticLoadFriction,
         EffectKind::TorqueSaturation,
         EffectKind::VoltageSag,
+        EffectKind::CommandDelay,
     ];
 
     /// Its name.
@@ -141,5 +150,9 @@ impl EffectKind {
 
     pub(crate) fn supply_resistance<S: Scalar>(self, theta: &[S]) -> S {
         dispatch!(self, E => E::supply_resistance(theta))
+    }
+
+    pub(crate) fn command_delay<S: Scalar>(self, theta: &[S]) -> Option<S> {
+        dispatch!(self, E => E::command_delay(theta))
     }
 }
