@@ -27,11 +27,10 @@ fn step(effects: Vec<EffectKind>, extra: &[f64], q: f64, dq: f64, duty: f64) -> 
     let mut theta = NOMINAL.to_vec();
     theta.extend_from_slice(extra);
     let goal = q + duty / (DUTY_PER_RAD * KP);
-    // The goal history (for a command delay) holds the same goal.
     let x = model.step(
         &theta,
         &[KP, VIN, MASS, LENGTH],
-        &SVector::from([q, dq, goal, goal, goal, DT, DT]),
+        &SVector::from([q, dq]),
         &[goal, 1.0],
         DT,
     );

@@ -133,7 +133,7 @@ fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
 }
 
 #[test]
-#[ignore = "four diagnoses, each holding out one trajectory at both gains (about 13 min)"]
+#[ignore = "four diagnoses, each holding out one trajectory at both gains (about 2 min)"]
 fn by_trajectory() {
     let trajectories = ["sin_sin", "lift_and_drop", "up_and_down", "sin_time_square"];
     let (mut all, mut all_nominal): (Vec<LogScore>, Vec<LogScore>) = (Vec::new(), Vec::new());
@@ -167,6 +167,12 @@ fn by_trajectory() {
         1e3 * mean_mae(&all),
         1e3 * mean_mae(&all_nominal)
     );
-    // Measured: 61.5 against 74.0 mrad (one fold, lift_and_drop held out, is worse).
-    assert!(mean_mae(&all) < mean_mae(&all_nominal));
+    // Measured: 36.4 against 73.1 mrad; one integration step per logged interval gave 61.5
+    // against 74.0 mrad.
+    assert!(
+        mean_mae(&all) < 0.6 * mean_mae(&all_nominal) && mean_mae(&all) < 0.045,
+        "diagnosed {} vs nominal {} rad",
+        mean_mae(&all),
+        mean_mae(&all_nominal)
+    );
 }

@@ -415,20 +415,11 @@ pub fn diagnose_servo(
     let final_model = if model.effects().is_empty() {
         nominal.clone()
     } else {
-        // The kept effects were fitted one after another in the folds: add them one after
-        // another to the nominal fit on all logs too (each fit from the previous one), and
-        // start once from the first fold's parameters; keep the better fit.
-        let staged_fit = || {
-            let mut at = nominal.clone();
-            for n in 1..=model.effects().len() {
-                let partial = ServoPendulum::new(model.effects()[..n].to_vec())
-                    .with_max_substep(options.max_substep);
-                at = fit_from(&partial, logs, &at, &options.fit, options.fit_law)?;
-            }
-            Ok::<_, GenericFitError>(at)
-        };
+        // The kept effects were fitted one after another in the folds: start from the
+        // nominal fit and from the first fold's parameters, keep the better fit.
         let (staged, alternative) = std::thread::scope(|scope| {
-            let staged = scope.spawn(staged_fit);
+            let staged =
+                scope.spawn(|| fit_from(&model, logs, &nominal, &options.fit, options.fit_law));
             let alternative = fit_from(&model, logs, &current[0], &options.fit, options.fit_law);
             (
                 staged

@@ -134,9 +134,8 @@ const CONSTANTS: [ConstantSpec; 4] = [
 /// assert_eq!(model.parameters().len(), 9);
 /// // Hanging at rest, goal 0, drive off: nothing moves.
 /// let theta: Vec<f64> = model.parameters().iter().map(|p| p.start).collect();
-/// let x0 = model.initial_state(&[100.0, 7.4, 0.49, 0.1], &[0.0], &[0.0, 0.0]);
-/// let x = model.step(&theta, &[100.0, 7.4, 0.49, 0.1], &x0, &[0.0, 0.0], 0.005);
-/// assert_eq!((x[0], x[1]), (0.0, 0.0));
+/// let x = model.step(&theta, &[100.0, 7.4, 0.49, 0.1], &SVector::zeros(), &[0.0, 0.0], 0.005);
+/// assert_eq!(x, SVector::<f64, 2>::zeros());
 /// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ServoPendulum {
@@ -228,16 +227,7 @@ impl ServoPendulum {
     }
 }
 
-/// The model's state: q (rad), q̇ (rad/s), then the goal history a command delay reads: the
-/// goals logged at the three samples before the interval being integrated (rad, newest
-/// first) and the two intervals between those samples (s, newest first).
-pub const SERVO_STATE: usize = 7;
-
-/// The interval recorded before a log's first sample (s): long enough that no delay reaches
-/// past it.
-const NO_HISTORY: f64 = 1.0;
-
-impl Parametric<SERVO_STATE, 1> for ServoPendulum {
+impl Parametric<2, 1> for ServoPendulum {
     fn name(&self) -> &str {
         SERVO_PENDULUM
     }
@@ -258,54 +248,31 @@ impl Parametric<SERVO_STATE, 1> for ServoPendulum {
         &CONSTANTS
     }
 
-    fn initial_state(
-        &self,
-        _constants: &[f64],
-        y0: &[f64],
-        u0: &[f64],
-    ) -> SVector<f64, SERVO_STATE> {
-        SVector::from([y0[0], 0.0, u0[0], u0[0], u0[0], NO_HISTORY, NO_HISTORY])
+    fn initial_state(&self, _constants: &[f64], y0: &[f64], _u0: &[f64]) -> SVector<f64, 2> {
+        SVector::from([y0[0], 0.0])
     }
 
     fn step<S: Scalar>(
         &self,
         theta: &[S],
         constants: &[f64],
-        x: &SVector<S, SERVO_STATE>,
+        x: &SVector<S, 2>,
         u: &[f64],
         dt: f64,
-    ) -> SVector<S, SERVO_STATE> {
+    ) -> SVector<S, 2> {
         let substeps = match self.max_substep {
             Some(h) => (dt / h.as_secs_f64()).ceil().max(1.0) as usize,
             None => 1,
         };
         let h = dt / substeps as f64;
-        let mut delay = None;
-        for (e, at) in self.offsets() {
-            if let Some(d) = e.command_delay(&theta[at..]) {
-                delay = Some(delay.map_or(d, |sum| sum + d));
-            }
+        let mut x = *x;
+        for _ in 0..substeps {
+            x = self.substep(theta, constants, &x, u, h);
         }
-        let mut joint = SVector::from([x[0], x[1]]);
-        for j in 0..substeps {
-            let goal = match delay {
-                None => S::from(u[0]),
-                Some(d) => delayed_goal(x, u[0], d, j as f64 * h, h),
-            };
-            joint = self.substep(theta, constants, &joint, goal, u[1] > 0.5, h);
-        }
-        SVector::from([
-            joint[0],
-            joint[1],
-            S::from(u[0]),
-            x[2],
-            x[3],
-            S::from(dt),
-            x[5],
-        ])
+        x
     }
 
-    fn output<S: Scalar>(&self, x: &SVector<S, SERVO_STATE>) -> SVector<S, 1> {
+    fn output<S: Scalar>(&self, x: &SVector<S, 2>) -> SVector<S, 1> {
         SVector::from([x[0]])
     }
 
@@ -318,36 +285,6 @@ impl Parametric<SERVO_STATE, 1> for ServoPendulum {
     }
 }
 
-/// The mean over the sub-step [a, a + h] (s from the interval's start) of the goal the servo
-/// sees `delay` later than it was logged: the logged goals held piecewise constant, `goal`
-/// from the interval's start, the history of the state `x` before it. The mean over the
-/// sub-step makes it continuous (and differentiable) in the delay.
-fn delayed_goal<S: Scalar>(x: &SVector<S, SERVO_STATE>, goal: f64, delay: S, a: f64, h: f64) -> S {
-    // Goal k applies from `starts[k]` (relative to the interval's start, before the delay).
-    let starts = [0.0, -x[5].re(), -(x[5].re() + x[6].re())];
-    let values = [S::from(goal), x[2], x[3], x[4]];
-    let overlap = |lo: S, hi: S| -> S {
-        let lo = if lo.re() > a { lo } else { S::from(a) };
-        let hi = if hi.re() < a + h { hi } else { S::from(a + h) };
-        if hi.re() > lo.re() {
-            hi - lo
-        } else {
-            S::zero()
-        }
-    };
-    let mut sum = S::zero();
-    let mut upper = S::from(a + h + 1.0);
-    for (k, value) in values.iter().enumerate() {
-        let lower = match starts.get(k) {
-            Some(&start) => delay + start,
-            None => S::from(a - 1.0),
-        };
-        sum = sum + *value * overlap(lower, upper);
-        upper = lower;
-    }
-    sum / h
-}
-
 impl ServoPendulum {
     /// One semi-implicit step of length `dt` with the goal and the drive flag held.
     fn substep<S: Scalar>(
@@ -355,18 +292,18 @@ impl ServoPendulum {
         theta: &[S],
         constants: &[f64],
         x: &SVector<S, 2>,
-        goal: S,
-        enabled: bool,
+        u: &[f64],
         dt: f64,
     ) -> SVector<S, 2> {
         let [kp, vin, mass, length] = [constants[0], constants[1], constants[2], constants[3]];
         let (kt, resistance, armature, offset) = (theta[0], theta[1], theta[2], theta[3]);
         let (coulomb, viscous) = (theta[4], theta[5]);
         let (q, dq) = (x[0], x[1]);
+        let (goal, enabled) = (u[0], u[1] > 0.5);
 
         let mut tau_m = S::zero();
         if enabled {
-            let raw = (goal - q) * (DUTY_PER_RAD * kp);
+            let raw = (S::from(goal) - q) * (DUTY_PER_RAD * kp);
             let duty = if raw.re() > 1.0 {
                 S::one()
             } else if raw.re() < -1.0 {

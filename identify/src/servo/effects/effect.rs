@@ -15,8 +15,6 @@ pub enum Balance {
     MotorTorque,
     /// The motor's supply circuit (V, Ω).
     Supply,
-    /// The goal the servo's controller sees (when it sees it).
-    Command,
 }
 
 /// What the terms of an effect see at one step.
@@ -55,11 +53,6 @@ pub trait ServoEffect {
     /// Added resistance of the supply seen through the PWM bridge (Ω).
     fn supply_resistance<S: Scalar>(_theta: &[S]) -> S {
         S::zero()
-    }
-    /// How long after it was logged the servo acts on a goal (s); `None` for effects that do
-    /// not delay it.
-    fn command_delay<S: Scalar>(_theta: &[S]) -> Option<S> {
-        None
     }
 }
 

@@ -2,7 +2,6 @@
 //! effect implementing [`ServoEffect`]: the balance it enters, its parameters with bounds,
 //! its plausibility rule and its terms, written for any scalar.
 
-mod command_delay;
 mod directional_load_friction;
 mod effect;
 mod load_friction;
@@ -12,7 +11,6 @@ mod stribeck;
 mod torque_saturation;
 mod voltage_sag;
 
-pub use command_delay::CommandDelay;
 pub use directional_load_friction::DirectionalLoadFriction;
 pub use effect::{Balance, ServoEffect, StepContext};
 pub use load_friction::LoadFriction;
@@ -44,8 +42,6 @@ pub enum EffectKind {
     TorqueSaturation,
     /// [`VoltageSag`].
     VoltageSag,
-    /// [`CommandDelay`].
-    CommandDelay,
 }
 
 macro_rules! dispatch {
@@ -79,17 +75,13 @@ macro_rules! dispatch {
                 type $t = VoltageSag;
                 $body
             }
-            EffectKind::CommandDelay => {
-                type $t = CommandDelay;
-                $body
-            }
         }
     };
 }
 
 impl EffectKind {
     /// Every effect, in the order candidates are tried.
-    pub const ALL: [EffectKind; 8] = [
+    pub const ALL: [EffectKind; 7] = [
         EffectKind::Stribeck,
         EffectKind::LoadFriction,
         EffectKind::DirectionalLoadFriction,
@@ -97,7 +89,6 @@ impl EffectKind {
         EffectKind::QuadraticLoadFriction,
         EffectKind::TorqueSaturation,
         EffectKind::VoltageSag,
-        EffectKind::CommandDelay,
     ];
 
     /// Its name.
@@ -150,9 +141,5 @@ impl EffectKind {
 
     pub(crate) fn supply_resistance<S: Scalar>(self, theta: &[S]) -> S {
         dispatch!(self, E => E::supply_resistance(theta))
-    }
-
-    pub(crate) fn command_delay<S: Scalar>(self, theta: &[S]) -> Option<S> {
-        dispatch!(self, E => E::command_delay(theta))
     }
 }
