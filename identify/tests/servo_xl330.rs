@@ -69,17 +69,17 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
 }
 
 #[test]
-#[ignore = "exact vs smooth friction in the fits, on the shipped logs (about a minute)"]
+#[ignore = "exact vs smooth friction in the fits, on the shipped logs (a few minutes)"]
 fn sweep() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
-    for (law, extra) in [
-        (FrictionLaw::StickSlip, 0),
-        (FrictionLaw::SmoothStickSlip, 0),
+    for (law, starts) in [
+        (FrictionLaw::StickSlip, 1),
+        (FrictionLaw::SmoothStickSlip, 1),
         (FrictionLaw::SmoothStickSlip, 2),
     ] {
         let options = ServoDiagnoseOptions {
-            starts_per_parameter: 1 + extra,
+            starts_per_parameter: starts,
             fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
@@ -89,7 +89,7 @@ fn sweep() {
         let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
         let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
         println!(
-            "fits {law:?}, extra starts {extra}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            "fits {law:?}, starts per parameter {starts}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
             d.effects,
             1e3 * mean_mae(&n),
             n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),
