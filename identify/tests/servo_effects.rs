@@ -1,6 +1,7 @@
 //! The servo-pendulum's friction effects against the statics of one step: from rest (or a
 //! known speed) the stick–slip law either holds the joint (|τ_m + τ_g| within the friction
-//! budget) or lets it accelerate by (τ_m + τ_g ∓ F)·Δt/J, with F written out here by hand.
+//! budget) or lets it accelerate by (τ_m + τ_g ∓ F)·Δt/J, with F written out here by hand;
+//! and the sub-stepped integration against the same steps taken one by one.
 
 use nalgebra::SVector;
 use sinew_identify::model::Parametric;
@@ -136,4 +137,33 @@ fn load_stiction_holds_at_rest_and_fades_in_motion() {
     assert!(EffectKind::LoadStiction.plausible(&[1e-5, 0.5]).is_err());
     assert!(EffectKind::LoadStiction.plausible(&[0.1, 5.0]).is_err());
     assert!(EffectKind::LoadStiction.plausible(&[0.1, 0.5]).is_ok());
+}
+
+#[test]
+fn sub_steps_are_equal_steps_of_the_same_law_inside_the_interval() {
+    use std::time::Duration;
+    let plain = ServoPendulum::new(vec![EffectKind::QuadraticLoadFriction]);
+    let fine = plain.with_max_substep(Some(Duration::from_millis(1)));
+    let mut theta = NOMINAL.to_vec();
+    theta[5] = 0.01;
+    theta.push(0.6);
+    let constants = [KP, VIN, MASS, LENGTH];
+    // Moving against gravity, the goal ahead: the duty changes from one sub-step to the next.
+    let (x0, u) = (SVector::from([0.4, 1.5]), [0.7, 1.0]);
+    // 4.5 ms in at most 1 ms: five sub-steps of 0.9 ms.
+    let mut by_hand = x0;
+    for _ in 0..5 {
+        by_hand = plain.step(&theta, &constants, &by_hand, &u, 0.0009);
+    }
+    let sub = fine.step(&theta, &constants, &x0, &u, 0.0045);
+    assert!(
+        close(sub[0], by_hand[0]) && close(sub[1], by_hand[1]),
+        "{sub:?} vs {by_hand:?}"
+    );
+    // It is not one step of 4.5 ms.
+    let coarse = plain.step(&theta, &constants, &x0, &u, 0.0045);
+    assert!((coarse[1] - sub[1]).abs() > 1e-4, "{coarse:?} vs {sub:?}");
+    // An interval within the sub-step is one step.
+    let one = fine.step(&theta, &constants, &x0, &u, 0.0008);
+    assert_eq!(one, plain.step(&theta, &constants, &x0, &u, 0.0008));
 }
