@@ -56,9 +56,10 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
         println!("  {c:?}");
     }
     assert!(!d.effects.is_empty(), "{:?}", d.verdict);
-    // Measured: 42.4 mrad against 72.4 mrad for Coulomb + viscous (README, "Real logs").
+    // Measured: 36.1 mrad against 71.0 mrad for Coulomb + viscous (README, "Real logs"); one
+    // integration step per logged interval gave 42.4 mrad.
     assert!(
-        mean_mae(&diagnosed) < 0.65 * mean_mae(&nominal) && mean_mae(&diagnosed) < 0.047,
+        mean_mae(&diagnosed) < 0.6 * mean_mae(&nominal) && mean_mae(&diagnosed) < 0.040,
         "diagnosed {} vs nominal {} rad",
         mean_mae(&diagnosed),
         mean_mae(&nominal)
@@ -68,17 +69,17 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
 }
 
 #[test]
-#[ignore = "exact vs smooth friction in the fits, on the shipped logs (about a minute)"]
+#[ignore = "exact vs smooth friction in the fits, on the shipped logs (a few minutes)"]
 fn sweep() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
-    for (law, extra) in [
-        (FrictionLaw::StickSlip, 0),
-        (FrictionLaw::SmoothStickSlip, 0),
+    for (law, starts) in [
+        (FrictionLaw::StickSlip, 1),
+        (FrictionLaw::SmoothStickSlip, 1),
         (FrictionLaw::SmoothStickSlip, 2),
     ] {
         let options = ServoDiagnoseOptions {
-            extra_starts: extra,
+            starts_per_parameter: starts,
             fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
@@ -88,7 +89,7 @@ fn sweep() {
         let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
         let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
         println!(
-            "fits {law:?}, extra starts {extra}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            "fits {law:?}, starts per parameter {starts}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
             d.effects,
             1e3 * mean_mae(&n),
             n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),
@@ -118,6 +119,13 @@ fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
     let text = params.to_toml() + "\n[effects.backlash]\nwidth = 1.0\n";
     let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
     assert!(e.contains("[effects.backlash]"), "{e}");
+    // The shipped model is integrated in sub-steps, and a bad sub-step is named.
+    assert!(params.model.max_substep().is_some());
+    let text = params
+        .to_toml()
+        .replace("max_substep_s = 1e-3", "max_substep_s = -1e-3");
+    let e = ServoParams::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("max_substep_s = -0.001"), "{e}");
     let e = ServoParams::parse(&path, "model = \"screw-cable\"\n")
         .unwrap_err()
         .to_string();
@@ -125,7 +133,7 @@ fn the_shipped_diagnosed_model_reads_back_and_round_trips() {
 }
 
 #[test]
-#[ignore = "four diagnoses, each holding out one trajectory at both gains (about 13 min)"]
+#[ignore = "four diagnoses, each holding out one trajectory at both gains (about 2 min)"]
 fn by_trajectory() {
     let trajectories = ["sin_sin", "lift_and_drop", "up_and_down", "sin_time_square"];
     let (mut all, mut all_nominal): (Vec<LogScore>, Vec<LogScore>) = (Vec::new(), Vec::new());
@@ -159,6 +167,12 @@ fn by_trajectory() {
         1e3 * mean_mae(&all),
         1e3 * mean_mae(&all_nominal)
     );
-    // Measured: 61.5 against 74.0 mrad (one fold, lift_and_drop held out, is worse).
-    assert!(mean_mae(&all) < mean_mae(&all_nominal));
+    // Measured: 36.4 against 73.1 mrad; one integration step per logged interval gave 61.5
+    // against 74.0 mrad.
+    assert!(
+        mean_mae(&all) < 0.6 * mean_mae(&all_nominal) && mean_mae(&all) < 0.045,
+        "diagnosed {} vs nominal {} rad",
+        mean_mae(&all),
+        mean_mae(&all_nominal)
+    );
 }
