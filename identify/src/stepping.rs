@@ -1,12 +1,12 @@
 //! One simulation step of the screw-cable model with its parameters in any scalar, under the
 //! model's dry-friction law ([`FrictionLaw`]): RK4 on the equations (smooth sign), or
-//! stick–slip — RK4 on the equations without dry friction, then the friction impulse that
-//! stops each body within the step if its budget allows (docs/friction.md). Fits, the noise
-//! floor and the synthetic bench all step through here, so a model is simulated the same way
-//! wherever it is judged.
+//! stick–slip — RK4 with the dry friction of each sliding body as a torque of its budget
+//! against its motion, and a body at rest or stopping within the step held by stiction if the
+//! budget allows (docs/friction.md). Fits, the noise floor and the synthetic bench all step
+//! through here, so a model is simulated the same way wherever it is judged.
 
 use nalgebra::SVector;
-use sinew_actuators::friction::stick_slip_velocity;
+use sinew_actuators::friction::stick_slip_over_step;
 use sinew_actuators::{FrictionLaw, ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::Scalar;
 
@@ -46,7 +46,7 @@ fn derivative<S: Scalar, const NX: usize>(
     }
 }
 
-/// One RK4 step of `h` s.
+/// One RK4 step of `h` s on the equations (smooth sign).
 #[inline]
 fn rk4<S: Scalar, const NX: usize>(
     model: &ScrewCableSea,
@@ -54,15 +54,50 @@ fn rk4<S: Scalar, const NX: usize>(
     x: &SVector<S, NX>,
     u: S,
     h: f64,
-    with_dry_friction: bool,
 ) -> SVector<S, NX> {
     let half = S::from(0.5 * h);
-    let f = |x: &SVector<S, NX>| derivative(model, values, x, u, with_dry_friction);
+    let f = |x: &SVector<S, NX>| derivative(model, values, x, u, true);
     let k1 = f(x);
     let k2 = f(&(x + k1 * half));
     let k3 = f(&(x + k2 * half));
     let k4 = f(&(x + k3 * S::from(h)));
     x + (k1 + (k2 + k3) * S::from(2.0) + k4) * S::from(h / 6.0)
+}
+
+/// One RK4 step of `h` s without the smooth sign, each body whose `directions` entry is ±1
+/// (the sign of its velocity at the start) decelerated at every stage by its dry-friction
+/// budget B/J against that direction: a body that slides through the whole step gets the
+/// friction inside the step, where the viscous and spring terms see the velocity it lowers.
+/// Returns the state and each body's (motor, joint) RK4 mean of h·B/J (rad/s), the most the
+/// friction can change its velocity over the step.
+#[inline]
+fn rk4_sliding<S: Scalar, const NX: usize>(
+    model: &ScrewCableSea,
+    values: &[S; PARAMETER_COUNT],
+    x: &SVector<S, NX>,
+    u: S,
+    h: f64,
+    directions: [f64; 2],
+) -> (SVector<S, NX>, [S; 2]) {
+    let motor_inverse = values[ScrewCableParameter::MotorInertia as usize].recip();
+    let joint_inverse = values[ScrewCableParameter::LoadInertia as usize].recip();
+    let f = |x: &SVector<S, NX>| {
+        let mut d = derivative(model, values, x, u, false);
+        let (motor, joint) = model.dry_friction_with_parameters(values, &[x[0], x[1], x[2], x[3]]);
+        let rates = [motor * motor_inverse, joint * joint_inverse];
+        d[1] -= rates[0] * S::from(directions[0]);
+        d[3] -= rates[1] * S::from(directions[1]);
+        (d, rates)
+    };
+    let half = S::from(0.5 * h);
+    let (k1, r1) = f(x);
+    let (k2, r2) = f(&(x + k1 * half));
+    let (k3, r3) = f(&(x + k2 * half));
+    let (k4, r4) = f(&(x + k3 * S::from(h)));
+    let two = S::from(2.0);
+    let sixth = S::from(h / 6.0);
+    let decrements = std::array::from_fn(|i| (r1[i] + (r2[i] + r3[i]) * two + r4[i]) * sixth);
+    (x + (k1 + (k2 + k3) * two + k4) * sixth, decrements)
 }
 
 /// One step of `h` s from `x` under command `u` (A) held over the step, with the model's
@@ -76,26 +111,33 @@ pub(crate) fn step<S: Scalar, const NX: usize>(
     h: f64,
 ) -> SVector<S, NX> {
     match model.friction {
-        FrictionLaw::Smooth => rk4(model, values, x, u, h, true),
+        FrictionLaw::Smooth => rk4(model, values, x, u, h),
         FrictionLaw::StickSlip => {
-            let mut next = rk4(model, values, x, u, h, false);
-            let (motor, joint) =
-                model.dry_friction_with_parameters(values, &[next[0], next[1], next[2], next[3]]);
-            let inertia = |p: ScrewCableParameter| values[p as usize];
+            let direction = |v: S| {
+                let v = v.re();
+                if v == 0.0 {
+                    0.0
+                } else {
+                    v.signum()
+                }
+            };
+            let directions = [direction(x[1]), direction(x[3])];
+            let (mut next, decrements) = rk4_sliding(model, values, x, u, h, directions);
             let hs = S::from(h);
-            for (velocity, angle, budget, parameter) in [
-                (1, 0, motor, ScrewCableParameter::MotorInertia),
-                (3, 2, joint, ScrewCableParameter::LoadInertia),
-            ] {
-                if budget.re() <= 0.0 {
+            for (body, (velocity, angle)) in [(1, 0), (3, 2)].into_iter().enumerate() {
+                let (decrement, moving) = (decrements[body], directions[body]);
+                if decrement.re() <= 0.0 || next[velocity].re() * moving > 0.0 {
+                    // No dry friction, or slid through the step: the RK4 state stands.
                     continue;
                 }
-                let sliding = next[velocity];
-                let stopped = stick_slip_velocity(sliding, hs * budget / inertia(parameter));
-                next[velocity] = stopped;
-                // A body under dry friction moves by the trapezoid of its velocities: a stuck
-                // one (0 before and after) does not creep.
-                next[angle] = x[angle] + (x[velocity] + stopped) * S::from(0.5 * h);
+                // At rest, or stopped within the step: the velocity the drive alone would
+                // have given, then stiction or a slide off the other way.
+                let driven = next[velocity] + decrement * S::from(moving);
+                let (end, mean) = stick_slip_over_step(x[velocity], driven, decrement);
+                next[velocity] = end;
+                // It moves by its mean velocity over the step: a stuck body (0 before and
+                // after) does not creep.
+                next[angle] = x[angle] + mean * hs;
             }
             next
         }

@@ -80,10 +80,17 @@ fn substeps_at_deflection(
     let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
     let lag_rate = e.current_lag.map_or(0.0, |l| 1.0 / l.time_constant);
     let rate = motor_rate.max(load_rate).max(lag_rate);
+    // Stick–slip decides sticking and break-away once per step: steps of 0.25 ms or less
+    // (measured on the independent bench's null log: at 0.5 ms the motor-side parameters
+    // moved by up to 2 %, at 0.25 ms by under 0.8 %).
+    let minimum = match model.friction {
+        sinew_actuators::FrictionLaw::Smooth => minimum.max(1),
+        sinew_actuators::FrictionLaw::StickSlip => minimum.max((dt / 2.5e-4).ceil() as usize),
+    };
     let needed = (dt * rate / 1.4).ceil();
     if needed.is_finite() {
-        (needed as usize).clamp(minimum.max(1), 10_000)
+        (needed as usize).clamp(minimum, 10_000)
     } else {
-        minimum.max(1)
+        minimum
     }
 }

@@ -1,7 +1,7 @@
 //! An independent simulator of the screw-nut-cable identification bench, written apart from
 //! Sinew's own models (docs/independent_bench.md): two masses and a cable, dry friction as
 //! stick–slip (the torque that would stop the body, clipped to the friction budget), one of
-//! nine hidden effects at sizes up to 2.5× the Coulomb level, semi-implicit Euler at 20 kHz,
+//! nine hidden effects at sizes up to 2.5× the Coulomb level, semi-implicit Euler at 200 kHz,
 //! a PID bench controller at 1 kHz, 14-bit motor and 16-bit joint encoders, current noise.
 //! It writes the CSV the `sinew` CLI reads (`t,current,theta_m,q,tau_ext`). Deterministic for
 //! a seed.
@@ -63,14 +63,17 @@ impl BenchCase {
         PlantParameters::sweep_truth()
     }
 
-    /// 30 s at 1 kHz, 20 plant steps per sample, 14/16-bit encoders, 0.03 A current noise.
+    /// 30 s at 1 kHz, 200 plant steps per sample, 14/16-bit encoders, 0.03 A current noise.
+    /// Symplectic Euler is first order: its damping acts on the velocity of half a step
+    /// before, which at 20 steps per sample (d_L/J_L·h/2 ≈ 1 %) made the log's load look 2 %
+    /// lighter than its J_L to a fit; at 200 the bias is 0.2 %.
     pub fn new(effect: HiddenEffect, seed: u64) -> Self {
         Self {
             parameters: Self::truth(),
             effect,
             duration: 30.0,
             sample_rate: 1000.0,
-            substeps: 20,
+            substeps: 200,
             sensors: Sensors {
                 motor_bits: 14,
                 joint_bits: 16,
