@@ -52,7 +52,7 @@ impl FrictionLaw {
 /// assert_eq!(stick_slip_over_step(3.0, 2.0, 0.5), (1.5, 2.25));
 /// // Stopped at 1/6 of the step by drive and friction, then pushed back by a drive of 5
 /// // against a budget of 1 over the remaining 5/6: −4·5/6.
-/// let (end, mean) = stick_slip_over_step(1.0, -4.0, 1.0);
+/// let (end, mean): (f64, f64) = stick_slip_over_step(1.0, -4.0, 1.0);
 /// assert!((end + 10.0 / 3.0).abs() < 1e-12);
 /// assert!((mean - (1.0 / 6.0 - 50.0 / 18.0) / 2.0).abs() < 1e-12);
 /// // Stopped within the step by a drive inside the budget: stuck.

@@ -177,12 +177,13 @@ mod tests {
         let values = parameter_values(&model);
         let p = model.parameters;
         let h = 1e-5;
-        // Moving together (no deflection) at 50 rad/s: one step loses (C_f + d_M ω)·h/J_M
-        // (to first order in h; the spring stays relaxed).
+        // Moving together (no deflection) at 50 rad/s, the spring relaxed over one step:
+        // J_M ω̇ = −C_f − d_M ω, so ω(h) = (ω₀ + C_f/d_M)·exp(−d_M h/J_M) − C_f/d_M.
         let w = 50.0;
         let x = SVector::from([0.0, w, 0.0, w / p.reduction]);
         let next = step(&model, &values, &x, 0.0, h);
-        let expected = w - h * (p.coulomb_friction + p.motor_damping * w) / p.motor_inertia;
+        let terminal = p.coulomb_friction / p.motor_damping;
+        let expected = (w + terminal) * (-p.motor_damping * h / p.motor_inertia).exp() - terminal;
         assert!(
             (next[1] - expected).abs() < 1e-3 * (w - expected),
             "{} vs {expected}",
