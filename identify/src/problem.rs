@@ -185,13 +185,13 @@ impl Problem<'_> {
         let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
         let mut r = DVector::zeros(rows);
         let mut jz = DMatrix::zeros(rows, m);
-        for iteration in 0..INITIAL_STATE_ITERATIONS {
+        let simulate = |x0: &SVector<f64, NX>, r: &mut DVector<f64>, jz: &mut DMatrix<f64>| {
             let mut seeded = x0.map(Z::from_re);
             for (c, &i) in free_states.iter().enumerate() {
                 seeded[i] = seeded[i].derivative(c);
             }
             let mut row = 0;
-            let ok = simulate_window::<Z, NX>(
+            simulate_window::<Z, NX>(
                 model,
                 &lifted,
                 self.log,
@@ -211,25 +211,59 @@ impl Problem<'_> {
                         row += 2;
                     }
                 },
-            );
-            if !ok {
-                return None;
-            }
-            let normal = jz.tr_mul(&jz);
-            let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
-            let normal = normal + DMatrix::identity(m, m) * ridge;
-            let step = -normal.cholesky()?.solve(&jz.tr_mul(&r));
+            )
+        };
+        // Gauss–Newton, damped (Levenberg) only after a step that raised the cost: the
+        // damping, relative to the largest diagonal of the normal matrix, shortens the step
+        // along poorly determined directions and leaves the well determined ones. A body that
+        // sticks at the window's start (a stuck encoder gives a smoothed velocity of exactly
+        // 0) moves by v₀²/2a for a small v₀: its residuals do not depend on v₀ to first
+        // order, and the undamped step along that near-null direction lands at several rad/s
+        // with a window cost up to 10⁷ times the measured start's, while the other body's
+        // velocity still needs its step. Windows whose steps all lower the cost are solved
+        // exactly as by Gauss–Newton.
+        if !simulate(&x0, &mut r, &mut jz) {
+            return None;
+        }
+        let mut best = (r.norm_squared(), x0);
+        let (mut normal, mut gradient) = (jz.tr_mul(&jz), jz.tr_mul(&r));
+        // Whether r and jz belong to `best`.
+        let mut at_best = true;
+        let (mut damping, mut accepted, mut rejected) = (0.0, 1, 0);
+        while accepted < INITIAL_STATE_ITERATIONS && rejected < INITIAL_STATE_ITERATIONS {
+            let largest = normal.diagonal().max().max(f64::MIN_POSITIVE);
+            let damped = &normal + DMatrix::identity(m, m) * ((1e-12 + damping) * largest);
+            let step = -damped.cholesky()?.solve(&gradient);
             // Converged when the step would reduce |r|² by less than 1e-7 of it: far below
             // what moves the outer fit, and reached in two or three passes.
-            let predicted = -step.dot(&jz.tr_mul(&r));
-            if !self.estimate_initial_state
-                || predicted <= 1e-7 * r.norm_squared() + 1e-18
-                || iteration + 1 == INITIAL_STATE_ITERATIONS
-            {
+            let predicted = -step.dot(&gradient);
+            if !self.estimate_initial_state || predicted <= 1e-7 * best.0 + 1e-18 {
                 break;
             }
+            x0 = best.1;
             for (c, &i) in free_states.iter().enumerate() {
                 x0[i] += step[c];
+            }
+            let cost = if simulate(&x0, &mut r, &mut jz) {
+                r.norm_squared()
+            } else {
+                f64::INFINITY
+            };
+            at_best = cost <= best.0;
+            if at_best {
+                best = (cost, x0);
+                (normal, gradient) = (jz.tr_mul(&jz), jz.tr_mul(&r));
+                accepted += 1;
+                damping = if damping > 1e-9 { 0.1 * damping } else { 0.0 };
+            } else {
+                rejected += 1;
+                damping = if damping > 0.0 { 10.0 * damping } else { 1e-3 };
+            }
+        }
+        if !at_best {
+            x0 = best.1;
+            if !simulate(&x0, &mut r, &mut jz) {
+                return None;
             }
         }
         Some((r, jz, x0))

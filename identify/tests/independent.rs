@@ -152,3 +152,50 @@ fn identify_recovers_the_null_log_within_2_percent() {
     }
     assert!(worst < 0.02, "worst relative error {:.2} %", 100.0 * worst);
 }
+
+/// One case of the sweep with progress on stderr, chosen by name in `SINEW_INDEPENDENT_CASE`
+/// (e.g. `stribeck_friction`; absent: the null case): the verdict, every candidate scored and
+/// the nominal and final parameters, to see why a case ends as it does.
+#[test]
+#[ignore = "one workflow run on a 30 s log"]
+fn one_case_in_detail() {
+    let wanted = std::env::var("SINEW_INDEPENDENT_CASE").unwrap_or_else(|_| "none".into());
+    let (i, effect) = HiddenEffect::sweep()
+        .into_iter()
+        .enumerate()
+        .find(|(_, e)| e.name() == wanted)
+        .unwrap_or_else(|| panic!("no sweep case named {wanted:?}"));
+    let log = log_of(effect, 1 + i as u64, 30.0);
+    let options = DiagnoseOptions {
+        progress: true,
+        ..DiagnoseOptions::default()
+    };
+    let started = Instant::now();
+    let diagnosis = diagnose(&log, &ScrewCableSea::paper(), &options).unwrap();
+    let report = &diagnosis.report;
+    println!(
+        "{wanted}: {:?} in {:.1} s; held-out RMSE before {:?}, after {:?}; nominal floor {:?}, \
+         final floor {:?}",
+        report.verdict,
+        started.elapsed().as_secs_f64(),
+        report.rmse_before,
+        report.rmse_after,
+        report.nominal_noise_floor,
+        report.noise_floor
+    );
+    for c in &report.candidates {
+        println!(
+            "step {} {} ({}): profile gain {:.1} %, ΔBIC {:.1}, held-out gain {:.1} %, {:?}; {:?}",
+            c.step,
+            c.name,
+            c.shape,
+            100.0 * c.profile_gain,
+            c.criterion_gain,
+            100.0 * c.heldout_improvement,
+            c.rejection,
+            c.parameters
+        );
+    }
+    println!("nominal {:?}", report.nominal_parameters);
+    println!("final {:?}", report.final_parameters);
+}
