@@ -154,8 +154,10 @@ fn identify_recovers_the_null_log_within_2_percent() {
 }
 
 /// One case of the sweep with progress on stderr, chosen by name in `SINEW_INDEPENDENT_CASE`
-/// (e.g. `stribeck_friction`; absent: the null case): the verdict, every candidate scored and
-/// the nominal and final parameters, to see why a case ends as it does.
+/// (e.g. `stribeck_friction`; absent: the null case): prints every candidate scored and the
+/// nominal and final parameters, to see why a case ends as it does, and checks the verdict
+/// and the first effect named as the sweep does. `SINEW_INDEPENDENT_LAW`
+/// (`smooth` or `stick_slip`) fixes the friction law instead of choosing it from the data.
 #[test]
 #[ignore = "one workflow run on a 30 s log"]
 fn one_case_in_detail() {
@@ -166,10 +168,17 @@ fn one_case_in_detail() {
         .find(|(_, e)| e.name() == wanted)
         .unwrap_or_else(|| panic!("no sweep case named {wanted:?}"));
     let log = log_of(effect, 1 + i as u64, 30.0);
-    let options = DiagnoseOptions {
+    let mut options = DiagnoseOptions {
         progress: true,
         ..DiagnoseOptions::default()
     };
+    if let Ok(law) = std::env::var("SINEW_INDEPENDENT_LAW") {
+        let law = [FrictionLaw::Smooth, FrictionLaw::StickSlip]
+            .into_iter()
+            .find(|l| l.name() == law)
+            .unwrap_or_else(|| panic!("no friction law named {law:?}"));
+        options.friction_laws = vec![law];
+    }
     let started = Instant::now();
     let diagnosis = diagnose(&log, &ScrewCableSea::paper(), &options).unwrap();
     let report = &diagnosis.report;
@@ -198,4 +207,11 @@ fn one_case_in_detail() {
     }
     println!("nominal {:?}", report.nominal_parameters);
     println!("final {:?}", report.final_parameters);
+    let (want_verdict, want_first) = expected(effect);
+    let first = report.effects.first().map_or("-", |e| e.name);
+    assert_eq!(
+        (report.verdict, first),
+        (want_verdict, want_first),
+        "{wanted}"
+    );
 }

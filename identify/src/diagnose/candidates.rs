@@ -10,7 +10,7 @@ use sinew_actuators::ScrewCableParameter;
 
 use crate::fit::{
     default_free_parameters, evaluate, fit_on_windows, stable_substeps_for_log, Bounds, Evaluation,
-    Fit, FitOptions,
+    Fit, FitOptions, Signals,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -209,6 +209,37 @@ pub(super) fn unrefitted(
     }
 }
 
+/// The held-out gain (–) a candidate must bring over a model with held-out errors `heldout`
+/// and noise floor `floor` (rad), signals weighted by `weights` (rad) as in every fit:
+/// `options.heldout_improvement`, or a quarter of the gain that would take the model down to
+/// its floor when that is smaller. No model can gain more than its excess over its floor (a
+/// signal already below its floor gains nothing), so a fixed 5 % rejects every effect whose
+/// missing part is smaller than that: on the independent bench's hardening-spring log the
+/// nominal model is 4 % above its q floor, 1.4 % above in the weighted total, and the refit
+/// that recovers k₃ within 5 % gains 0.4 % held out. Part of a small excess is the floor
+/// estimate's own scatter (a few noise realisations), so a real effect removes only part
+/// of it; a shape fitted to noise makes the held-out error worse, not better (−0.9 % and
+/// −1.1 % for the best candidates on the null log), and the amplitude's significance test
+/// bounds it too.
+pub(super) fn required_heldout_gain(
+    heldout: &Evaluation,
+    floor: &Signals,
+    weights: Signals,
+    options: &DiagnoseOptions,
+) -> f64 {
+    let weighted =
+        |theta_m: f64, q: f64| (theta_m / weights.theta_m).powi(2) + (q / weights.q).powi(2);
+    let (rmse, floor) = (heldout.rmse, floor);
+    let now = weighted(rmse.theta_m, rmse.q);
+    let at_floor = weighted(rmse.theta_m.min(floor.theta_m), rmse.q.min(floor.q));
+    let available = if now > 0.0 {
+        1.0 - (at_floor / now).sqrt()
+    } else {
+        0.0
+    };
+    options.heldout_improvement.min(0.25 * available)
+}
+
 /// Refits `screened` (the current model plus one effect) and scores it against `current`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn score(
@@ -223,6 +254,7 @@ pub(super) fn score(
     nominal: &ScrewCableSea,
     options: &DiagnoseOptions,
     critical: f64,
+    required_gain: f64,
 ) -> Result<Scored, Box<CandidateScore>> {
     let mut score = CandidateScore {
         step,
@@ -356,11 +388,11 @@ pub(super) fn score(
             "ΔBIC {:.1} ≤ {}",
             score.criterion_gain, options.bic_threshold
         ))
-    } else if score.heldout_improvement < options.heldout_improvement {
+    } else if score.heldout_improvement < required_gain {
         Some(format!(
             "held-out gain {:.1} % < {:.1} %",
             100.0 * score.heldout_improvement,
-            100.0 * options.heldout_improvement
+            100.0 * required_gain
         ))
     } else {
         report::implausible(kind, &candidate, nominal, critical)

@@ -11,7 +11,7 @@ use super::report::CandidateScore;
 use super::screening::{screen, Screened};
 use super::search::Search;
 use super::significance::critical_value;
-use crate::fit::{evaluate, Evaluation, Fit};
+use crate::fit::{evaluate, Evaluation, Fit, Signals};
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
 
@@ -56,22 +56,29 @@ pub(super) fn forward_step(
     profiling: &Profiling,
     step: usize,
     current: &Fit,
-    current_heldout: &Evaluation,
+    (current_heldout, current_floor): (&Evaluation, &Signals),
     removed: &[&'static str],
     candidates: &mut Vec<CandidateScore>,
     progress: &dyn Fn(String),
 ) -> Option<Scored> {
     let (profiled, hypotheses) = profile_all(search, profiling, step, current, removed, progress);
     let critical = critical_value(search.options.significance_level, hypotheses);
+    let required = candidates::required_heldout_gain(
+        current_heldout,
+        current_floor,
+        search.weights,
+        search.options,
+    );
     progress(format!(
         "step {step}: {hypotheses} shapes screened: an amplitude needs {critical:.2} standard \
-         errors"
+         errors, the held-out error a gain of {:.1} %",
+        100.0 * required
     ));
     refit_best(
         search,
         step,
         profiled,
-        critical,
+        (critical, required),
         current,
         current_heldout,
         candidates,
@@ -156,13 +163,13 @@ fn profile_all(
 /// Refits and scores the first `options.refits_per_step` of `profiled` (best first) whose
 /// gain is within `options.refit_gain_fraction` of the best one's, and reports the others
 /// unrefitted: the best that passes the acceptance rules (amplitudes `critical` standard
-/// errors from 0), by ΔBIC.
+/// errors from 0, a held-out gain of at least `required_gain`), by ΔBIC.
 #[allow(clippy::too_many_arguments)]
 fn refit_best(
     search: &Search<'_>,
     step: usize,
     profiled: Vec<(EffectKind, Screened)>,
-    critical: f64,
+    (critical, required_gain): (f64, f64),
     current: &Fit,
     current_heldout: &Evaluation,
     candidates: &mut Vec<CandidateScore>,
@@ -196,6 +203,7 @@ fn refit_best(
             search.nominal,
             options,
             critical,
+            required_gain,
         );
         match scored {
             Ok(scored) => {

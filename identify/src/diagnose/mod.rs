@@ -218,7 +218,7 @@ pub fn diagnose(
             &profiling,
             step,
             &current,
-            &current_heldout,
+            (&current_heldout, &current_floor),
             &removed,
             &mut candidates,
             &progress,

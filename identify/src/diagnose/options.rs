@@ -21,7 +21,9 @@ pub struct DiagnoseOptions {
     pub fit_duration: f64,
     /// ΔBIC (effective N) an effect must gain (–); > 10 is very strong evidence.
     pub bic_threshold: f64,
-    /// Relative improvement of the held-out weighted RMS error an effect must bring (–).
+    /// Relative improvement of the held-out weighted RMS error an effect must bring (–), or
+    /// a quarter of the improvement that would take the model to its noise floor when that
+    /// is less (a model just above its floor cannot gain 5 %).
     pub heldout_improvement: f64,
     /// Family-wise significance level of the effect amplitude's Wald test (–, in (0, 1)):
     /// the refitted amplitude over its cluster-robust standard error must exceed the
@@ -53,9 +55,10 @@ pub struct DiagnoseOptions {
     /// signal exceeds this factor of its noise floor (–, ≤ `noise_floor_factor`): an effect
     /// can be real and significant below the verdict's factor (the held-out-gain, ΔBIC and
     /// significance rules decide), and a model within this factor has nothing left to find.
-    /// At 1.1 the workflow names the small effects of the independent bench (current lag,
-    /// load-dependent friction at 1.3–1.5× their floor); the amplitude's significance test
-    /// (`significance_level`) keeps the search from naming noise on a log without one.
+    /// At 1.0 (searching whenever the model is above its floor) the workflow names the small
+    /// effects of the independent bench (a hardening spring 4 % above the q floor); the
+    /// amplitude's significance test (`significance_level`) and the held-out rule keep the
+    /// search from naming noise on a log without one.
     pub search_floor_factor: f64,
     /// Motor revolutions per screw revolution (–), for position-dependent friction.
     pub screw_ratio: f64,
@@ -113,7 +116,7 @@ impl Default for DiagnoseOptions {
             friction_laws: vec![FrictionLaw::Smooth, FrictionLaw::StickSlip],
             law_selection_iterations: 8,
             law_selection_duration: 2.0,
-            search_floor_factor: 1.1,
+            search_floor_factor: 1.0,
             screw_ratio: 1.0,
             harmonics: (1..=6).collect(),
             cogging_cycles: (1..=24).chain([30, 36, 48, 60, 72]).collect(),
