@@ -97,7 +97,8 @@ pub struct DiagnoseOptions {
 
 impl Default for DiagnoseOptions {
     /// Sensors estimated from the log, both friction laws tried, 6 s of fitting, ΔBIC > 10,
-    /// 5 % held-out gain.
+    /// 5 % held-out gain (or a quarter of the excess over the floor when less), the search from
+    /// the floor itself.
     fn default() -> Self {
         Self {
             fit: FitOptions {
