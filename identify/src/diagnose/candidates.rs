@@ -71,6 +71,59 @@ pub(super) fn bounds(nominal: &ScrewCableSea) -> Bounds {
     }
 }
 
+/// The eq. (1) parameters of `model` pressed against the box every fit keeps around `nominal`
+/// (within 2 % of ×[`BOUND_FACTOR`] either way). A nominal fit that ends on its box has
+/// absorbed something the model lacks along a degenerate direction (the independent bench's
+/// Stribeck bump taken up by J_M ×3 and d_M ÷3), and a candidate refitted from it tends to
+/// stay in that basin.
+fn pinned(model: &ScrewCableSea, nominal: &ScrewCableSea) -> Vec<ScrewCableParameter> {
+    let limit = 0.98 * BOUND_FACTOR;
+    ScrewCableParameter::ALL
+        .into_iter()
+        .filter(|p| p.effect().is_none())
+        .filter(|&p| match (model.parameter(p), nominal.parameter(p)) {
+            (Some(now), Some(reference)) if reference > 0.0 && now > 0.0 => {
+                !(1.0 / limit..=limit).contains(&(now / reference))
+            }
+            _ => false,
+        })
+        .collect()
+}
+
+/// `model` with each of `pinned` back at its value in `nominal`, the centre of its box.
+fn unpinned(
+    model: &ScrewCableSea,
+    nominal: &ScrewCableSea,
+    pinned: &[ScrewCableParameter],
+) -> ScrewCableSea {
+    let mut out = *model;
+    for &p in pinned {
+        if let Some(value) = nominal.parameter(p) {
+            // The nominal model's own value: always valid.
+            let _ = out.set_parameter(p, value);
+        }
+    }
+    out
+}
+
+/// The better of two refits (lower training cost; a failed one loses).
+fn better(
+    a: Result<Fit, crate::fit::FitError>,
+    b: Result<Fit, crate::fit::FitError>,
+) -> Result<Fit, crate::fit::FitError> {
+    match (a, b) {
+        (Ok(a), Ok(b)) => Ok(
+            if a.report.training.weighted_rss <= b.report.training.weighted_rss {
+                a
+            } else {
+                b
+            },
+        ),
+        (Ok(a), Err(_)) => Ok(a),
+        (Err(_), b) => b,
+    }
+}
+
 /// The cost on the profile `windows` of `model` with only `partners` refitted by the same
 /// short fit as a profile: the baseline a profile's gain is measured from, so that an effect
 /// is not credited with what refitting its partners on a subset of windows alone gains.
@@ -313,20 +366,22 @@ pub(super) fn score(
     let candidate = if rss(&screened.model) <= rss(&current.model) {
         profiled
     } else {
-        match (
+        better(
             profiled,
             refit(&nested(kind, &screened.model, &current.model)),
-        ) {
-            (Ok(a), Ok(b)) => Ok(
-                if a.report.training.weighted_rss <= b.report.training.weighted_rss {
-                    a
-                } else {
-                    b
-                },
-            ),
-            (Ok(a), Err(_)) => Ok(a),
-            (Err(_), b) => b,
-        }
+        )
+    };
+    // When the current model presses on its box, a third start: the profiled effect with
+    // those parameters back at their nominal values, so that the effect can take up what
+    // the degenerate direction had absorbed.
+    let pinned = pinned(&current.model, nominal);
+    let candidate = if pinned.is_empty() {
+        candidate
+    } else {
+        better(
+            candidate,
+            refit(&unpinned(&screened.model, nominal, &pinned)),
+        )
     };
     let candidate = match candidate {
         Ok(f) => f,

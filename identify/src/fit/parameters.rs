@@ -6,6 +6,7 @@ use nalgebra::DVector;
 use sinew_actuators::{ParameterError, ScrewCableParameter, ScrewCableSea};
 
 use super::options::FitError;
+use super::substeps::STICK_SLIP_MAX_STEP;
 use crate::problem::Transform;
 
 /// The parameters fitted by default: eq. (1) without R (a design value) and μ (only μ·K_T is
@@ -94,6 +95,22 @@ pub(crate) fn box_bounds(
     free.iter()
         .zip(transforms)
         .map(|(&p, t)| match (bounds, t) {
+            (Some(b), Transform::Log)
+                if p == ScrewCableParameter::StribeckVelocity
+                    && b.reference.friction == sinew_actuators::FrictionLaw::StickSlip =>
+            {
+                // Under stick–slip a Stribeck velocity below the velocity change of one step
+                // under the Coulomb friction acts only on a body at rest: v_s → 0 with the
+                // excess → ∞ is a pure break-away term, a degenerate direction of the fit
+                // (it ends at v_s ~ 1e-59 rad/s on the independent bench's Stribeck log).
+                let r = &b.reference.parameters;
+                let floor = STICK_SLIP_MAX_STEP * r.coulomb_friction / r.motor_inertia;
+                if floor > 0.0 && floor.is_finite() {
+                    (t.to_phi(floor), f64::INFINITY)
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                }
+            }
             (Some(b), Transform::Log) if p.effect().is_none() => {
                 let centre = b.reference.parameter(p).unwrap_or(0.0);
                 if centre > 0.0 {

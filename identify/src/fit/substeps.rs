@@ -5,6 +5,9 @@ use sinew_actuators::ScrewCableSea;
 
 use crate::log::BenchLog;
 
+/// The longest integration step of a stick–slip fit (s).
+pub(crate) const STICK_SLIP_MAX_STEP: f64 = 2.5e-4;
+
 /// RK4 steps per sample period `dt` (s), at least `minimum`, such that the model's fastest
 /// rate λ keeps λ·h ≤ 1.4 (RK4 is stable to 2.78 on the real axis; the margin covers the fit
 /// moving the parameters). The fastest rates: the smoothed dry friction near zero speed, a
@@ -80,12 +83,14 @@ fn substeps_at_deflection(
     let load_rate = coupled.sqrt() + p.load_damping / p.load_inertia;
     let lag_rate = e.current_lag.map_or(0.0, |l| 1.0 / l.time_constant);
     let rate = motor_rate.max(load_rate).max(lag_rate);
-    // Stick–slip decides sticking and break-away once per step: steps of 0.25 ms or less
+    // Stick–slip decides sticking and break-away once per step: steps of STICK_SLIP_MAX_STEP or less
     // (measured on the independent bench's null log: at 0.5 ms the motor-side parameters
     // moved by up to 2 %, at 0.25 ms by under 0.8 %).
     let minimum = match model.friction {
         sinew_actuators::FrictionLaw::Smooth => minimum.max(1),
-        sinew_actuators::FrictionLaw::StickSlip => minimum.max((dt / 2.5e-4).ceil() as usize),
+        sinew_actuators::FrictionLaw::StickSlip => {
+            minimum.max((dt / STICK_SLIP_MAX_STEP).ceil() as usize)
+        }
     };
     let needed = (dt * rate / 1.4).ceil();
     if needed.is_finite() {
