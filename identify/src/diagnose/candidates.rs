@@ -76,7 +76,7 @@ pub(super) fn bounds(nominal: &ScrewCableSea) -> Bounds {
 /// absorbed something the model lacks along a degenerate direction (the independent bench's
 /// Stribeck bump taken up by J_M ×3 and d_M ÷3), and a candidate refitted from it tends to
 /// stay in that basin.
-fn pinned(model: &ScrewCableSea, nominal: &ScrewCableSea) -> Vec<ScrewCableParameter> {
+pub(super) fn pinned(model: &ScrewCableSea, nominal: &ScrewCableSea) -> Vec<ScrewCableParameter> {
     let limit = 0.98 * BOUND_FACTOR;
     ScrewCableParameter::ALL
         .into_iter()

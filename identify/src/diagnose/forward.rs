@@ -162,8 +162,12 @@ fn profile_all(
 
 /// Refits and scores the first `options.refits_per_step` of `profiled` (best first) whose
 /// gain is within `options.refit_gain_fraction` of the best one's, and reports the others
-/// unrefitted: the best that passes the acceptance rules (amplitudes `critical` standard
-/// errors from 0, a held-out gain of at least `required_gain`), by ΔBIC.
+/// unrefitted. A leader whose refit ends on the box of the fits is no reference: its profile
+/// gain came along the degenerate direction (on the independent position-dependent-friction
+/// log a 2-cycle cogging torque led the profiles at 54 % against the friction ripple's 25 %
+/// and refitted onto J_M ×3), so the gain of the best refit off the box is. Returns the best
+/// candidate that passes the acceptance rules (amplitudes `critical` standard errors from 0,
+/// a held-out gain of at least `required_gain`), by ΔBIC.
 #[allow(clippy::too_many_arguments)]
 fn refit_best(
     search: &Search<'_>,
@@ -178,11 +182,12 @@ fn refit_best(
     let options = search.options;
     let heldout_of = |model: &_, substeps| search.heldout(model, substeps);
     let mut best: Option<Scored> = None;
-    let best_gain = profiled.first().map_or(0.0, |(_, s)| s.profile_gain);
+    let mut reference_gain: Option<f64> = None;
     for (rank, (kind, screened)) in profiled.into_iter().enumerate() {
         let name = kind.name();
         if rank >= options.refits_per_step
-            || (rank > 0 && screened.profile_gain < options.refit_gain_fraction * best_gain)
+            || reference_gain
+                .is_some_and(|g| screened.profile_gain < options.refit_gain_fraction * g)
         {
             candidates.push(candidates::unrefitted(kind, step, &screened, rank));
             continue;
@@ -191,6 +196,7 @@ fn refit_best(
             "step {step}: refitting {name} from {:?}",
             kind.parameters_in(&screened.model)
         ));
+        let screened_gain = screened.profile_gain;
         let scored = candidates::score(
             kind,
             step,
@@ -205,6 +211,13 @@ fn refit_best(
             critical,
             required_gain,
         );
+        if reference_gain.is_none()
+            && scored
+                .as_ref()
+                .is_ok_and(|s| candidates::pinned(&s.fit.model, search.nominal).is_empty())
+        {
+            reference_gain = Some(screened_gain);
+        }
         match scored {
             Ok(scored) => {
                 let z = super::report::amplitude(kind, &scored.fit)

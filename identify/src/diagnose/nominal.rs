@@ -54,7 +54,8 @@ pub(super) fn resolve_sensors(
 /// The nominal fit under each friction law of `options` (bounded: an unmodelled effect can
 /// pull an unbounded fit into a degenerate corner — a motor-side friction ripple drove J_M up
 /// ×1e5, making θm ballistic), the best kept: lowest training weighted RSS with the first
-/// law's signal weights. Returns it with each law's cost.
+/// law's signal weights (laws within [`LAW_TIE`] of it on the short fits are compared on
+/// their full fits). Returns it with each law's short-fit cost.
 pub(super) fn fit_nominal(
     nominal: &ScrewCableSea,
     fit_log: &BenchLog,
@@ -90,7 +91,7 @@ pub(super) fn fit_nominal(
         ..options.fit
     };
     let mut costs = BTreeMap::new();
-    let mut best: Option<(f64, Fit)> = None;
+    let mut fitted_laws: Vec<(f64, Fit)> = Vec::new();
     let mut weights = None;
     let mut last_error = None;
     for &law in &options.friction_laws {
@@ -126,35 +127,71 @@ pub(super) fn fit_nominal(
             law.name()
         ));
         costs.insert(law.name().to_string(), cost);
-        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((cost, fitted));
-        }
+        fitted_laws.push((cost, fitted));
     }
-    match (best, last_error) {
-        (Some((_, fit)), _) if selecting => {
-            let start = ScrewCableSea {
-                friction: fit.model.friction,
-                ..*nominal
-            };
-            let full = fit_on_windows(
-                &fit.model,
-                full_log,
-                &full_windows,
-                &default_free_parameters(&fit.model),
-                &options.fit,
-                Some(&candidates::bounds(&start)),
-            )?;
-            Ok((full, costs))
+    fitted_laws.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let best_cost = fitted_laws.first().map_or(f64::INFINITY, |(c, _)| *c);
+    match (fitted_laws.is_empty(), last_error) {
+        (false, _) if selecting => {
+            // Every law whose short fit is within LAW_TIE of the best is fitted to the end,
+            // and the better full fit is kept (equal weights).
+            let mut best: Option<(f64, Fit)> = None;
+            let mut full_weights = None;
+            for (_, fit) in fitted_laws
+                .into_iter()
+                .filter(|(c, _)| *c <= LAW_TIE * best_cost)
+            {
+                let start = ScrewCableSea {
+                    friction: fit.model.friction,
+                    ..*nominal
+                };
+                let full = fit_on_windows(
+                    &fit.model,
+                    full_log,
+                    &full_windows,
+                    &default_free_parameters(&fit.model),
+                    &options.fit,
+                    Some(&candidates::bounds(&start)),
+                )?;
+                let w = *full_weights.get_or_insert(full.report.signal_weights);
+                let cost = evaluate(
+                    &full.model,
+                    full_log,
+                    &full_windows,
+                    WindowSet::Training,
+                    w,
+                    full.report.substeps,
+                )
+                .map_or(f64::INFINITY, |e| e.weighted_rss);
+                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                    best = Some((cost, full));
+                }
+            }
+            // The best short fit is always within the tie: `best` is set.
+            best.map(|(_, fit)| (fit, costs))
+                .ok_or(DiagnoseError::BadOption {
+                    option: "friction_laws",
+                    value: 0.0,
+                    reason: "must name at least one friction law",
+                })
         }
-        (Some((_, fit)), _) => Ok((fit, costs)),
-        (None, Some(e)) => Err(DiagnoseError::Fit(e)),
-        (None, None) => Err(DiagnoseError::BadOption {
+        (false, _) => Ok((fitted_laws.swap_remove(0).1, costs)),
+        (true, Some(e)) => Err(DiagnoseError::Fit(e)),
+        (true, None) => Err(DiagnoseError::BadOption {
             option: "friction_laws",
             value: 0.0,
             reason: "must name at least one friction law",
         }),
     }
 }
+
+/// Short-fit costs within this factor of the best one's do not tell the friction laws apart
+/// (–): 8 iterations on 2 s leave a model that absorbs a missing effect far from converged
+/// under either law (the independent position-dependent-friction log: 2752 smooth, 2856
+/// stick–slip, the smooth sign kept and its model 12× its floor with the effect, the
+/// stick–slip one at its floor); such laws are all fitted to the end. The other independent
+/// logs separate the laws by ×1.19 or more.
+const LAW_TIE: f64 = 1.1;
 
 /// The first `duration` s of `log`.
 pub(super) fn head(log: &BenchLog, duration: f64) -> BenchLog {
