@@ -162,10 +162,10 @@ fn profile_all(
 
 /// Refits and scores the first `options.refits_per_step` of `profiled` (best first) whose
 /// gain is within `options.refit_gain_fraction` of the best one's, and reports the others
-/// unrefitted. A leader whose refit ends on the box of the fits is no reference: its profile
-/// gain came along the degenerate direction (on the independent position-dependent-friction
+/// unrefitted. A leader whose refit fails or ends on the box of the fits is no reference: its
+/// profile gain came along a degenerate direction (on the independent position-dependent-friction
 /// log a 2-cycle cogging torque led the profiles at 54 % against the friction ripple's 25 %
-/// and refitted onto J_M ×3), so the gain of the best refit off the box is. Returns the best
+/// and refitted onto J_M ×3), so the gain of the first refit off the box is. Returns the best
 /// candidate that passes the acceptance rules (amplitudes `critical` standard errors from 0,
 /// a held-out gain of at least `required_gain`), by ΔBIC.
 #[allow(clippy::too_many_arguments)]
