@@ -10,7 +10,7 @@ use sinew_actuators::ScrewCableParameter;
 
 use crate::fit::{
     default_free_parameters, evaluate, fit_on_windows, stable_substeps_for_log, Bounds, Evaluation,
-    Fit, FitOptions,
+    Fit, FitOptions, Signals,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -68,6 +68,59 @@ pub(super) fn bounds(nominal: &ScrewCableSea) -> Bounds {
     Bounds {
         reference: *nominal,
         factor: BOUND_FACTOR,
+    }
+}
+
+/// The eq. (1) parameters of `model` pressed against the box every fit keeps around `nominal`
+/// (within 2 % of ×[`BOUND_FACTOR`] either way). A nominal fit that ends on its box has
+/// absorbed something the model lacks along a degenerate direction (the independent bench's
+/// Stribeck bump taken up by J_M ×3 and d_M ÷3), and a candidate refitted from it tends to
+/// stay in that basin.
+pub(super) fn pinned(model: &ScrewCableSea, nominal: &ScrewCableSea) -> Vec<ScrewCableParameter> {
+    let limit = 0.98 * BOUND_FACTOR;
+    ScrewCableParameter::ALL
+        .into_iter()
+        .filter(|p| p.effect().is_none())
+        .filter(|&p| match (model.parameter(p), nominal.parameter(p)) {
+            (Some(now), Some(reference)) if reference > 0.0 && now > 0.0 => {
+                !(1.0 / limit..=limit).contains(&(now / reference))
+            }
+            _ => false,
+        })
+        .collect()
+}
+
+/// `model` with each of `pinned` back at its value in `nominal`, the centre of its box.
+fn unpinned(
+    model: &ScrewCableSea,
+    nominal: &ScrewCableSea,
+    pinned: &[ScrewCableParameter],
+) -> ScrewCableSea {
+    let mut out = *model;
+    for &p in pinned {
+        if let Some(value) = nominal.parameter(p) {
+            // The nominal model's own value: always valid.
+            let _ = out.set_parameter(p, value);
+        }
+    }
+    out
+}
+
+/// The better of two refits (lower training cost; a failed one loses).
+fn better(
+    a: Result<Fit, crate::fit::FitError>,
+    b: Result<Fit, crate::fit::FitError>,
+) -> Result<Fit, crate::fit::FitError> {
+    match (a, b) {
+        (Ok(a), Ok(b)) => Ok(
+            if a.report.training.weighted_rss <= b.report.training.weighted_rss {
+                a
+            } else {
+                b
+            },
+        ),
+        (Ok(a), Err(_)) => Ok(a),
+        (Err(_), b) => b,
     }
 }
 
@@ -209,6 +262,37 @@ pub(super) fn unrefitted(
     }
 }
 
+/// The held-out gain (–) a candidate must bring over a model with held-out errors `heldout`
+/// and noise floor `floor` (rad), signals weighted by `weights` (rad) as in every fit:
+/// `options.heldout_improvement`, or a quarter of the gain that would take the model down to
+/// its floor when that is smaller. No model can gain more than its excess over its floor (a
+/// signal already below its floor gains nothing), so a fixed 5 % rejects every effect whose
+/// missing part is smaller than that: on the independent bench's hardening-spring log the
+/// nominal model is 4 % above its q floor, 1.4 % above in the weighted total, and the refit
+/// that recovers k₃ within 5 % gains 0.4 % held out. Part of a small excess is the floor
+/// estimate's own scatter (a few noise realisations), so a real effect removes only part
+/// of it; a shape fitted to noise makes the held-out error worse, not better (−0.9 % and
+/// −1.1 % for the best candidates on the null log), and the amplitude's significance test
+/// bounds it too.
+pub(super) fn required_heldout_gain(
+    heldout: &Evaluation,
+    floor: &Signals,
+    weights: Signals,
+    options: &DiagnoseOptions,
+) -> f64 {
+    let weighted =
+        |theta_m: f64, q: f64| (theta_m / weights.theta_m).powi(2) + (q / weights.q).powi(2);
+    let (rmse, floor) = (heldout.rmse, floor);
+    let now = weighted(rmse.theta_m, rmse.q);
+    let at_floor = weighted(rmse.theta_m.min(floor.theta_m), rmse.q.min(floor.q));
+    let available = if now > 0.0 {
+        1.0 - (at_floor / now).sqrt()
+    } else {
+        0.0
+    };
+    options.heldout_improvement.min(0.25 * available)
+}
+
 /// Refits `screened` (the current model plus one effect) and scores it against `current`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn score(
@@ -223,6 +307,7 @@ pub(super) fn score(
     nominal: &ScrewCableSea,
     options: &DiagnoseOptions,
     critical: f64,
+    required_gain: f64,
 ) -> Result<Scored, Box<CandidateScore>> {
     let mut score = CandidateScore {
         step,
@@ -281,20 +366,22 @@ pub(super) fn score(
     let candidate = if rss(&screened.model) <= rss(&current.model) {
         profiled
     } else {
-        match (
+        better(
             profiled,
             refit(&nested(kind, &screened.model, &current.model)),
-        ) {
-            (Ok(a), Ok(b)) => Ok(
-                if a.report.training.weighted_rss <= b.report.training.weighted_rss {
-                    a
-                } else {
-                    b
-                },
-            ),
-            (Ok(a), Err(_)) => Ok(a),
-            (Err(_), b) => b,
-        }
+        )
+    };
+    // When the current model presses on its box, a third start: the profiled effect with
+    // those parameters back at their nominal values, so that the effect can take up what
+    // the degenerate direction had absorbed.
+    let pinned = pinned(&current.model, nominal);
+    let candidate = if pinned.is_empty() {
+        candidate
+    } else {
+        better(
+            candidate,
+            refit(&unpinned(&screened.model, nominal, &pinned)),
+        )
     };
     let candidate = match candidate {
         Ok(f) => f,
@@ -356,11 +443,11 @@ pub(super) fn score(
             "ΔBIC {:.1} ≤ {}",
             score.criterion_gain, options.bic_threshold
         ))
-    } else if score.heldout_improvement < options.heldout_improvement {
+    } else if score.heldout_improvement < required_gain {
         Some(format!(
             "held-out gain {:.1} % < {:.1} %",
             100.0 * score.heldout_improvement,
-            100.0 * options.heldout_improvement
+            100.0 * required_gain
         ))
     } else {
         report::implausible(kind, &candidate, nominal, critical)

@@ -11,7 +11,7 @@ use super::report::CandidateScore;
 use super::screening::{screen, Screened};
 use super::search::Search;
 use super::significance::critical_value;
-use crate::fit::{evaluate, Evaluation, Fit};
+use crate::fit::{evaluate, Evaluation, Fit, Signals};
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
 
@@ -56,22 +56,29 @@ pub(super) fn forward_step(
     profiling: &Profiling,
     step: usize,
     current: &Fit,
-    current_heldout: &Evaluation,
+    (current_heldout, current_floor): (&Evaluation, &Signals),
     removed: &[&'static str],
     candidates: &mut Vec<CandidateScore>,
     progress: &dyn Fn(String),
 ) -> Option<Scored> {
     let (profiled, hypotheses) = profile_all(search, profiling, step, current, removed, progress);
     let critical = critical_value(search.options.significance_level, hypotheses);
+    let required = candidates::required_heldout_gain(
+        current_heldout,
+        current_floor,
+        search.weights,
+        search.options,
+    );
     progress(format!(
         "step {step}: {hypotheses} shapes screened: an amplitude needs {critical:.2} standard \
-         errors"
+         errors, the held-out error a gain of {:.1} %",
+        100.0 * required
     ));
     refit_best(
         search,
         step,
         profiled,
-        critical,
+        (critical, required),
         current,
         current_heldout,
         candidates,
@@ -155,14 +162,18 @@ fn profile_all(
 
 /// Refits and scores the first `options.refits_per_step` of `profiled` (best first) whose
 /// gain is within `options.refit_gain_fraction` of the best one's, and reports the others
-/// unrefitted: the best that passes the acceptance rules (amplitudes `critical` standard
-/// errors from 0), by ΔBIC.
+/// unrefitted. A leader whose refit fails or ends on the box of the fits is no reference: its
+/// profile gain came along a degenerate direction (on the independent position-dependent-friction
+/// log a 2-cycle cogging torque led the profiles at 54 % against the friction ripple's 25 %
+/// and refitted onto J_M ×3), so the gain of the first refit off the box is. Returns the best
+/// candidate that passes the acceptance rules (amplitudes `critical` standard errors from 0,
+/// a held-out gain of at least `required_gain`), by ΔBIC.
 #[allow(clippy::too_many_arguments)]
 fn refit_best(
     search: &Search<'_>,
     step: usize,
     profiled: Vec<(EffectKind, Screened)>,
-    critical: f64,
+    (critical, required_gain): (f64, f64),
     current: &Fit,
     current_heldout: &Evaluation,
     candidates: &mut Vec<CandidateScore>,
@@ -171,11 +182,12 @@ fn refit_best(
     let options = search.options;
     let heldout_of = |model: &_, substeps| search.heldout(model, substeps);
     let mut best: Option<Scored> = None;
-    let best_gain = profiled.first().map_or(0.0, |(_, s)| s.profile_gain);
+    let mut reference_gain: Option<f64> = None;
     for (rank, (kind, screened)) in profiled.into_iter().enumerate() {
         let name = kind.name();
         if rank >= options.refits_per_step
-            || (rank > 0 && screened.profile_gain < options.refit_gain_fraction * best_gain)
+            || reference_gain
+                .is_some_and(|g| screened.profile_gain < options.refit_gain_fraction * g)
         {
             candidates.push(candidates::unrefitted(kind, step, &screened, rank));
             continue;
@@ -184,6 +196,7 @@ fn refit_best(
             "step {step}: refitting {name} from {:?}",
             kind.parameters_in(&screened.model)
         ));
+        let screened_gain = screened.profile_gain;
         let scored = candidates::score(
             kind,
             step,
@@ -196,7 +209,15 @@ fn refit_best(
             search.nominal,
             options,
             critical,
+            required_gain,
         );
+        if reference_gain.is_none()
+            && scored
+                .as_ref()
+                .is_ok_and(|s| candidates::pinned(&s.fit.model, search.nominal).is_empty())
+        {
+            reference_gain = Some(screened_gain);
+        }
         match scored {
             Ok(scored) => {
                 let z = super::report::amplitude(kind, &scored.fit)
