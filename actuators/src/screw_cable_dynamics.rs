@@ -318,12 +318,18 @@ impl ScrewCableSea {
 
     /// Eq. (1) alone: the motor and joint accelerations (rad/s²) at x for a current `current`
     /// (A), and the smooth sign tanh(c·θ̇m). The operations of the general form with every
-    /// effect off, in its order, so the values are bit for bit its values.
+    /// effect off, in its order, except that the torques are multiplied by the reciprocal
+    /// inertias (1/J_M, 1/J_L in 1/(kg·m²)) instead of divided by the inertias: the values agree
+    /// with the general form's to rounding. A sub-step's acceleration is on the rollouts'
+    /// dependency chain from one velocity to the next, where a division's latency is several
+    /// multiplications'; the reciprocals depend on the parameters only and leave the loops.
     #[inline(always)]
     fn eq1_accelerations<S: Scalar>(&self, x: &[S; 4], current: S) -> (S, S, S) {
         let p = &self.parameters;
         let [motor_angle, motor_velocity, joint_angle, joint_velocity] = *x;
         let inverse_reduction = p.reduction.recip();
+        let (inverse_motor_inertia, inverse_load_inertia) =
+            (p.motor_inertia.recip(), p.load_inertia.recip());
         let spring = (motor_angle * inverse_reduction - joint_angle) * p.stiffness;
         let direction = tanh(motor_velocity * p.sign_sharpness);
         let motor_torque = current * (p.efficiency * p.torque_constant)
@@ -332,8 +338,8 @@ impl ScrewCableSea {
             - direction * p.coulomb_friction;
         let joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
         (
-            motor_torque / p.motor_inertia,
-            joint_torque / p.load_inertia,
+            motor_torque * inverse_motor_inertia,
+            joint_torque * inverse_load_inertia,
             direction,
         )
     }
@@ -403,7 +409,7 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
         }
         let p = &self.parameters;
         let (k, inv_r) = (p.stiffness, p.reduction.recip());
-        let (inv_jm, inv_jl) = (1.0 / p.motor_inertia, 1.0 / p.load_inertia);
+        let (inv_jm, inv_jl) = (p.motor_inertia.recip(), p.load_inertia.recip());
         let [motor_velocity, joint_velocity] = [x[1], x[3]];
         let (motor_acc, joint_acc, direction) =
             self.eq1_accelerations(&[x[0], x[1], x[2], x[3]], u[0]);
