@@ -77,9 +77,13 @@ fn tanh_f64(z: f64) -> f64 {
         return z.signum();
     }
     if a < SMALL {
+        // P and Q by Estrin's scheme (the pairs and z⁴ side by side), not Horner's: a smooth
+        // sign's tanh is on the rollouts' dependency chain from a sub-step's velocity to the
+        // next, and so is every multiply-add before the division.
         let z2 = z * z;
-        let p = (P[0] * z2 + P[1]) * z2 + P[2];
-        let q = ((z2 + Q[0]) * z2 + Q[1]) * z2 + Q[2];
+        let z4 = z2 * z2;
+        let p = P[0] * z4 + (P[1] * z2 + P[2]);
+        let q = (z2 + Q[0]) * z4 + (Q[1] * z2 + Q[2]);
         return z + z * z2 * (p / q);
     }
     let e = exp_of_negative(-2.0 * a);
