@@ -276,7 +276,14 @@ fn check_change(name: &str, p: &ScrewCableParameters, off: &State, on: &State, c
     for j in 0..4 {
         let actual = on[j] - off[j];
         if expected[j] == 0.0 {
-            assert_eq!(on[j], off[j], "{name}: component {j} must be untouched");
+            // The effect-free model takes eq. (1)'s fast path, which multiplies by the
+            // reciprocal inertias where the general form divides: equal to rounding.
+            assert!(
+                on[j] == off[j] || rel(on[j], off[j]) < 1e-14,
+                "{name}: component {j} must be untouched ({} vs {})",
+                on[j],
+                off[j]
+            );
         } else {
             // Sensitivity guard: the term is not lost in the rest of the equation.
             assert!(
