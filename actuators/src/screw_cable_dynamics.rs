@@ -332,16 +332,14 @@ impl ScrewCableSea {
             (p.motor_inertia.recip(), p.load_inertia.recip());
         let spring = (motor_angle * inverse_reduction - joint_angle) * p.stiffness;
         let direction = tanh(motor_velocity * p.sign_sharpness);
-        let motor_torque = current * (p.efficiency * p.torque_constant)
+        let other_motor_torque = current * (p.efficiency * p.torque_constant)
             - spring * inverse_reduction
-            - motor_velocity * p.motor_damping
-            - direction * p.coulomb_friction;
+            - motor_velocity * p.motor_damping;
+        // The smooth sign comes last on the chain: one product and one difference after it.
+        let motor_acc = other_motor_torque * inverse_motor_inertia
+            - direction * (p.coulomb_friction * inverse_motor_inertia);
         let joint_torque = spring - joint_velocity * p.load_damping + self.external_torque;
-        (
-            motor_torque * inverse_motor_inertia,
-            joint_torque * inverse_load_inertia,
-            direction,
-        )
+        (motor_acc, joint_torque * inverse_load_inertia, direction)
     }
 }
 
