@@ -31,6 +31,9 @@ use sinew_ddp::{ControlBounds, Mpc, Options, Problem, Solver, WarmStart};
 use sinew_dynamics::{Discretized, Dynamics, SVector, SemiImplicitEuler, TimeStep};
 
 const DT: f64 = 1e-3;
+
+/// A phase: its name and one call of it.
+type Phase<'a> = (&'static str, Box<dyn FnMut() + 'a>);
 const HORIZON: usize = 100;
 
 fn problem<R: Reference<1>>(
@@ -80,9 +83,11 @@ fn main() {
     .unwrap();
     let x0 = mpc.solution().x[0];
     let mpc_controls = mpc.solution().u.clone();
-    solver.solve(&x0, WarmStart::Controls(&mpc_controls)).unwrap();
+    solver
+        .solve(&x0, WarmStart::Controls(&mpc_controls))
+        .unwrap();
     let held = solver.solution().u.clone();
-    let mut bench = bench_solver(&options);
+    let bench = bench_solver(&options);
     let (u, p) = (held.clone(), problem(SVector::from([0.5])));
     let rollout = || {
         let mut x = black_box(x0);
@@ -93,7 +98,7 @@ fn main() {
         }
         black_box(cost + p.cost().terminal(u.len(), &x));
     };
-    let mut phases: Vec<(&str, Box<dyn FnMut() + '_>)> = vec![
+    let mut phases: Vec<Phase> = vec![
         ("tick", Box::new(|| tick(&mut mpc))),
         (
             "iteration",
@@ -102,7 +107,7 @@ fn main() {
                 black_box(s.cost);
             }),
         ),
-        ("bench-iteration", Box::new(move || bench())),
+        ("bench-iteration", Box::new(bench)),
         ("rollout", Box::new(rollout)),
     ];
     let (mut derivatives, mut backward) = phase_solvers(&options, x0, &mpc_controls);
