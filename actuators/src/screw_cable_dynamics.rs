@@ -354,7 +354,10 @@ impl ScrewCableSea {
 }
 
 impl ContinuousDynamics<4, 1> for ScrewCableSea {
-    #[inline]
+    /// Always inlined: where a caller's heuristics keep it a call (the rollouts' sub-steps once
+    /// `Discretized::step` is inlined and unrolled), each sub-step passes the state through
+    /// memory, tests the effects and recomputes the reciprocals, on the dependency chain.
+    #[inline(always)]
     fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
         let x4 = [x[0], x[1], x[2], x[3]];
         let (motor_acc, joint_acc) = if self.eq1_only() {
@@ -395,7 +398,7 @@ impl ContinuousDynamics<4, 1> for ScrewCableSea {
     /// Analytic for eq. (1) alone (the MPC's model: several times cheaper than AD through an
     /// integrator). With any effect on (other than `current_lag`, which only the 5-state form
     /// has), false: AD differentiates the effects.
-    #[inline]
+    #[inline(always)]
     fn jacobian(
         &self,
         x: &SVector<f64, 4>,
