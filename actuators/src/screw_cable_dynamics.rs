@@ -317,12 +317,13 @@ impl ScrewCableSea {
     }
 
     /// Eq. (1) alone: the motor and joint accelerations (rad/s²) at x for a current `current`
-    /// (A), and the smooth sign tanh(c·θ̇m). The operations of the general form with every
-    /// effect off, in its order, except that the torques are multiplied by the reciprocal
-    /// inertias (1/J_M, 1/J_L in 1/(kg·m²)) instead of divided by the inertias: the values agree
-    /// with the general form's to rounding. A sub-step's acceleration is on the rollouts'
-    /// dependency chain from one velocity to the next, where a division's latency is several
-    /// multiplications'; the reciprocals depend on the parameters only and leave the loops.
+    /// (A), and the smooth sign tanh(c·θ̇m). The general form with every effect off, except
+    /// that the torques are multiplied by the reciprocal inertias (1/J_M, 1/J_L in 1/(kg·m²))
+    /// instead of divided by the inertias and the Coulomb term is subtracted last as
+    /// (C_f/J_M)·tanh: the values agree with the general form's to rounding. A sub-step's
+    /// acceleration is on the rollouts' dependency chain from one velocity to the next, where
+    /// a division's latency is several multiplications'; the reciprocals depend on the
+    /// parameters only and leave the loops.
     #[inline(always)]
     fn eq1_accelerations<S: Scalar>(&self, x: &[S; 4], current: S) -> (S, S, S) {
         let p = &self.parameters;
