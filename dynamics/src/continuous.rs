@@ -227,6 +227,9 @@ where
 
     /// With an analytic [`ContinuousDynamics::jacobian`], the chain rule through the integrator's
     /// stages and the sub-steps (no dual numbers); otherwise AD through the whole step.
+    /// Always inlined, so that a caller's loop over the knots (the warm start's rollout) sets
+    /// up the model's coefficients once, not once per knot (the AD fallback stays a call).
+    #[inline(always)]
     fn linearize(
         &self,
         x: &SVector<f64, NX>,
