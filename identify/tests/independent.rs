@@ -97,13 +97,32 @@ fn null_case_on_a_short_independent_log_has_no_missing_effect() {
 #[test]
 #[ignore = "ten workflow runs on 30 s logs (minutes)"]
 fn every_effect_is_named_first_on_30_s_independent_logs() {
+    sweep(1);
+}
+
+/// The same sweep on logs the workflow was never tuned on: other noise, excitation phases and
+/// encoder offsets (seeds 101…110; `SINEW_SWEEP_FIRST_SEED` picks another first seed).
+#[test]
+#[ignore = "ten workflow runs on 30 s logs (minutes)"]
+fn every_effect_is_named_first_on_fresh_seeds() {
+    let first = std::env::var("SINEW_SWEEP_FIRST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(101);
+    sweep(first);
+}
+
+/// Every case of the sweep, case i on seed `first_seed + i`; fails naming the cases whose
+/// verdict or first effect is wrong or that took over 60 s.
+fn sweep(first_seed: u64) {
     let mut failures = Vec::new();
-    println!("| case | verdict | first effect named | time (s) |");
-    println!("|---|---|---|---|");
+    println!("| case | seed | verdict | first effect named | time (s) |");
+    println!("|---|---|---|---|---|");
     for (i, effect) in HiddenEffect::sweep().into_iter().enumerate() {
-        let (verdict, first, seconds) = run(effect, 1 + i as u64, 30.0);
+        let seed = first_seed + i as u64;
+        let (verdict, first, seconds) = run(effect, seed, 30.0);
         println!(
-            "| {} | {verdict:?} | {first} | {seconds:.1} |",
+            "| {} | {seed} | {verdict:?} | {first} | {seconds:.1} |",
             effect.name()
         );
         let (want_verdict, want_first) = expected(effect);
