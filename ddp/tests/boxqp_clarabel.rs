@@ -17,13 +17,15 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use proptest::prelude::*;
 use sinew_ddp::{solve_box_qp, BoxQpOptions};
 
-/// min ½xᵀHx + gᵀx s.t. lower ≤ x ≤ upper with clarabel (finite bounds only become rows).
+/// min ½xᵀHx + gᵀx s.t. lower ≤ x ≤ upper with clarabel (finite bounds only become rows);
+/// `None` when clarabel does not report `Solved` (a badly conditioned random H can make the
+/// interior-point method stall at its iteration limit: it then says nothing about our answer).
 fn clarabel_box_qp<const N: usize>(
     h: &SMatrix<f64, N, N>,
     g: &SVector<f64, N>,
     lower: &SVector<f64, N>,
     upper: &SVector<f64, N>,
-) -> SVector<f64, N> {
+) -> Option<SVector<f64, N>> {
     let mut triplets = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..N {
         for i in 0..=j {
@@ -55,17 +57,14 @@ fn clarabel_box_qp<const N: usize>(
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
+        .max_iter(1000)
         .build()
         .unwrap();
     let cones = [SupportedConeT::NonnegativeConeT(m)];
     let mut solver = DefaultSolver::new(&p, g.as_slice(), &a, &b, &cones, settings).unwrap();
     solver.solve();
-    assert!(
-        matches!(solver.solution.status, SolverStatus::Solved),
-        "clarabel: {:?}",
-        solver.solution.status
-    );
-    SVector::from_column_slice(&solver.solution.x)
+    matches!(solver.solution.status, SolverStatus::Solved)
+        .then(|| SVector::from_column_slice(&solver.solution.x))
 }
 
 /// The exact minimiser: on every face of the box (each variable at its lower bound, at its upper
@@ -175,8 +174,11 @@ fn check<const N: usize>(
         exact
     );
     // clarabel: its objective is no better than ours (beyond its own tolerances), and its point
-    // is as close as that objective gap allows under strong convexity.
-    let reference = clarabel_box_qp(&h, &g, &lower, &upper);
+    // is as close as that objective gap allows under strong convexity. The face enumeration
+    // above already fixed the point; a case clarabel cannot solve skips only this comparison.
+    let Some(reference) = clarabel_box_qp(&h, &g, &lower, &upper) else {
+        return;
+    };
     let (f_ours, f_reference) = (objective(&h, &g, &ours.x), objective(&h, &g, &reference));
     let slack = 1e-9 * (1.0 + f_ours.abs());
     assert!(
