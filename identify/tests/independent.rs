@@ -176,7 +176,9 @@ fn identify_recovers_the_null_log_within_2_percent() {
 /// (e.g. `stribeck_friction`; absent: the null case): prints every candidate scored and the
 /// nominal and final parameters, to see why a case ends as it does, and checks the verdict
 /// and the first effect named as the sweep does. `SINEW_INDEPENDENT_LAW`
-/// (`smooth` or `stick_slip`) fixes the friction law instead of choosing it from the data.
+/// (`smooth` or `stick_slip`) fixes the friction law instead of choosing it from the data;
+/// `SINEW_INDEPENDENT_SEED` replaces the sweep's seed (1 + the case's index), e.g. to rerun a
+/// case of the fresh-seed sweep.
 #[test]
 #[ignore = "one workflow run on a 30 s log"]
 fn one_case_in_detail() {
@@ -186,7 +188,11 @@ fn one_case_in_detail() {
         .enumerate()
         .find(|(_, e)| e.name() == wanted)
         .unwrap_or_else(|| panic!("no sweep case named {wanted:?}"));
-    let log = log_of(effect, 1 + i as u64, 30.0);
+    let seed = std::env::var("SINEW_INDEPENDENT_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1 + i as u64);
+    let log = log_of(effect, seed, 30.0);
     let mut options = DiagnoseOptions {
         progress: true,
         ..DiagnoseOptions::default()
