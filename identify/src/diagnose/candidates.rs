@@ -156,8 +156,9 @@ pub(super) fn partner_baseline(
 }
 
 /// Picks an effect's shape and start values by profiling (docs/reference.md §5, "grid plus refit"):
-/// each of the best shapes of the equation-error screening, started at a small amplitude in
-/// the regression's direction, gets a short fit of its amplitudes and its
+/// each of the best shapes of the equation-error screening (those within half of the best
+/// one's explained fraction, at least the effect's `PROFILED_SHAPES`), started at a small
+/// amplitude in the regression's direction, gets a short fit of its amplitudes and its
 /// [partners](super::effects::Effect::PARTNERS) on a few training windows; the shape with
 /// the lowest cost wins.
 pub(super) fn profile(
@@ -170,7 +171,19 @@ pub(super) fn profile(
     nominal: &ScrewCableSea,
 ) -> Option<Screened> {
     let name = kind.name();
-    let keep = kind.profiled_shapes();
+    // Every shape the screening does not separate from its best one (within half of its
+    // explained fraction), and at least the effect's usual few: when no shape explains much,
+    // the equation-error ranking is noise (on the independent cogging log of seed 106 the
+    // best of 29 cycle counts explains 5.1 %, the true 12 cycles 2.7 %, ranked 9th, and its
+    // profile gains 43.8 % against the leader's 7.4 %; on the backlash log of seed 109 the
+    // widths explain 11–12 % each, the profiled ones (β = 5e-4 rad best) gained 8.7 %, and
+    // β = 2e-4 rad, unprofiled, gains 41.5 %).
+    let best_explained = trials.first().map_or(0.0, |t| t.explained);
+    let keep = trials
+        .iter()
+        .take_while(|t| t.explained >= 0.5 * best_explained)
+        .count()
+        .max(kind.profiled_shapes());
     let options = FitOptions {
         max_iterations: iterations,
         ..*fit_options

@@ -77,7 +77,9 @@ pub(crate) trait Effect {
     const AMPLITUDES: &'static [&'static str];
     /// Its shape parameters, held at each trial's grid value while the trial is profiled.
     const SHAPES: &'static [ScrewCableParameter] = &[];
-    /// How many of the screening's best shapes are profiled.
+    /// How many of the screening's best shapes are profiled at least (more when the
+    /// screening does not separate them: every shape within half of the best one's
+    /// explained fraction is).
     const PROFILED_SHAPES: usize = 3;
     /// Whether it is switched on in `effects`.
     fn is_on(effects: &Effects) -> bool;
