@@ -120,3 +120,108 @@ fn the_user_model_is_identified_through_the_generic_fit_within_2_percent() {
         );
     }
 }
+
+/// The biased joint with a flexspline that hardens, τ = k·δ + k₃·δ³: the "real" plant of the
+/// diagnosis, written here as a physical cubic, independently of the effect library's
+/// parameterisation.
+#[derive(Clone, Copy)]
+struct HardeningJoint {
+    joint: HarmonicDriveJoint,
+    cubic: f64,
+}
+
+impl ContinuousDynamics<4, 1> for HardeningJoint {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        let p = self.joint.identified().map(S::from);
+        self.joint
+            .equations_with(&p, x, u[0], |d| d * d * d * self.cubic)
+    }
+}
+
+/// The biased joint with a flexspline of stiffness k_neg for negative deflection (k above).
+#[derive(Clone, Copy)]
+struct AsymmetricJoint {
+    joint: HarmonicDriveJoint,
+    negative_stiffness: f64,
+}
+
+impl ContinuousDynamics<4, 1> for AsymmetricJoint {
+    fn derivative<S: Scalar>(&self, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        let mut p = self.joint.identified().map(S::from);
+        let deflection = x[0] * (1.0 / 100.0) - x[2]; // N = 100
+        if deflection.re() < 0.0 {
+            p[2] = S::from(self.negative_stiffness);
+        }
+        self.joint.equations(&p, x, u[0])
+    }
+}
+
+/// Identifies `logs` from the datasheet joint (fit from the nominal values), then diagnoses
+/// from the identified joint.
+fn identify_then_diagnose(
+    logs: &[sinew::identify::named_log::SignalLog],
+) -> sinew::identify::generic_diagnose::ModelDiagnosis<custom::discrepancy::DiagnosedJoint> {
+    let nominal = HarmonicDriveJoint::preset();
+    let real = nominal.biased();
+    let datasheet = real.with_identified(nominal.identified());
+    let fit = identification::identify(datasheet, logs, &nominal.identified()).unwrap();
+    let p: [f64; 6] = fit.theta().try_into().unwrap();
+    let started = std::time::Instant::now();
+    let d = custom::discrepancy::diagnose(datasheet.with_identified(p), logs).unwrap();
+    println!(
+        "custom joint diagnosis ({:.1} s): {:?} {:?}; held-out MAE nominal {:.3e}, final {:.3e}, floors {:.3e} + {:.3e} rad",
+        started.elapsed().as_secs_f64(),
+        d.verdict,
+        d.effects,
+        d.nominal_heldout_mae_rad,
+        d.final_heldout_mae_rad,
+        d.quantisation_floor_rad,
+        d.input_noise_floor_rad
+    );
+    for c in &d.candidates {
+        println!("  {c:?}");
+    }
+    d
+}
+
+#[test]
+fn the_user_model_is_diagnosed_through_the_generic_workflow() {
+    use sinew::identify::model::Parametric;
+    use sinew::identify::effects::EffectKind;
+    use sinew::identify::generic_diagnose::ModelVerdict;
+    let real = HarmonicDriveJoint::preset().biased();
+    // No missing effect: the logs of the joint the model describes.
+    let null = identify_then_diagnose(&identification::bench_logs(real).unwrap());
+    assert_eq!(null.verdict, ModelVerdict::NoMissingEffect);
+    // A flexspline 30 % stiffer at 1 mrad of deflection.
+    let cubic = 0.3 * 2000.0 * 0.7 / 1e-6;
+    let hardening = HardeningJoint { joint: real, cubic };
+    let logs = identification::bench_logs_of(hardening, 100.0).unwrap();
+    let d = identify_then_diagnose(&logs);
+    assert_eq!(d.verdict, ModelVerdict::EffectsFound);
+    assert_eq!(d.effects.first(), Some(&EffectKind::HardeningSpring));
+    let fitted = d.final_model.model.cubic_stiffness(&d.final_model.theta).unwrap();
+    println!("k3 fitted {fitted:.4e} vs {cubic:.4e} N·m/rad³");
+    assert!((fitted - cubic).abs() < 0.1 * cubic, "{fitted} vs {cubic}");
+    // With the effect the held-out error is that of the exact model on the null logs.
+    assert!(d.final_heldout_mae_rad < 1.1 * null.nominal_heldout_mae_rad);
+    // Stiffer by 40 % when the flexspline is wound back.
+    let k = real.identified()[2];
+    let asymmetric = AsymmetricJoint {
+        joint: real,
+        negative_stiffness: 1.4 * k,
+    };
+    let logs = identification::bench_logs_of(asymmetric, 100.0).unwrap();
+    let d = identify_then_diagnose(&logs);
+    assert_eq!(d.verdict, ModelVerdict::EffectsFound);
+    assert_eq!(d.effects.first(), Some(&EffectKind::AsymmetricStiffness));
+    let infos = d.final_model.model.parameters();
+    let at = infos
+        .iter()
+        .position(|p| p.name == "negative_stiffness_change")
+        .unwrap();
+    let change = d.final_model.theta[at];
+    println!("negative stiffness change fitted {change:.4} vs 0.4");
+    assert!((change - 0.4).abs() < 0.04, "{change}");
+    assert!(d.final_heldout_mae_rad < 1.1 * null.nominal_heldout_mae_rad);
+}

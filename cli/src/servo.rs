@@ -10,10 +10,9 @@ use serde::Serialize;
 use sinew::identify::generic_fit::{evaluate_model, simulate, GenericFitError, LogScore};
 use sinew::identify::model::Parametric;
 use sinew::identify::named_log::{ColumnMap, NamedLogError, SignalLog};
-use sinew::identify::servo::diagnose::{
-    diagnose_servo, CandidateTrial, ServoDiagnoseError, ServoDiagnoseOptions, ServoDiagnosis,
-    ServoVerdict, StepTiming,
-};
+use sinew::identify::generic_diagnose::{CandidateTrial, ModelDiagnoseError, ModelVerdict};
+use sinew::identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions, ServoDiagnosis};
+use sinew::identify::StepTiming;
 use sinew::identify::servo::{ServoParams, ServoParamsError, ServoPendulum, FRICTION_LAW};
 
 use crate::report::{self, ReportError, Series, XAxis};
@@ -32,7 +31,7 @@ pub enum ServoRunError {
     Fit(#[from] GenericFitError),
     /// The workflow failed.
     #[error(transparent)]
-    Diagnose(#[from] ServoDiagnoseError),
+    Diagnose(#[from] ModelDiagnoseError),
     /// An output could not be written.
     #[error(transparent)]
     Report(#[from] ReportError),
@@ -206,7 +205,7 @@ pub struct ServoReport {
     /// The friction law of the fits and simulations.
     pub friction_law: &'static str,
     /// The verdict.
-    pub verdict: ServoVerdict,
+    pub verdict: ModelVerdict,
     /// The kept effects, in the order they were added.
     pub effects: Vec<String>,
     /// Cross-validated (held-out by log) mean MAE of the nominal model (rad).

@@ -1,6 +1,7 @@
 //! Why the example failed.
 
 use sinew::executor::{BackendError, EstimatorError, ExecutorError, LimitsError};
+use sinew::identify::generic_diagnose::ModelDiagnoseError;
 use sinew::identify::generic_fit::GenericFitError;
 use sinew::prelude::{ProblemError, SolveError};
 use sinew_cli::report::ReportError;
@@ -42,6 +43,9 @@ pub enum CustomActuatorError {
     /// The generic fit of the joint's parameters failed.
     #[error("identifying the joint: {0}")]
     Fit(#[from] GenericFitError),
+    /// The discrepancy workflow on the joint failed.
+    #[error("diagnosing the joint: {0}")]
+    Diagnose(#[from] ModelDiagnoseError),
     /// An output file could not be written (the error names it).
     #[error(transparent)]
     Report(#[from] ReportError),

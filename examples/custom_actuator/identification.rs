@@ -105,6 +105,16 @@ pub const BENCH_JOINT_COUNTS: u32 = 1 << 17;
 /// [`BENCH_JOINT_COUNTS`], [`CURRENT_NOISE`]) at 1 kHz from rest, the current a 0.6 s chirp
 /// (repeated) through the flexspline resonance on a slow multisine.
 pub fn bench_logs(real: HarmonicDriveJoint) -> Result<Vec<SignalLog>, CustomActuatorError> {
+    bench_logs_of(real, real.ratio)
+}
+
+/// [`bench_logs`] of any plant with the joint's four states and current input, its motor
+/// encoder read through a gear ratio `ratio`: the simulator integrates the plant's own
+/// equations (RK4 at 20 kHz), not the identified model's step.
+pub fn bench_logs_of<P>(real: P, ratio: f64) -> Result<Vec<SignalLog>, CustomActuatorError>
+where
+    P: ContinuousDynamics<4, 1> + Clone,
+{
     let (dt, n) = (1e-3, 1200);
     let steps = SVector::from([encoder_step(4096), encoder_step(BENCH_JOINT_COUNTS)]);
     (0..6)
@@ -135,7 +145,7 @@ pub fn bench_logs(real: HarmonicDriveJoint) -> Result<Vec<SignalLog>, CustomActu
                     steps,
                 )?)
             };
-            let mut sim = SimBackend::new(real, settings);
+            let mut sim = SimBackend::new(real.clone(), settings);
             let (mut t, mut u, mut y) = (Vec::new(), Vec::new(), Vec::new());
             let bench = |source| CustomActuatorError::Bench { log: i, source };
             for (k, &c) in current.iter().enumerate() {
@@ -144,7 +154,7 @@ pub fn bench_logs(real: HarmonicDriveJoint) -> Result<Vec<SignalLog>, CustomActu
                 u.push(vec![c]);
                 // The encoders round down: the centre of the count is the unbiased angle.
                 y.push(vec![
-                    (reading.outputs[0] + 0.5 * steps[0]) / real.ratio,
+                    (reading.outputs[0] + 0.5 * steps[0]) / ratio,
                     reading.outputs[1] + 0.5 * steps[1],
                 ]);
                 sim.write_command(&SVector::from([c])).map_err(bench)?;

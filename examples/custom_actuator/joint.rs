@@ -26,7 +26,20 @@ impl HarmonicDriveJoint {
     /// The equations, for one scalar in the state and in the parameters an identification
     /// fits, p = [J_m, b_m, k_j, J_L, b_L, m g l] (K_T and N are design values).
     pub fn equations<S: Scalar>(&self, p: &[S], x: &SVector<S, 4>, i: S) -> SVector<S, 4> {
-        let flex_torque = (x[0] * (1.0 / self.ratio) - x[2]) * p[2];
+        self.equations_with(p, x, i, |_| S::zero())
+    }
+
+    /// The same with `extra(δ)` (N·m) added to the flexspline's torque k_j·δ, at its
+    /// deflection δ = θm/N − q (rad): where a stiffness that is not linear enters.
+    pub fn equations_with<S: Scalar>(
+        &self,
+        p: &[S],
+        x: &SVector<S, 4>,
+        i: S,
+        extra: impl Fn(S) -> S,
+    ) -> SVector<S, 4> {
+        let deflection = x[0] * (1.0 / self.ratio) - x[2];
+        let flex_torque = deflection * p[2] + extra(deflection);
         let motor = i * self.torque_constant - x[1] * p[1] - flex_torque * (1.0 / self.ratio);
         let link = flex_torque - x[3] * p[4] - x[2].sin() * p[5];
         SVector::from([x[1], motor * p[0].recip(), x[3], link * p[3].recip()])

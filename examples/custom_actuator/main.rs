@@ -17,6 +17,7 @@
 //! the generic fit; `deployment.rs` has the generic two-rate parts; `output.rs` the files.
 
 pub mod deployment;
+pub mod discrepancy;
 pub mod error;
 pub mod identification;
 pub mod joint;

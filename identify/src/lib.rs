@@ -22,9 +22,11 @@
 
 mod bench;
 mod diagnose;
+pub mod effects;
 mod evaluation;
 mod excitation;
 mod fit;
+pub mod generic_diagnose;
 pub mod generic_fit;
 mod lm;
 mod log;

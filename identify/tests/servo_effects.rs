@@ -5,7 +5,7 @@
 
 use nalgebra::SVector;
 use sinew_identify::model::Parametric;
-use sinew_identify::servo::effects::EffectKind;
+use sinew_identify::effects::EffectKind;
 use sinew_identify::servo::{ServoPendulum, DUTY_PER_RAD, GRAVITY};
 
 const KP: f64 = 800.0;

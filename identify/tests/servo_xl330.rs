@@ -7,7 +7,7 @@ use sinew_identify::generic_fit::{evaluate_model, mean_mae, LogScore};
 use sinew_identify::model::Parametric;
 use sinew_identify::named_log::{ColumnMap, SignalLog};
 use sinew_identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions};
-use sinew_identify::servo::{FrictionLaw, ServoPendulum};
+use sinew_identify::servo::ServoPendulum;
 
 fn log(name: &str) -> SignalLog {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -69,18 +69,13 @@ fn the_diagnosed_model_beats_coulomb_viscous_on_logs_it_was_not_fitted_on() {
 }
 
 #[test]
-#[ignore = "exact vs smooth friction in the fits, on the shipped logs (a few minutes)"]
+#[ignore = "one and two starts per new parameter, on the shipped logs (a few minutes)"]
 fn sweep() {
     let train: Vec<_> = TRAINING.map(log).to_vec();
     let test: Vec<_> = HELD_OUT.map(log).to_vec();
-    for (law, starts) in [
-        (FrictionLaw::StickSlip, 1),
-        (FrictionLaw::SmoothStickSlip, 1),
-        (FrictionLaw::SmoothStickSlip, 2),
-    ] {
+    for starts in [1, 2] {
         let options = ServoDiagnoseOptions {
             starts_per_parameter: starts,
-            fit_law: law,
             ..ServoDiagnoseOptions::default()
         };
         let start = Instant::now();
@@ -89,7 +84,7 @@ fn sweep() {
         let n = evaluate_model(&d.nominal.model, &d.nominal.theta, &test).unwrap();
         let f = evaluate_model(&d.final_model.model, &d.final_model.theta, &test).unwrap();
         println!(
-            "fits {law:?}, starts per parameter {starts}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
+            "starts per parameter {starts}: {seconds:.1} s, {:?}; held-out nominal {:.1} {:?} final {:.1} {:?}; train final {:.1}",
             d.effects,
             1e3 * mean_mae(&n),
             n.iter().map(|s| (1e3 * s.mae) as i32).collect::<Vec<_>>(),

@@ -21,7 +21,6 @@
 //! the slip branch the budget), which is exact away from the switching instants.
 
 pub mod diagnose;
-pub mod effects;
 mod params_file;
 mod pendulum;
 

@@ -6,7 +6,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use super::effects::EffectKind;
+use crate::effects::EffectKind;
+use crate::generic_diagnose::FittedModel;
 use super::{ServoPendulum, FRICTION_LAW, NOMINAL_PARAMETERS, SERVO_PENDULUM};
 use crate::model::Parametric;
 
@@ -69,14 +70,8 @@ pub enum ServoParamsError {
     },
 }
 
-/// A servo-pendulum model and its parameter values.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ServoParams {
-    /// The model (its effects).
-    pub model: ServoPendulum,
-    /// The values, in the model's order.
-    pub theta: Vec<f64>,
-}
+/// A servo-pendulum model (its effects) and its parameter values, in the model's order.
+pub type ServoParams = FittedModel<ServoPendulum>;
 
 impl ServoParams {
     /// The file's text.

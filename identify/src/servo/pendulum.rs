@@ -6,7 +6,7 @@ use std::time::Duration;
 use nalgebra::SVector;
 use sinew_dynamics::Scalar;
 
-use super::effects::{EffectKind, StepContext};
+use crate::effects::{EffectKind, EffectSet, StepContext};
 use crate::model::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
 
 /// The model's name (`--model servo-pendulum`).
@@ -127,7 +127,8 @@ const CONSTANTS: [ConstantSpec; 4] = [
 ///
 /// ```
 /// use sinew_identify::model::Parametric;
-/// use sinew_identify::servo::{effects::EffectKind, ServoPendulum};
+/// use sinew_identify::effects::EffectKind;
+/// use sinew_identify::servo::ServoPendulum;
 /// use nalgebra::SVector;
 ///
 /// let model = ServoPendulum::new(vec![EffectKind::Stribeck]);
@@ -137,9 +138,9 @@ const CONSTANTS: [ConstantSpec; 4] = [
 /// let x = model.step(&theta, &[100.0, 7.4, 0.49, 0.1], &SVector::zeros(), &[0.0, 0.0], 0.005);
 /// assert_eq!(x, SVector::<f64, 2>::zeros());
 /// ```
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ServoPendulum {
-    effects: Vec<EffectKind>,
+    effects: EffectSet,
     law: FrictionLaw,
     max_substep: Option<Duration>,
 }
@@ -160,7 +161,7 @@ impl ServoPendulum {
     /// The model with these effects (in this order in `theta`, after the nominal six).
     pub fn new(effects: Vec<EffectKind>) -> Self {
         Self {
-            effects,
+            effects: EffectSet::of(NOMINAL_PARAMETERS.len(), effects),
             law: FrictionLaw::StickSlip,
             max_substep: None,
         }
@@ -168,7 +169,7 @@ impl ServoPendulum {
 
     /// Coulomb + viscous friction only.
     pub fn nominal() -> Self {
-        Self::default()
+        Self::new(Vec::new())
     }
 
     /// The same model with another friction law.
@@ -202,28 +203,26 @@ impl ServoPendulum {
 
     /// Its effects.
     pub fn effects(&self) -> &[EffectKind] {
+        self.effects.kinds()
+    }
+
+    pub(super) fn effect_set_ref(&self) -> &EffectSet {
         &self.effects
     }
 
     /// The model with one more effect.
     pub fn with(&self, effect: EffectKind) -> Self {
-        let mut effects = self.effects.clone();
-        effects.push(effect);
         Self {
-            effects,
+            effects: self.effects.with(effect),
             law: self.law,
             max_substep: self.max_substep,
         }
     }
+}
 
-    /// Where each effect's parameters start in `theta`.
-    fn offsets(&self) -> impl Iterator<Item = (EffectKind, usize)> + '_ {
-        let mut at = NOMINAL_PARAMETERS.len();
-        self.effects.iter().map(move |&e| {
-            let start = at;
-            at += e.parameters().len();
-            (e, start)
-        })
+impl Default for ServoPendulum {
+    fn default() -> Self {
+        Self::nominal()
     }
 }
 
@@ -234,9 +233,7 @@ impl Parametric<2, 1> for ServoPendulum {
 
     fn parameters(&self) -> Vec<ParameterInfo> {
         let mut out = NOMINAL_PARAMETERS.to_vec();
-        for e in &self.effects {
-            out.extend_from_slice(e.parameters());
-        }
+        out.extend(self.effects.parameters());
         out
     }
 
@@ -277,11 +274,7 @@ impl Parametric<2, 1> for ServoPendulum {
     }
 
     fn plausible(&self, theta: &[f64]) -> Result<(), String> {
-        for (e, at) in self.offsets() {
-            e.plausible(&theta[at..at + e.parameters().len()])
-                .map_err(|why| format!("{}: {why}", e.name()))?;
-        }
-        Ok(())
+        self.effects.plausible(theta)
     }
 }
 
@@ -311,14 +304,10 @@ impl ServoPendulum {
             } else {
                 raw
             };
-            let mut winding = resistance;
-            for (e, at) in self.offsets() {
-                winding += e.supply_resistance(&theta[at..]) * duty * duty;
-            }
-            tau_m = kt * (duty * vin - kt * dq) / winding;
-            for (e, at) in self.offsets() {
-                tau_m = e.motor_torque(&theta[at..], tau_m);
-            }
+            let winding = resistance + self.effects.supply_resistance(theta) * duty * duty;
+            tau_m = self
+                .effects
+                .actuation_torque(theta, kt * (duty * vin - kt * dq) / winding);
         }
         let tau_g = -(q + offset).sin() * (mass * GRAVITY * length);
         let inertia = armature + mass * length * length;
@@ -326,14 +315,11 @@ impl ServoPendulum {
         let tau_stop = inertia * dq / dt + drive;
         let context = StepContext {
             velocity: dq,
-            motor_torque: tau_m,
+            actuation_torque: tau_m,
             external_torque: tau_g,
             stop_torque: tau_stop,
         };
-        let mut budget = coulomb;
-        for (e, at) in self.offsets() {
-            budget += e.friction_budget(&theta[at..], &context);
-        }
+        let budget = self.effects.friction_budget(theta, coulomb, &context);
         let tau_f = if self.law == FrictionLaw::SmoothStickSlip && budget.re() > 1e-9 {
             let x = tau_stop / budget;
             -budget * x / (S::one() + x.powi(8)).powf(0.125)

@@ -4,14 +4,14 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ModelEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Dry friction growing with the square of the motor torque (adds to the friction budget).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct QuadraticLoadFriction;
 
-impl ServoEffect for QuadraticLoadFriction {
+impl ModelEffect for QuadraticLoadFriction {
     const NAME: &'static str = "quadratic_load_friction";
     const ENTERS: Balance = Balance::FrictionBudget;
     const PARAMETERS: &'static [ParameterInfo] = &[ParameterInfo {
@@ -36,6 +36,6 @@ impl ServoEffect for QuadraticLoadFriction {
     }
 
     fn friction_budget<S: Scalar>(theta: &[S], c: &StepContext<S>) -> S {
-        theta[0] * c.motor_torque * c.motor_torque
+        theta[0] * c.actuation_torque * c.actuation_torque
     }
 }

@@ -3,14 +3,14 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{inside, Balance, ServoEffect, StepContext};
+use super::effect::{inside, Balance, ModelEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Stribeck friction with a shape exponent (adds to the dry-friction budget).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stribeck;
 
-impl ServoEffect for Stribeck {
+impl ModelEffect for Stribeck {
     const NAME: &'static str = "stribeck_friction";
     const ENTERS: Balance = Balance::FrictionBudget;
     const PARAMETERS: &'static [ParameterInfo] = &[

@@ -7,7 +7,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ModelEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Load-dependent friction that differs between motor-driven and load-driven motion (adds to
@@ -15,7 +15,7 @@ use crate::model::{ParameterInfo, Sign};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DirectionalLoadFriction;
 
-impl ServoEffect for DirectionalLoadFriction {
+impl ModelEffect for DirectionalLoadFriction {
     const NAME: &'static str = "directional_load_friction";
     const ENTERS: Balance = Balance::FrictionBudget;
     const PARAMETERS: &'static [ParameterInfo] = &[
@@ -53,8 +53,8 @@ impl ServoEffect for DirectionalLoadFriction {
     }
 
     fn friction_budget<S: Scalar>(theta: &[S], c: &StepContext<S>) -> S {
-        if (c.motor_torque * c.stop_torque).re() >= 0.0 {
-            theta[0] * c.motor_torque.abs()
+        if (c.actuation_torque * c.stop_torque).re() >= 0.0 {
+            theta[0] * c.actuation_torque.abs()
         } else {
             theta[1] * c.external_torque.abs()
         }

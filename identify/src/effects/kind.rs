@@ -1,30 +1,21 @@
-//! The effects a real geared servo shows beyond Coulomb + viscous friction, one type per
-//! effect implementing [`ServoEffect`]: the balance it enters, its parameters with bounds,
-//! its plausibility rule and its terms, written for any scalar.
-
-mod directional_load_friction;
-mod effect;
-mod load_friction;
-mod load_stiction;
-mod quadratic_load_friction;
-mod stribeck;
-mod torque_saturation;
-mod voltage_sag;
-
-pub use directional_load_friction::DirectionalLoadFriction;
-pub use effect::{Balance, ServoEffect, StepContext};
-pub use load_friction::LoadFriction;
-pub use load_stiction::LoadStiction;
-pub use quadratic_load_friction::QuadraticLoadFriction;
-pub use stribeck::Stribeck;
-pub use torque_saturation::TorqueSaturation;
-pub use voltage_sag::VoltageSag;
+//! [`EffectKind`]: the library as one enum, dispatching to the effect types.
 
 use sinew_dynamics::Scalar;
 
+use super::asymmetric_stiffness::AsymmetricStiffness;
+use super::directional_load_friction::DirectionalLoadFriction;
+use super::effect::{Balance, ModelEffect, SpringContext, StepContext};
+use super::hardening_spring::HardeningSpring;
+use super::load_friction::LoadFriction;
+use super::load_stiction::LoadStiction;
+use super::quadratic_load_friction::QuadraticLoadFriction;
+use super::stribeck::Stribeck;
+use super::torque_saturation::TorqueSaturation;
+use super::voltage_sag::VoltageSag;
 use crate::model::ParameterInfo;
 
-/// The effect library of the servo model.
+
+/// The effect library.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EffectKind {
@@ -42,6 +33,10 @@ pub enum EffectKind {
     TorqueSaturation,
     /// [`VoltageSag`].
     VoltageSag,
+    /// [`HardeningSpring`].
+    HardeningSpring,
+    /// [`AsymmetricStiffness`].
+    AsymmetricStiffness,
 }
 
 macro_rules! dispatch {
@@ -75,13 +70,22 @@ macro_rules! dispatch {
                 type $t = VoltageSag;
                 $body
             }
+            EffectKind::HardeningSpring => {
+                type $t = HardeningSpring;
+                $body
+            }
+            EffectKind::AsymmetricStiffness => {
+                type $t = AsymmetricStiffness;
+                $body
+            }
         }
     };
 }
 
 impl EffectKind {
-    /// Every effect, in the order candidates are tried.
-    pub const ALL: [EffectKind; 7] = [
+    /// Every effect, in the order candidates are tried (a model is offered those that enter
+    /// one of its balances).
+    pub const ALL: [EffectKind; 9] = [
         EffectKind::Stribeck,
         EffectKind::LoadFriction,
         EffectKind::DirectionalLoadFriction,
@@ -89,6 +93,8 @@ impl EffectKind {
         EffectKind::QuadraticLoadFriction,
         EffectKind::TorqueSaturation,
         EffectKind::VoltageSag,
+        EffectKind::HardeningSpring,
+        EffectKind::AsymmetricStiffness,
     ];
 
     /// Its name.
@@ -135,11 +141,15 @@ impl EffectKind {
         dispatch!(self, E => E::friction_budget(theta, c))
     }
 
-    pub(crate) fn motor_torque<S: Scalar>(self, theta: &[S], tau: S) -> S {
-        dispatch!(self, E => E::motor_torque(theta, tau))
+    pub(crate) fn actuation_torque<S: Scalar>(self, theta: &[S], tau: S) -> S {
+        dispatch!(self, E => E::actuation_torque(theta, tau))
     }
 
     pub(crate) fn supply_resistance<S: Scalar>(self, theta: &[S]) -> S {
         dispatch!(self, E => E::supply_resistance(theta))
+    }
+
+    pub(crate) fn spring_torque<S: Scalar>(self, theta: &[S], c: &SpringContext<S>) -> S {
+        dispatch!(self, E => E::spring_torque(theta, c))
     }
 }

@@ -5,14 +5,14 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{inside, Balance, ServoEffect, StepContext};
+use super::effect::{inside, Balance, ModelEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Extra load-dependent friction at low speed (adds to the friction budget).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadStiction;
 
-impl ServoEffect for LoadStiction {
+impl ModelEffect for LoadStiction {
     const NAME: &'static str = "load_stiction";
     const ENTERS: Balance = Balance::FrictionBudget;
     const PARAMETERS: &'static [ParameterInfo] = &[
@@ -45,6 +45,6 @@ impl ServoEffect for LoadStiction {
 
     fn friction_budget<S: Scalar>(theta: &[S], c: &StepContext<S>) -> S {
         let ratio = c.velocity / theta[1];
-        theta[0] * c.motor_torque.abs() * (-(ratio * ratio)).exp()
+        theta[0] * c.actuation_torque.abs() * (-(ratio * ratio)).exp()
     }
 }

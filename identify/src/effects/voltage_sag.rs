@@ -3,14 +3,14 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{Balance, ServoEffect};
+use super::effect::{Balance, ModelEffect};
 use crate::model::{ParameterInfo, Sign};
 
 /// The supply's internal resistance (the measured supply sags under load).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct VoltageSag;
 
-impl ServoEffect for VoltageSag {
+impl ModelEffect for VoltageSag {
     const NAME: &'static str = "voltage_sag";
     const ENTERS: Balance = Balance::Supply;
     const PARAMETERS: &'static [ParameterInfo] = &[ParameterInfo {

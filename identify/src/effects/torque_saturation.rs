@@ -3,16 +3,16 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{inside, Balance, ServoEffect};
+use super::effect::{inside, Balance, ModelEffect};
 use crate::model::{ParameterInfo, Sign};
 
 /// The motor torque clipped to ±τ_max.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TorqueSaturation;
 
-impl ServoEffect for TorqueSaturation {
+impl ModelEffect for TorqueSaturation {
     const NAME: &'static str = "torque_saturation";
-    const ENTERS: Balance = Balance::MotorTorque;
+    const ENTERS: Balance = Balance::ActuationTorque;
     const PARAMETERS: &'static [ParameterInfo] = &[ParameterInfo {
         name: "max_torque",
         unit: "N·m",
@@ -27,7 +27,7 @@ impl ServoEffect for TorqueSaturation {
         inside(&Self::PARAMETERS[0], theta[0])
     }
 
-    fn motor_torque<S: Scalar>(theta: &[S], tau: S) -> S {
+    fn actuation_torque<S: Scalar>(theta: &[S], tau: S) -> S {
         if tau.re() > theta[0].re() {
             theta[0]
         } else if tau.re() < -theta[0].re() {

@@ -3,14 +3,14 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{Balance, ServoEffect, StepContext};
+use super::effect::{Balance, ModelEffect, StepContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// Dry friction growing with the transmitted motor torque (adds to the friction budget).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadFriction;
 
-impl ServoEffect for LoadFriction {
+impl ModelEffect for LoadFriction {
     const NAME: &'static str = "load_friction";
     const ENTERS: Balance = Balance::FrictionBudget;
     const PARAMETERS: &'static [ParameterInfo] = &[ParameterInfo {
@@ -32,6 +32,6 @@ impl ServoEffect for LoadFriction {
     }
 
     fn friction_budget<S: Scalar>(theta: &[S], c: &StepContext<S>) -> S {
-        theta[0] * c.motor_torque.abs()
+        theta[0] * c.actuation_torque.abs()
     }
 }
