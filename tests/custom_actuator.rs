@@ -186,9 +186,9 @@ fn identify_then_diagnose(
 
 #[test]
 fn the_user_model_is_diagnosed_through_the_generic_workflow() {
-    use sinew::identify::model::Parametric;
     use sinew::identify::effects::EffectKind;
     use sinew::identify::generic_diagnose::ModelVerdict;
+    use sinew::identify::model::Parametric;
     let real = HarmonicDriveJoint::preset().biased();
     // No missing effect: the logs of the joint the model describes.
     let null = identify_then_diagnose(&identification::bench_logs(real).unwrap());
@@ -200,7 +200,11 @@ fn the_user_model_is_diagnosed_through_the_generic_workflow() {
     let d = identify_then_diagnose(&logs);
     assert_eq!(d.verdict, ModelVerdict::EffectsFound);
     assert_eq!(d.effects.first(), Some(&EffectKind::HardeningSpring));
-    let fitted = d.final_model.model.cubic_stiffness(&d.final_model.theta).unwrap();
+    let fitted = d
+        .final_model
+        .model
+        .cubic_stiffness(&d.final_model.theta)
+        .unwrap();
     println!("k3 fitted {fitted:.4e} vs {cubic:.4e} N·m/rad³");
     assert!((fitted - cubic).abs() < 0.1 * cubic, "{fitted} vs {cubic}");
     // With the effect the held-out error is that of the exact model on the null logs.

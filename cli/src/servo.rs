@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
+use sinew::identify::generic_diagnose::{CandidateTrial, ModelDiagnoseError, ModelVerdict};
 use sinew::identify::generic_fit::{evaluate_model, simulate, GenericFitError, LogScore};
 use sinew::identify::model::Parametric;
 use sinew::identify::named_log::{ColumnMap, NamedLogError, SignalLog};
-use sinew::identify::generic_diagnose::{CandidateTrial, ModelDiagnoseError, ModelVerdict};
 use sinew::identify::servo::diagnose::{diagnose_servo, ServoDiagnoseOptions, ServoDiagnosis};
-use sinew::identify::StepTiming;
 use sinew::identify::servo::{ServoParams, ServoParamsError, ServoPendulum, FRICTION_LAW};
+use sinew::identify::StepTiming;
 
 use crate::report::{self, ReportError, Series, XAxis};
 

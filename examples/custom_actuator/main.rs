@@ -5,16 +5,19 @@
 //! the model itself (no hand-written estimator), on a simulated plant whose parameters are
 //! off by up to 40 %, with feedforward only, feedback only and both (as `position_control`).
 //! The same model, through `Parametric`, is identified from simulated bench logs of that
-//! biased joint by the generic fit, starting from the nominal values.
+//! biased joint by the generic fit, starting from the nominal values, and diagnosed by the
+//! generic discrepancy workflow (`Diagnosable`: the flexspline is the balance spring effects
+//! may enter).
 //!
 //!     cargo run --release --example custom_actuator -- --out out/custom_actuator
 //!
 //! Writes `trajectory.csv`, `position.svg`, `current.svg` (the DDP solve), `deployment.csv`,
-//! `deployment.svg` (the two-rate runs) and `summary.json` (with the identified parameters)
+//! `deployment.svg` (the two-rate runs) and `summary.json` (with the identified parameters and the diagnosis)
 //! to `--out`.
 //!
 //! What a user writes is `joint.rs`; `identification.rs` lists its parameters and signals for
-//! the generic fit; `deployment.rs` has the generic two-rate parts; `output.rs` the files.
+//! the generic fit; `discrepancy.rs` declares its balance for the generic diagnosis;
+//! `deployment.rs` has the generic two-rate parts; `output.rs` the files.
 
 pub mod deployment;
 pub mod discrepancy;
@@ -126,6 +129,18 @@ fn run(args: &Args) -> Result<(), CustomActuatorError> {
             serde_json::json!({ "name": p.info.name, "value": p.value, "truth": truth, "error_percent": error_percent })
         })
         .collect();
+    // Diagnosis: the same logs through the generic discrepancy workflow, from the identified
+    // joint (the real joint is the model's structure: no effect should be missing).
+    let identified_p: [f64; 6] = std::array::from_fn(|i| fit.parameters[i].value);
+    let diagnosis = discrepancy::diagnose(datasheet.with_identified(identified_p), &logs)?;
+    println!(
+        "diagnosis: {:?}, effects {:?}; held-out MAE {:.2e} rad (floors: quantisation {:.2e}, current noise {:.2e} rad)",
+        diagnosis.verdict,
+        diagnosis.effects,
+        diagnosis.nominal_heldout_mae_rad,
+        diagnosis.quantisation_floor_rad,
+        diagnosis.input_noise_floor_rad
+    );
     report::write_json(
         &args.out.join("summary.json"),
         &serde_json::json!({
@@ -145,6 +160,14 @@ fn run(args: &Args) -> Result<(), CustomActuatorError> {
             },
             "runs": runs,
             "identification": { "iterations": fit.iterations, "parameters": identified },
+            "diagnosis": {
+                "verdict": diagnosis.verdict,
+                "effects": diagnosis.effects,
+                "nominal_heldout_mae_rad": diagnosis.nominal_heldout_mae_rad,
+                "quantisation_floor_rad": diagnosis.quantisation_floor_rad,
+                "input_noise_floor_rad": diagnosis.input_noise_floor_rad,
+                "candidates": diagnosis.candidates,
+            },
         }),
     )?;
     println!("wrote {}", args.out.display());

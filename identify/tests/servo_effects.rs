@@ -4,8 +4,8 @@
 //! and the sub-stepped integration against the same steps taken one by one.
 
 use nalgebra::SVector;
-use sinew_identify::model::Parametric;
 use sinew_identify::effects::EffectKind;
+use sinew_identify::model::Parametric;
 use sinew_identify::servo::{ServoPendulum, DUTY_PER_RAD, GRAVITY};
 
 const KP: f64 = 800.0;

@@ -115,8 +115,9 @@ impl EffectSet {
 
     /// The effects' added supply resistance (Ω).
     pub fn supply_resistance<S: Scalar>(&self, theta: &[S]) -> S {
-        self.offsets()
-            .fold(S::zero(), |r, (e, at)| r + e.supply_resistance(&theta[at..]))
+        self.offsets().fold(S::zero(), |r, (e, at)| {
+            r + e.supply_resistance(&theta[at..])
+        })
     }
 
     /// The effects' added spring torque at the context's deflection (N·m).

@@ -14,7 +14,6 @@ use super::torque_saturation::TorqueSaturation;
 use super::voltage_sag::VoltageSag;
 use crate::model::ParameterInfo;
 
-
 /// The effect library.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]

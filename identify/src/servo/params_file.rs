@@ -6,9 +6,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::{ServoPendulum, FRICTION_LAW, NOMINAL_PARAMETERS, SERVO_PENDULUM};
 use crate::effects::EffectKind;
 use crate::generic_diagnose::FittedModel;
-use super::{ServoPendulum, FRICTION_LAW, NOMINAL_PARAMETERS, SERVO_PENDULUM};
 use crate::model::Parametric;
 
 /// Why a servo parameter file could not be read.
