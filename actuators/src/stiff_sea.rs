@@ -250,9 +250,24 @@ impl<S: Scalar> StiffSeaCoefficients<S> {
     /// `current` (A): the module's equations.
     #[inline]
     pub fn derivative(&self, x: &SVector<S, 4>, current: S) -> SVector<S, 4> {
+        self.derivative_with(x, current, |_| S::zero())
+    }
+
+    /// [`derivative`](Self::derivative) with `extra(δ)` (N·m) added to the spring torque
+    /// k_s·δ + d_s·δ̇ at the deflection δ = θm/N − q (rad): where a stiffness that is not
+    /// linear enters (identification's spring effects).
+    #[inline]
+    pub fn derivative_with(
+        &self,
+        x: &SVector<S, 4>,
+        current: S,
+        extra: impl Fn(S) -> S,
+    ) -> SVector<S, 4> {
         let (motor_angle, motor_velocity, joint_angle, joint_velocity) = (x[0], x[1], x[2], x[3]);
         let inverse_reduction = self.reduction.recip();
-        let spring = (motor_angle * inverse_reduction - joint_angle) * self.stiffness
+        let deflection = motor_angle * inverse_reduction - joint_angle;
+        let spring = deflection * self.stiffness
+            + extra(deflection)
             + (motor_velocity * inverse_reduction - joint_velocity) * self.spring_damping;
         let dry = smooth_sign(motor_velocity, self.sign_sharpness) * self.coulomb_friction;
         let motor_torque = current * self.torque_constant

@@ -399,6 +399,32 @@ impl SignalLog {
         Self::from_named(&NamedLog::read(path)?, signals, constants, map)
     }
 
+    /// The log's samples up to `seconds` after its first (at least two samples).
+    ///
+    /// ```
+    /// use sinew_identify::named_log::SignalLog;
+    /// let log = SignalLog { file: "a.csv".into(), t: vec![0.0, 0.1, 0.2, 0.3],
+    ///                       u: vec![vec![0.0]; 4], y: vec![vec![1.0]; 4], constants: vec![] };
+    /// assert_eq!(log.head(0.15).t, [0.0, 0.1]);
+    /// assert_eq!(log.head(0.0).t.len(), 2);
+    /// ```
+    pub fn head(&self, seconds: f64) -> SignalLog {
+        let t0 = self.t.first().copied().unwrap_or(0.0);
+        let n = self
+            .t
+            .iter()
+            .take_while(|&&t| t - t0 <= seconds)
+            .count()
+            .clamp(2.min(self.t.len()), self.t.len());
+        SignalLog {
+            file: self.file.clone(),
+            t: self.t[..n].to_vec(),
+            u: self.u[..n].to_vec(),
+            y: self.y[..n].to_vec(),
+            constants: self.constants.clone(),
+        }
+    }
+
     /// The file's name without folders (for reports).
     pub fn file_name(&self) -> String {
         self.file

@@ -5,7 +5,7 @@
 
 use sinew_dynamics::Scalar;
 
-use super::effect::{inside, Balance, ModelEffect, SpringContext};
+use super::effect::{Balance, ModelEffect, SpringContext};
 use crate::model::{ParameterInfo, Sign};
 
 /// A cubic hardening of the spring (adds to the spring torque).
@@ -26,10 +26,17 @@ impl ModelEffect for HardeningSpring {
     }];
 
     fn plausible(theta: &[f64]) -> Result<(), String> {
+        let upper = Self::PARAMETERS[0].upper;
         if theta[0] < 1e-3 {
-            return Err(format!("spring_hardening = {:.2e} vanishes", theta[0]));
+            Err(format!("spring_hardening = {:.2e} vanishes", theta[0]))
+        } else if theta[0] > 0.99 * upper {
+            Err(format!(
+                "spring_hardening = {:.3} sits on its upper bound {upper}",
+                theta[0]
+            ))
+        } else {
+            Ok(())
         }
-        inside(&Self::PARAMETERS[0], theta[0])
     }
 
     fn spring_torque<S: Scalar>(theta: &[S], c: &SpringContext<S>) -> S {

@@ -2,7 +2,10 @@
 //! from the model before it, and the cross-validation folds by log they run in.
 
 use super::diagnosable::{Diagnosable, FittedModel};
-use crate::generic_fit::{evaluate_model, fit_model, mean_mae, GenericFitError, GenericFitOptions};
+use crate::generic_fit::{
+    evaluate_model, fit_model, mean_mae, GenericFit, GenericFitError, GenericFitOptions,
+};
+use crate::model::Parametric;
 use crate::named_log::SignalLog;
 
 /// The start of a model's fit: the nominal values and those of the effects it shares with
@@ -23,12 +26,42 @@ where
     theta
 }
 
+/// How a fit runs: its options, and the continuation in the logs' length.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FitPlan<'a> {
+    pub(super) options: &'a GenericFitOptions,
+    /// Fit the logs' first this many seconds first, then the whole logs from there.
+    pub(super) head_seconds: Option<f64>,
+}
+
+impl FitPlan<'_> {
+    /// One fit from `start`, continued from the logs' heads when asked: over a long log an
+    /// oscillation a few per cent off in frequency drifts by whole periods, and the output
+    /// error has local minima a short head does not have.
+    fn fit<M, const NX: usize, const NY: usize>(
+        &self,
+        model: &M,
+        logs: &[SignalLog],
+        start: &[f64],
+    ) -> Result<GenericFit, GenericFitError>
+    where
+        M: Parametric<NX, NY>,
+    {
+        let Some(head) = self.head_seconds else {
+            return fit_model(model, logs, start, self.options);
+        };
+        let heads: Vec<SignalLog> = logs.iter().map(|l| l.head(head)).collect();
+        let first = fit_model(model, &heads, start, self.options)?;
+        fit_model(model, logs, &first.theta(), self.options)
+    }
+}
+
 /// The nominal model fitted from each of its [`nominal_starts`](Diagnosable::nominal_starts);
 /// the lowest cost is kept.
 pub(super) fn fit_nominal<M, const NX: usize, const NY: usize>(
     model: &M,
     logs: &[SignalLog],
-    options: &GenericFitOptions,
+    plan: &FitPlan,
 ) -> Result<FittedModel<M>, GenericFitError>
 where
     M: Diagnosable<NX, NY>,
@@ -36,7 +69,7 @@ where
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut last_error = None;
     for start in model.nominal_starts() {
-        match fit_model(model, logs, &start, options) {
+        match plan.fit(model, logs, &start) {
             Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
                 best = Some((fit.cost, fit.theta()))
             }
@@ -61,7 +94,7 @@ pub(super) fn fit_from_starts<M, const NX: usize, const NY: usize>(
     model: &M,
     logs: &[SignalLog],
     from: &FittedModel<M>,
-    options: &GenericFitOptions,
+    plan: &FitPlan,
     per_parameter: usize,
 ) -> Result<FittedModel<M>, GenericFitError>
 where
@@ -96,7 +129,7 @@ where
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut last_error = None;
     for start in starts {
-        match fit_model(model, logs, &start, options) {
+        match plan.fit(model, logs, &start) {
             Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
                 best = Some((fit.cost, fit.theta()))
             }
@@ -122,14 +155,14 @@ pub(super) fn refit_on_all<M, const NX: usize, const NY: usize>(
     logs: &[SignalLog],
     nominal: &FittedModel<M>,
     first_fold: &FittedModel<M>,
-    options: &GenericFitOptions,
+    plan: &FitPlan,
 ) -> Result<FittedModel<M>, GenericFitError>
 where
     M: Diagnosable<NX, NY>,
 {
     let (staged, alternative) = std::thread::scope(|scope| {
-        let staged = scope.spawn(|| fit_from_starts(model, logs, nominal, options, 0));
-        let alternative = fit_from_starts(model, logs, first_fold, options, 0);
+        let staged = scope.spawn(|| fit_from_starts(model, logs, nominal, plan, 0));
+        let alternative = fit_from_starts(model, logs, first_fold, plan, 0);
         (
             staged
                 .join()

@@ -21,7 +21,7 @@ use crate::diagnose::StepTiming;
 use crate::effects::EffectKind;
 use crate::generic_fit::{evaluate_model, GenericFitError, GenericFitOptions, LogScore};
 use crate::named_log::SignalLog;
-use fits::{fit_from_starts, fit_nominal, refit_on_all, Folds};
+use fits::{fit_from_starts, fit_nominal, refit_on_all, FitPlan, Folds};
 use floor::{input_noise_floor, quantisation_floor};
 
 /// Options of [`diagnose_model`].
@@ -45,6 +45,10 @@ pub struct ModelDiagnoseOptions {
     /// is not what the plant received (a measured current, a noisy drive). Sets the input
     /// noise floor of the verdict.
     pub input_noise: Vec<f64>,
+    /// Fit each model first on the logs' first this many seconds, then on the whole logs
+    /// from there (`None`: whole logs at once). Output-error fits of a lightly damped
+    /// oscillation over long logs have local minima a short head does not have.
+    pub head_seconds: Option<f64>,
     /// The effects tried, in this order (default: the whole library); a model is offered
     /// those entering its balances.
     pub library: &'static [EffectKind],
@@ -59,6 +63,7 @@ impl Default for ModelDiagnoseOptions {
             starts_per_parameter: 1,
             floor_factor: 3.0,
             input_noise: Vec::new(),
+            head_seconds: None,
             library: &EffectKind::ALL,
         }
     }
@@ -169,8 +174,12 @@ where
         clock = Instant::now();
     };
 
+    let plan = FitPlan {
+        options: &options.fit,
+        head_seconds: options.head_seconds,
+    };
     let folds = Folds::new(logs, folds_n);
-    let mut current = folds.fit_each(|_, train| fit_nominal(nominal, train, &options.fit))?;
+    let mut current = folds.fit_each(|_, train| fit_nominal(nominal, train, &plan))?;
     let nominal_heldout = folds.heldout(&current)?;
     lap("nominal fit (held-out folds)".into(), &mut timings);
 
@@ -189,7 +198,7 @@ where
                     &trial_model,
                     train,
                     &current[f],
-                    &options.fit,
+                    &plan,
                     options.starts_per_parameter,
                 )
             })?;
@@ -223,13 +232,13 @@ where
         heldout = score;
     }
 
-    let nominal_fit = fit_nominal(nominal, logs, &options.fit)?;
+    let nominal_fit = fit_nominal(nominal, logs, &plan)?;
     let nominal_per_log = evaluate_model(&nominal_fit.model, &nominal_fit.theta, logs)?;
     let effects = model.effect_set().kinds()[nominal.effect_set().kinds().len()..].to_vec();
     let final_model = if effects.is_empty() {
         nominal_fit.clone()
     } else {
-        refit_on_all(&model, logs, &nominal_fit, &current[0], &options.fit)?
+        refit_on_all(&model, logs, &nominal_fit, &current[0], &plan)?
     };
     let final_per_log = evaluate_model(&final_model.model, &final_model.theta, logs)?;
     lap("final refit on all logs".into(), &mut timings);

@@ -13,10 +13,12 @@ mod builtin;
 mod mckibben;
 mod parametric;
 mod runge_kutta;
+mod screw_cable;
 mod stiff_sea;
 
 pub use builtin::{BuiltinModel, UnknownModelError};
 pub use mckibben::McKibbenModel;
 pub use parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
 pub use runge_kutta::rk4;
+pub use screw_cable::ScrewCableModel;
 pub use stiff_sea::StiffSeaModel;

@@ -13,6 +13,9 @@ use nalgebra::SVector;
 use sinew_actuators::{StiffSea, StiffSeaCoefficients};
 use sinew_dynamics::Scalar;
 
+use crate::effects::{Balance, EffectKind, EffectSet, SpringContext};
+use crate::generic_diagnose::Diagnosable;
+
 use super::parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
 use super::runge_kutta::rk4;
 
@@ -29,18 +32,38 @@ use super::runge_kutta::rk4;
 /// assert_eq!(names[2], "stiffness");
 /// assert_eq!(model.theta()[2], 5000.0); // N·m/rad, the preset's k_s
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StiffSeaModel {
     /// The fixed values (N, K_T, c) and the default start of the free ones.
     pub base: StiffSea,
     /// RK4 sub-steps per sampling interval.
     pub substeps: usize,
+    /// Effects on the spring, their parameters after the eight nominal ones (the generic
+    /// discrepancy workflow adds them; the spring's reference deflection is
+    /// [`reference_deflection`](StiffSeaModel::reference_deflection)).
+    pub effects: EffectSet,
 }
 
 impl StiffSeaModel {
-    /// The model around `base`, two RK4 sub-steps per sample.
+    /// The model around `base`, two RK4 sub-steps per sample, no effect.
     pub fn new(base: StiffSea) -> Self {
-        Self { base, substeps: 2 }
+        Self {
+            base,
+            substeps: 2,
+            effects: EffectSet::new(NOMINAL_COUNT),
+        }
+    }
+
+    /// The spring's typical deflection (rad): its deflection under the base model's gravity
+    /// torque m·g·l / k_s, or 1 mrad without gravity. Spring effects are sized at it.
+    pub fn reference_deflection(&self) -> f64 {
+        let p = &self.base.parameters;
+        let gravity = p.link_mass * p.gravity * p.link_com_distance;
+        if gravity > 0.0 && p.stiffness > 0.0 {
+            gravity / p.stiffness
+        } else {
+            1e-3
+        }
     }
 
     /// The free parameters' values in `base`, in the order of
@@ -80,6 +103,9 @@ impl StiffSeaModel {
     }
 }
 
+/// The free parameters of the nominal model.
+const NOMINAL_COUNT: usize = 8;
+
 fn info(name: &'static str, unit: &'static str, start: f64, sign: Sign) -> ParameterInfo {
     let lower = match sign {
         Sign::Positive => 1e-3 * start,
@@ -103,7 +129,7 @@ impl Parametric<4, 2> for StiffSeaModel {
 
     fn parameters(&self) -> Vec<ParameterInfo> {
         let t = self.theta();
-        vec![
+        let mut p = vec![
             info("motor_inertia", "kg·m²", t[0], Sign::Positive),
             info("load_inertia", "kg·m²", t[1], Sign::Positive),
             info("stiffness", "N·m/rad", t[2], Sign::Positive),
@@ -112,7 +138,9 @@ impl Parametric<4, 2> for StiffSeaModel {
             info("load_damping", "N·m·s/rad", t[5], Sign::NonNegative),
             info("coulomb_friction", "N·m", t[6], Sign::NonNegative),
             info("gravity_torque", "N·m", t[7], Sign::NonNegative),
-        ]
+        ];
+        p.extend(self.effects.parameters());
+        p
     }
 
     fn signals(&self) -> &[SignalSpec] {
@@ -163,14 +191,44 @@ impl Parametric<4, 2> for StiffSeaModel {
         let c = self.coefficients(theta, u[1]);
         let current = S::from(u[0]);
         let h = dt / self.substeps.max(1) as f64;
+        let reference_deflection = self.reference_deflection();
+        let extra = |deflection: S| {
+            let spring = SpringContext {
+                deflection,
+                stiffness: theta[2],
+                reference_deflection,
+            };
+            self.effects.spring_torque(theta, &spring)
+        };
         let mut x = *x;
         for _ in 0..self.substeps.max(1) {
-            x = rk4(|x| c.derivative(x, current), &x, h);
+            x = rk4(|x| c.derivative_with(x, current, extra), &x, h);
         }
         x
     }
 
     fn output<S: Scalar>(&self, x: &SVector<S, 4>) -> SVector<S, 2> {
         SVector::from([x[0] * (1.0 / self.base.parameters.reduction), x[2]])
+    }
+
+    fn plausible(&self, theta: &[f64]) -> Result<(), String> {
+        self.effects.plausible(theta)
+    }
+}
+
+impl Diagnosable<4, 2> for StiffSeaModel {
+    fn balances(&self) -> &[Balance] {
+        &[Balance::Spring]
+    }
+
+    fn effect_set(&self) -> &EffectSet {
+        &self.effects
+    }
+
+    fn with_effect(&self, effect: EffectKind) -> Self {
+        Self {
+            effects: self.effects.with(effect),
+            ..self.clone()
+        }
     }
 }
