@@ -13,9 +13,13 @@
 //! - [`diagnose`]: the discrepancy workflow — where model and log disagree, which effect of
 //!   the library is missing, added and refitted while it pays, or `unexplained`;
 //! - [`model`], [`named_log`], [`generic_fit`]: identification of any [`model::Parametric`]
-//!   model from CSV logs with named columns and `# key = value` constants, several logs at
-//!   once, scored on logs the fit did not see; [`servo`]: the `servo-pendulum` model (a
-//!   geared position servo with stick–slip friction) and its discrepancy workflow;
+//!   model (the built-in ones: screw-cable, stiff SEA, McKibben pair, servo-pendulum) from CSV
+//!   logs with named columns and `# key = value` constants, several logs at once, scored on
+//!   logs the fit did not see;
+//! - [`generic_diagnose`], [`effects`]: the discrepancy workflow for any model that declares
+//!   the balances of its equations effects may enter ([`generic_diagnose::Diagnosable`]), with
+//!   one typed effect library; [`servo`]: the `servo-pendulum` model (a geared position servo
+//!   with stick–slip friction) and its workflow on real logs;
 //! - [`torque`]: online joint-torque estimation from the encoders, from the current, and both
 //!   fused by a Kalman filter.
 #![deny(missing_docs)]
