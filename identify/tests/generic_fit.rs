@@ -159,3 +159,38 @@ fn a_wrong_parameter_count_or_a_start_out_of_bounds_is_an_error() {
     let e = fit_model(&MotorArm, &[], &TRUTH, &GenericFitOptions::default()).unwrap_err();
     assert!(e.to_string().contains("no log"), "{e}");
 }
+
+#[test]
+fn a_log_that_does_not_fit_the_model_is_an_error_naming_file_and_sample() {
+    let good = simulated(0.0, 0.0);
+    let check = |log: SignalLog, wanted: &str| {
+        let e = evaluate_model(&MotorArm, &TRUTH, &[log])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("simulated_0.csv") && e.contains(wanted), "{e}");
+        println!("{e}");
+    };
+    let mut log = good.clone();
+    log.u[7] = vec![0.1, 0.2];
+    check(log, "sample 7");
+    let mut log = good.clone();
+    log.y[3][0] = f64::NAN;
+    check(log, "`q` = NaN");
+    let mut log = good.clone();
+    log.t[5] = log.t[4];
+    check(log, "sample 5");
+    let mut log = good.clone();
+    log.constants.clear();
+    check(log, "payload");
+    let mut log = good.clone();
+    log.y.pop();
+    check(log, "output samples");
+    let mut log = good;
+    log.t.truncate(1);
+    log.u.truncate(1);
+    log.y.truncate(1);
+    check(log, "1 samples");
+    // The parameter count of a simulation is checked too.
+    let e = simulate(&MotorArm, &[1.0], &simulated(0.0, 0.0)).unwrap_err();
+    assert!(e.to_string().contains("1 parameter values"), "{e}");
+}

@@ -38,4 +38,13 @@ pub enum GenericFitError {
         /// Upper bound.
         upper: f64,
     },
+    /// A log that does not fit the model: the wrong number of inputs, outputs or constants
+    /// at a sample, too few samples, time not increasing, or a value that is not finite.
+    #[error("{file}: {reason}")]
+    BadLog {
+        /// The log.
+        file: PathBuf,
+        /// What is wrong, naming the sample (index and time) and the signal.
+        reason: String,
+    },
 }
