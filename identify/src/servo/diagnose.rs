@@ -4,13 +4,12 @@
 
 use std::time::Duration;
 
-use super::{ServoPendulum, NOMINAL_PARAMETERS};
-use crate::effects::{Balance, EffectKind, EffectSet};
+use super::ServoPendulum;
+use crate::effects::EffectKind;
 use crate::generic_diagnose::{
-    diagnose_model, Diagnosable, ModelDiagnoseError, ModelDiagnoseOptions, ModelDiagnosis,
+    diagnose_model, ModelDiagnoseError, ModelDiagnoseOptions, ModelDiagnosis,
 };
 use crate::generic_fit::{GenericFitOptions, Loss};
-use crate::model::Parametric;
 use crate::named_log::SignalLog;
 
 /// Options of [`diagnose_servo`].
@@ -55,49 +54,12 @@ impl Default for ServoDiagnoseOptions {
 /// What [`diagnose_servo`] found.
 pub type ServoDiagnosis = ModelDiagnosis<ServoPendulum>;
 
-const BALANCES: [Balance; 3] = [
-    Balance::FrictionBudget,
-    Balance::ActuationTorque,
-    Balance::Supply,
-];
-
-impl Diagnosable<2, 1> for ServoPendulum {
-    fn balances(&self) -> &[Balance] {
-        &BALANCES
-    }
-
-    fn effect_set(&self) -> &EffectSet {
-        self.effect_set_ref()
-    }
-
-    fn with_effect(&self, effect: EffectKind) -> Self {
-        self.with(effect)
-    }
-
-    /// A few starts of the motor constants k_t and the armature (the output-error cost has
-    /// local minima there).
-    fn nominal_starts(&self) -> Vec<Vec<f64>> {
-        let start: Vec<f64> = self.parameters().iter().map(|p| p.start).collect();
-        [(0.8, 0.005), (1.6, 0.002), (0.4, 0.01)]
-            .into_iter()
-            .map(|(kt, armature)| {
-                let mut s = start.clone();
-                s[0] = kt;
-                s[2] = armature;
-                s
-            })
-            .collect()
-    }
-}
-
 /// Runs the workflow on `logs` (all of them fit the final model; the selection holds logs
 /// out by cross-validation).
 pub fn diagnose_servo(
     logs: &[SignalLog],
     options: &ServoDiagnoseOptions,
 ) -> Result<ServoDiagnosis, ModelDiagnoseError> {
-    debug_assert_eq!(NOMINAL_PARAMETERS[0].name, "kt");
-    debug_assert_eq!(NOMINAL_PARAMETERS[2].name, "armature");
     let nominal = ServoPendulum::nominal().with_max_substep(options.max_substep);
     diagnose_model(
         &nominal,

@@ -6,7 +6,8 @@ use std::time::Duration;
 use nalgebra::SVector;
 use sinew_dynamics::Scalar;
 
-use crate::effects::{EffectKind, EffectSet, StepContext};
+use crate::effects::{Balance, EffectKind, EffectSet, StepContext};
+use crate::generic_diagnose::Diagnosable;
 use crate::model::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
 
 /// The model's name (`--model servo-pendulum`).
@@ -206,10 +207,6 @@ impl ServoPendulum {
         self.effects.kinds()
     }
 
-    pub(super) fn effect_set_ref(&self) -> &EffectSet {
-        &self.effects
-    }
-
     /// The model with one more effect.
     pub fn with(&self, effect: EffectKind) -> Self {
         Self {
@@ -275,6 +272,42 @@ impl Parametric<2, 1> for ServoPendulum {
 
     fn plausible(&self, theta: &[f64]) -> Result<(), String> {
         self.effects.plausible(theta)
+    }
+}
+
+const BALANCES: [Balance; 3] = [
+    Balance::FrictionBudget,
+    Balance::ActuationTorque,
+    Balance::Supply,
+];
+
+impl Diagnosable<2, 1> for ServoPendulum {
+    fn balances(&self) -> &[Balance] {
+        &BALANCES
+    }
+
+    fn effect_set(&self) -> &EffectSet {
+        &self.effects
+    }
+
+    fn with_effect(&self, effect: EffectKind) -> Self {
+        self.with(effect)
+    }
+
+    /// A few starts of the motor constants k_t and the armature (the output-error cost has
+    /// local minima there).
+    fn nominal_starts(&self) -> Vec<Vec<f64>> {
+        let start: Vec<f64> = self.parameters().iter().map(|p| p.start).collect();
+        [(0.8, 0.005), (1.6, 0.002), (0.4, 0.01)]
+            .into_iter()
+            .map(|(kt, armature)| {
+                // θ = [kt, resistance, armature, …] (NOMINAL_PARAMETERS).
+                let mut s = start.clone();
+                s[0] = kt;
+                s[2] = armature;
+                s
+            })
+            .collect()
     }
 }
 
