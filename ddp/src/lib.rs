@@ -38,7 +38,7 @@ pub use constraint::{
     Constraint, ConstraintFunction, ConstraintKind, Knots, LinearRows, Nonlinear,
 };
 pub use error::{ProblemError, Quantity, SolveError};
-pub use mpc::{Mpc, MpcUpdate};
+pub use mpc::{Mpc, MpcUpdate, TickScheme};
 pub use options::{ConstraintOptions, Mode, Options, Regularization, RegularizationKind};
 pub use problem::{ControlBounds, LinearConstraint, Problem, StageConstraint};
 pub use solution::{IterationLog, Solution, Status};

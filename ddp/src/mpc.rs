@@ -23,14 +23,34 @@ pub struct MpcUpdate {
     pub compute_s: f64,
 }
 
+/// How an [`Mpc`] tick gets the derivatives of its first iteration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TickScheme {
+    /// The line search's rollouts take the derivatives of the trajectory they produce, and the
+    /// next tick's first backward pass runs on those of the accepted one, shifted with it (the
+    /// knots the shift repeats and the terminal knot are linearised anew). Its line search
+    /// starts from the new state estimate with u = ū + α·k + K(x − x̄): the gains close the gap
+    /// x̂ − x̄_0, and the step is measured against the held points' cost extended to x̂ by the
+    /// backward pass's value model. One rollout per tick (the real-time iteration of Diehl et
+    /// al.). A tick after a full solve, an error or a change through
+    /// [`Mpc::problem_mut`] takes the [`Rollout`](TickScheme::Rollout) path, and so does every
+    /// tick with path constraints (their terms come with the derivative pass).
+    #[default]
+    Carried,
+    /// Each tick first rolls out the shifted controls from the new state estimate, linearising
+    /// along the way, then runs the backward pass and the line search: two rollouts per tick.
+    Rollout,
+}
+
 /// A DDP running as model-predictive control.
 ///
 /// It holds a valid (possibly suboptimal) trajectory at all times. Each [`update`](Mpc::update)
 /// shifts it by the knots elapsed since the previous one, moves the problem's
 /// [`start_knot`](Problem::start_knot) by as many (the cost reads its references at the
 /// absolute knots the solver passes, so an owned, borrowed or wrapped cost moves along alike),
-/// restarts from the latest state estimate with the shifted controls as warm start and runs a
-/// bounded number of iterations (and optionally a time budget). The knot period is the
+/// restarts from the latest state estimate and runs a bounded number of iterations (and
+/// optionally a time budget); the first iteration's derivatives are carried from the previous
+/// tick or taken along a rollout of the shifted controls ([`TickScheme`]). The knot period is the
 /// dynamics' [`TimeStep`] (a [`Discretized`](sinew_dynamics::Discretized) model's `dt`). The
 /// result, [`solution`](Mpc::solution) with knot 0 at time [`t0`](Mpc::t0), is the policy
 /// u(t) = u*(t) + K(t)(x̂ − x*(t)) to publish. No heap allocation per update on problems with
@@ -63,6 +83,7 @@ pub struct Mpc<D, C, const NX: usize, const NU: usize> {
     t0: f64,
     iterations_per_update: usize,
     initialized: bool,
+    scheme: TickScheme,
 }
 
 impl<D, C, const NX: usize, const NU: usize> Mpc<D, C, NX, NU>
@@ -91,6 +112,7 @@ where
             t0: 0.0,
             iterations_per_update: iterations_per_update.max(1),
             initialized: false,
+            scheme: TickScheme::default(),
         })
     }
 }
@@ -147,7 +169,16 @@ where
         self.shift(shift);
         self.t0 = t;
         self.solver.set_iteration_limit(self.iterations_per_update);
-        let s = self.solver.solve(x, WarmStart::Previous)?;
+        let carried = self.scheme == TickScheme::Carried;
+        self.solver.linearize_trials = carried;
+        let result = if carried && self.solver.derivatives_carried() {
+            self.solver.solve_carried(x).map(|_| ())
+        } else {
+            self.solver.solve(x, WarmStart::Previous).map(|_| ())
+        };
+        self.solver.linearize_trials = false;
+        result?;
+        let s = self.solver.solution();
         Ok(MpcUpdate {
             shifted_knots: shift,
             iterations: s.iterations,
@@ -158,7 +189,8 @@ where
     }
 
     /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot) and
-    /// the horizon's start knot with it; constraint multipliers move with their knots.
+    /// the horizon's start knot with it; constraint multipliers and carried derivatives move
+    /// with their knots.
     fn shift(&mut self, knots: usize) {
         if knots == 0 {
             return;
@@ -171,6 +203,22 @@ where
         shift_left(&mut s.feedforward, knots);
         shift_left(&mut s.gains, knots);
         self.solver.shift_constraints(knots);
+        match self.scheme {
+            TickScheme::Carried => self.solver.shift_derivatives(knots),
+            TickScheme::Rollout => self.solver.derivatives_stale = true,
+        }
+    }
+
+    /// The same MPC with its ticks run by `scheme` ([`TickScheme::Carried`] unless set).
+    pub fn with_tick_scheme(mut self, scheme: TickScheme) -> Self {
+        self.scheme = scheme;
+        self.solver.derivatives_stale = true;
+        self
+    }
+
+    /// How the ticks get their first iteration's derivatives.
+    pub fn tick_scheme(&self) -> TickScheme {
+        self.scheme
     }
 
     /// Sets the wall-time budget of each update (`None`: iterations only).

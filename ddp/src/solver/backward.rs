@@ -10,13 +10,15 @@ use crate::error::non_finite;
 use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError, Status};
 
 /// The outcome of one backward pass.
-pub(super) enum BackwardPass {
+pub(super) enum BackwardPass<const NX: usize> {
     /// The policy is in the solver's work buffers; the expected reduction is
     /// −α·(expected[0] + α·expected[1]) for a step α, and the gradient norm is the largest
     /// feedforward over the knots relative to |u| + 1.
     Done {
         expected: [f64; 2],
         gradient_norm: f64,
+        /// V_x and V_xx at knot 0 under the policy.
+        value: (SVector<f64, NX>, SMatrix<f64, NX, NX>),
     },
     /// Q_uu not positive definite, or the stage QP failed, at this knot.
     Failed,
@@ -29,7 +31,7 @@ where
 {
     /// One backward pass about the current trajectory with the current λ: the policy k, K into
     /// `feedforward_work` and `gains_work`.
-    pub(super) fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
+    pub(super) fn backward_pass(&mut self) -> Result<BackwardPass<NX>, SolveError> {
         let t = self.problem.horizon;
         let lambda = self.lambda;
         let full_ddp = self.options.mode == Mode::FullDdp;
@@ -151,6 +153,7 @@ where
         Ok(BackwardPass::Done {
             expected,
             gradient_norm,
+            value: (v_x, v_xx),
         })
     }
 
@@ -170,6 +173,7 @@ where
                 self.solution.status = Status::NumericalError;
                 return Err(error);
             }
+            self.derivatives_stale = false;
         }
         let lambda = self.lambda;
         for trial in [0.0, lambda] {

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
@@ -44,17 +44,18 @@ where
 
             // Backward pass, raising λ until Q_uu is positive definite and the QPs succeed.
             let mut failures = 0;
-            let (expected, gradient_norm) = loop {
+            let (expected, gradient_norm, value) = loop {
                 match self.backward_pass() {
                     Ok(BackwardPass::Done {
                         expected,
                         gradient_norm,
-                    }) => break (Some(expected), gradient_norm),
+                        value,
+                    }) => break (Some(expected), gradient_norm, value),
                     Ok(BackwardPass::Failed) => {
                         failures += 1;
                         self.increase_regularization();
                         if self.lambda > regularization.max {
-                            break (None, f64::NAN);
+                            break (None, f64::NAN, (SVector::zeros(), SMatrix::zeros()));
                         }
                     }
                     Err(error) => {
@@ -77,13 +78,20 @@ where
             let Some(expected) = expected else {
                 self.solution.status = Status::RegularizationLimit;
                 self.push_log(entry, started);
+                self.close_gap(x0)?;
                 break;
             };
             std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
             std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
             self.policy_fresh = self.lambda == 0.0;
 
-            if let Some(status) = self.step_converged(expected, gradient_norm) {
+            // A carried tick's held trajectory starts at x̄_0, not x0: the step is measured
+            // against the quadratic model's cost of staying on it from x0, and always taken
+            // (a rollout from x0 is due anyway), so the step tests wait for the next iteration.
+            if let Some(gap) = &self.initial_gap {
+                self.solution.cost = self.gap_reference(gap, &value);
+                entry.cost = self.solution.cost;
+            } else if let Some(status) = self.step_converged(expected, gradient_norm) {
                 if status == Status::ConvergedGradient {
                     self.decrease_regularization();
                 }
@@ -95,6 +103,7 @@ where
             match self.line_search(x0, expected) {
                 Some(step) => {
                     self.decrease_regularization();
+                    self.initial_gap = None;
                     self.adopt_trial(step.merit);
                     entry.cost = step.merit;
                     entry.step_length = step.alpha;
@@ -109,6 +118,7 @@ where
                 None => {
                     self.increase_regularization();
                     self.push_log(entry, started);
+                    self.close_gap(x0)?;
                     if self.lambda > regularization.max {
                         self.solution.status = Status::RegularizationLimit;
                         break;

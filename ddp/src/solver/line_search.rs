@@ -60,7 +60,8 @@ where
     }
 
     /// Makes the trial trajectory (and its constraint values) the current one, of merit
-    /// `merit`: its derivatives and policy are still to be computed.
+    /// `merit`: its policy is still to be computed, and its derivatives too unless the trial
+    /// rollout took them.
     pub(super) fn adopt_trial(&mut self, merit: f64) {
         std::mem::swap(&mut self.solution.x, &mut self.x_trial);
         std::mem::swap(&mut self.solution.u, &mut self.u_trial);
@@ -69,7 +70,16 @@ where
         }
         self.solution.cost = merit;
         self.plain_cost = self.plain_cost_trial;
-        self.derivatives_stale = true;
+        self.derivatives_stale = !self.trial_linearized;
+        if self.trial_linearized {
+            std::mem::swap(&mut self.linearizations, &mut self.linearizations_trial);
+            std::mem::swap(&mut self.cost_derivatives, &mut self.cost_derivatives_trial);
+            std::mem::swap(
+                &mut self.terminal_derivatives,
+                &mut self.terminal_derivatives_trial,
+            );
+            self.trial_linearized = false;
+        }
         self.policy_fresh = false;
     }
 }

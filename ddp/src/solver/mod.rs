@@ -9,6 +9,7 @@
 //! regularisation schedule ([`regularization`]).
 
 mod backward;
+mod carried;
 mod derivatives;
 mod expansion;
 mod iterate;

@@ -149,10 +149,19 @@ where
 
     /// Rolls out u = u + α·k + K(x_trial − x) into the trial buffers; `None` if it turns
     /// non-finite. Controls are clamped to the box (and kept inside general constraints).
+    ///
+    /// With `linearize_trials` the rollout takes the derivatives of the trajectory it produces
+    /// into the trial buffers as it goes (the linearisation's f is the next state, the cost
+    /// derivatives' value the running cost), so that the accepted step brings the next
+    /// iteration's (or the next MPC tick's) derivatives along; `trial_linearized` says whether
+    /// they are finite.
     pub(super) fn trial_rollout(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
         let problem = &self.problem;
         let s = &self.solution;
         let t = problem.horizon;
+        let linearize = self.linearize_trials;
+        let mut derivatives_finite = true;
+        self.trial_linearized = false;
         self.x_trial[0] = *x0;
         let mut cost = 0.0;
         for k in 0..t {
@@ -165,19 +174,39 @@ where
                     .clamp(&(s.u[k] + s.feedforward[k] * alpha + feedback)),
             };
             self.u_trial[k] = u;
-            cost += problem.cost.running(problem.start_knot + k, &x, &u);
-            let next = problem.dynamics.step(&x, &u);
+            let knot = problem.start_knot + k;
+            let next = if linearize {
+                let lin = &mut self.linearizations_trial[k];
+                problem.dynamics.linearize(&x, &u, lin);
+                let cd = &mut self.cost_derivatives_trial[k];
+                problem.cost.running_derivatives(knot, &x, &u, cd);
+                derivatives_finite &= non_finite_derivatives(lin, cd).is_none();
+                cost += cd.value;
+                lin.f
+            } else {
+                cost += problem.cost.running(knot, &x, &u);
+                problem.dynamics.step(&x, &u)
+            };
             if !(cost.is_finite() && next.iter().all(|v| v.is_finite())) {
                 return None;
             }
             self.x_trial[k + 1] = next;
         }
-        cost += problem
-            .cost
-            .terminal(problem.start_knot + t, &self.x_trial[t]);
+        let terminal_knot = problem.start_knot + t;
+        cost += if linearize {
+            let td = &mut self.terminal_derivatives_trial;
+            problem
+                .cost
+                .terminal_derivatives(terminal_knot, &self.x_trial[t], td);
+            derivatives_finite &= td.is_finite();
+            td.value
+        } else {
+            problem.cost.terminal(terminal_knot, &self.x_trial[t])
+        };
         if !cost.is_finite() {
             return None;
         }
+        self.trial_linearized = linearize && derivatives_finite;
         self.plain_cost_trial = cost;
         let merit = cost + self.trial_penalty();
         merit.is_finite().then_some(merit)

@@ -40,6 +40,16 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) linearizations: Vec<Linearization<NX, NU>>,
     pub(crate) cost_derivatives: Vec<CostDerivatives<NX, NU>>,
     pub(crate) terminal_derivatives: TerminalDerivatives<NX>,
+    /// The derivatives a linearising trial rollout takes along its trajectory, adopted with it.
+    pub(crate) linearizations_trial: Vec<Linearization<NX, NU>>,
+    pub(crate) cost_derivatives_trial: Vec<CostDerivatives<NX, NU>>,
+    pub(crate) terminal_derivatives_trial: TerminalDerivatives<NX>,
+    /// The line search's rollouts take the derivatives along the way (set for an MPC tick).
+    pub(crate) linearize_trials: bool,
+    /// The last trial rollout left finite derivatives of its trajectory in the trial buffers.
+    pub(crate) trial_linearized: bool,
+    /// x0 − x̄_0 while the first iteration of a carried tick has yet to close it.
+    pub(crate) initial_gap: Option<SVector<f64, NX>>,
     pub(crate) linear_qp: Option<LinearQp<NU>>,
     pub(crate) augmented: Option<AugmentedLagrangian<NX, NU>>,
     /// J of the current trajectory without constraint terms (solution.cost holds the merit
@@ -80,6 +90,12 @@ where
             linearizations: vec![Linearization::default(); t],
             cost_derivatives: vec![CostDerivatives::default(); t],
             terminal_derivatives: TerminalDerivatives::default(),
+            linearizations_trial: vec![Linearization::default(); t],
+            cost_derivatives_trial: vec![CostDerivatives::default(); t],
+            terminal_derivatives_trial: TerminalDerivatives::default(),
+            linearize_trials: false,
+            trial_linearized: false,
+            initial_gap: None,
             linear_qp,
             augmented,
             plain_cost: f64::NAN,
@@ -102,6 +118,8 @@ where
     /// The problem, mutable: change references, disturbances or weights in place between
     /// solves (the horizon and constraint structure are fixed at construction).
     pub fn problem_mut(&mut self) -> &mut Problem<D, C, NX, NU> {
+        // The held derivatives may no longer be the problem's.
+        self.derivatives_stale = true;
         &mut self.problem
     }
 

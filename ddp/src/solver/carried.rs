@@ -1,0 +1,143 @@
+//! The MPC tick on carried derivatives (a real-time iteration): the previous tick's accepted
+//! step took f_x, f_u and the cost's derivatives along its trajectory; shifted with it, they
+//! serve the next tick's backward pass, and that tick's line search starts from the new state
+//! estimate x0, its gains closing the gap x0 − x̄_0. The tick then rolls the model out once
+//! instead of twice.
+
+use std::time::Instant;
+
+use nalgebra::{SMatrix, SVector};
+use sinew_costs::Cost;
+use sinew_dynamics::Dynamics;
+
+use super::derivatives::non_finite_derivatives;
+use super::rollout::{Linearized, WarmStart};
+use super::state::Solver;
+use crate::{Solution, SolveError, Status};
+
+impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
+where
+    D: Dynamics<NX, NU>,
+    C: Cost<NX, NU>,
+{
+    /// Whether the held derivatives are those of the held trajectory, so that
+    /// [`solve_carried`](Solver::solve_carried) may start from them.
+    pub(crate) fn derivatives_carried(&self) -> bool {
+        !self.derivatives_stale && self.augmented.is_none()
+    }
+
+    /// Moves the held derivatives `knots` forward like the trajectory (call after the
+    /// trajectory and the start knot moved) and takes them anew at the knots the shift repeated
+    /// and at the terminal knot, whose absolute knots changed. Marks them stale when they are
+    /// not carried or turn non-finite.
+    pub(crate) fn shift_derivatives(&mut self, knots: usize) {
+        if !self.derivatives_carried() {
+            self.derivatives_stale = true;
+            return;
+        }
+        let problem = &self.problem;
+        let t = problem.horizon;
+        let n = knots.min(t);
+        self.linearizations.rotate_left(n);
+        self.cost_derivatives.rotate_left(n);
+        let (x, u) = (&self.solution.x, &self.solution.u);
+        for k in t - n..t {
+            let lin = &mut self.linearizations[k];
+            problem.dynamics.linearize(&x[k], &u[k], lin);
+            let cd = &mut self.cost_derivatives[k];
+            problem
+                .cost
+                .running_derivatives(problem.start_knot + k, &x[k], &u[k], cd);
+            if non_finite_derivatives(lin, cd).is_some() {
+                self.derivatives_stale = true;
+                return;
+            }
+        }
+        let td = &mut self.terminal_derivatives;
+        problem
+            .cost
+            .terminal_derivatives(problem.start_knot + t, &x[t], td);
+        if !td.is_finite() {
+            self.derivatives_stale = true;
+        }
+    }
+
+    /// A warm-started solve from `x0` on the held trajectory and its carried derivatives
+    /// ([`derivatives_carried`](Solver::derivatives_carried)): the first backward pass runs on
+    /// them and its line search rolls out from x0, taking the derivatives of the trajectory it
+    /// produces; later iterations are the usual ones. The held trajectory ends as a rollout
+    /// from x0 whatever the line search decides: a rejected first step holds the policy's
+    /// rollout at α = 0, u = ū + K(x − x̄).
+    pub(crate) fn solve_carried(
+        &mut self,
+        x0: &SVector<f64, NX>,
+    ) -> Result<&Solution<NX, NU>, SolveError> {
+        let started = Instant::now();
+        if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SolveError::NonFiniteInitialState { index, value });
+        }
+        self.lambda = self.options.regularization.initial;
+        self.lambda_change = 1.0;
+        self.solution.log.clear();
+        self.solution.iterations = 0;
+        self.policy_fresh = false;
+        // The cost of the held points (the shifted tail's knots included), which the gap's
+        // terms extend to a trajectory from x0.
+        let held: f64 = self.cost_derivatives.iter().map(|c| c.value).sum();
+        self.plain_cost = held + self.terminal_derivatives.value;
+        self.solution.cost = self.plain_cost;
+        self.initial_gap = Some(x0 - self.solution.x[0]);
+        let mut result = self.iterate(x0, started);
+        self.initial_gap = None;
+        if result.is_ok() && self.options.exact_policy && !self.policy_fresh {
+            result = self.refresh_policy(self.derivatives_stale);
+        }
+        if self.plain_cost.is_finite() {
+            self.solution.cost = self.plain_cost;
+        }
+        if let Err(error) = result {
+            self.derivatives_stale = true;
+            return Err(error);
+        }
+        Ok(&self.solution)
+    }
+
+    /// The merit the first step of a carried tick is measured against: the held points' cost
+    /// extended to a start at x̄_0 + `gap` by the backward pass's quadratic model of the value
+    /// at knot 0, J̄ + V_x·δ + ½δᵀV_xx δ (exact for linear dynamics and a quadratic cost
+    /// with no clamped step).
+    pub(super) fn gap_reference(
+        &self,
+        gap: &SVector<f64, NX>,
+        value: &(SVector<f64, NX>, SMatrix<f64, NX, NX>),
+    ) -> f64 {
+        let (v_x, v_xx) = value;
+        self.plain_cost + v_x.dot(gap) + 0.5 * gap.dot(&(v_xx * gap))
+    }
+
+    /// After a carried tick's first step failed (rejected, or no backward pass): holds a
+    /// rollout from x0 instead of the shifted trajectory, the policy's at α = 0, or if that
+    /// turns non-finite the held controls' open-loop one (whose errors it returns). Nothing
+    /// to do once the gap is closed.
+    pub(super) fn close_gap(&mut self, x0: &SVector<f64, NX>) -> Result<(), SolveError> {
+        if self.initial_gap.take().is_none() {
+            return Ok(());
+        }
+        if let Some(merit) = self.trial_rollout(x0, 0.0) {
+            self.adopt_trial(merit);
+            return Ok(());
+        }
+        let linearized = self.initial_rollout(x0, WarmStart::Previous);
+        self.policy_fresh = false;
+        match linearized? {
+            Linearized::Yes => self.derivatives_stale = false,
+            Linearized::No => self.derivatives_stale = true,
+            Linearized::NonFinite(error) => {
+                self.derivatives_stale = true;
+                self.solution.status = Status::NumericalError;
+                return Err(error);
+            }
+        }
+        Ok(())
+    }
+}
