@@ -195,7 +195,8 @@ where
         if knots == 0 {
             return;
         }
-        let problem = self.solver.problem_mut();
+        // The start knot moves with the carried derivatives: not a change of the problem.
+        let problem = &mut self.solver.problem;
         problem.set_start_knot(problem.start_knot() + knots);
         let s = self.solver.solution_mut();
         shift_left(&mut s.u, knots);

@@ -6,11 +6,12 @@
 //! per knot for its derivatives and once per knot per trial step.
 
 use std::cell::Cell;
+use std::rc::Rc;
 use std::sync::Arc;
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, CostExt, QuadraticCost, TrackingCost, TrajectoryReference};
-use sinew_ddp::{Mpc, Options, Problem, ProblemError, Solver, WarmStart};
+use sinew_ddp::{Mpc, Options, Problem, ProblemError, Solver, TickScheme, WarmStart};
 use sinew_dynamics::models::LinearDynamics;
 use sinew_dynamics::{Dynamics, Linearization, Sampled, Scalar};
 
@@ -290,4 +291,79 @@ fn a_tick_rolls_out_once_for_its_derivatives_and_once_for_its_step() {
         (got - expected).abs() < 1e-5 * expected.abs().max(1.0),
         "{got} vs LQ {expected}"
     );
+}
+
+/// The same counts through shared cells, readable while an `Mpc` owns the model.
+struct SharedCounting {
+    model: LinearDynamics<2, 1>,
+    steps: Rc<Cell<usize>>,
+    linearizations: Rc<Cell<usize>>,
+}
+
+impl Dynamics<2, 1> for SharedCounting {
+    fn step<S: Scalar>(&self, x: &SVector<S, 2>, u: &SVector<S, 1>) -> SVector<S, 2> {
+        self.steps.set(self.steps.get() + 1);
+        self.model.step(x, u)
+    }
+    fn linearize(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>, out: &mut Linearization<2, 1>) {
+        self.linearizations.set(self.linearizations.get() + 1);
+        self.model.linearize(x, u, out)
+    }
+}
+
+/// An MPC tick on carried derivatives runs its backward pass on the derivatives the previous
+/// tick's accepted step took along its rollout, shifted: per tick of one knot, one rollout
+/// from the new state that linearises as it goes (T linearisations, no plain step) and one
+/// linearisation of the knot the shift repeated. Rolling out the shifted controls first
+/// (`TickScheme::Rollout`) takes T linearisations and T more steps. Both give the LQ optimum
+/// from the new state (the gains close the gap at knot 0 exactly on a linear model).
+#[test]
+fn a_carried_tick_rolls_out_once() {
+    let (a, b) = system();
+    let (q, r, qt) = weights();
+    let target = SVector::from([0.5, 0.0]);
+    let cost = TrackingCost::new(q, target, r, SVector::zeros()).with_terminal_weight(qt);
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    for (scheme, want) in [
+        (TickScheme::Carried, (0, T + 1)),
+        (TickScheme::Rollout, (T, T)),
+    ] {
+        let (steps, linearizations) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
+        let model = SharedCounting {
+            model: LinearDynamics::new(a, b, SVector::zeros()),
+            steps: Rc::clone(&steps),
+            linearizations: Rc::clone(&linearizations),
+        };
+        let problem = Problem::new(Sampled::new(model, DT), cost.clone(), T);
+        let mut mpc = Mpc::new(problem, options.clone(), 1)
+            .unwrap()
+            .with_tick_scheme(scheme);
+        assert_eq!(mpc.tick_scheme(), scheme);
+        mpc.initialize(0.0, &SVector::zeros()).unwrap();
+        let mut x = SVector::from([0.1, -0.2]);
+        for tick in 1..=5 {
+            steps.set(0);
+            linearizations.set(0);
+            mpc.update(tick as f64 * DT, &x).unwrap();
+            let s = mpc.solution();
+            assert_eq!(s.log[0].step_length, 1.0, "{scheme:?}, tick {tick}");
+            // The first tick after the full solve rolls out first: the solve's last step left
+            // no derivatives of its trajectory.
+            if tick > 1 {
+                let got = (steps.get(), linearizations.get());
+                assert_eq!(got, want, "{scheme:?}, tick {tick}");
+            }
+            // Up to the regularisation λ = 1e-6 of each tick's step, which both schemes share.
+            let expected = lq_first_control_for(x, |_| target);
+            assert!(
+                (s.u[0][0] - expected).abs() < 1e-4 * expected.abs().max(1.0),
+                "{scheme:?}, tick {tick}: {} vs LQ {expected}",
+                s.u[0][0]
+            );
+            x = a * x + b * s.u[0] + SVector::from([1e-3, 0.0]);
+        }
+    }
 }
