@@ -17,11 +17,34 @@ pub(super) enum BackwardPass<const NX: usize> {
     Done {
         expected: [f64; 2],
         gradient_norm: f64,
-        /// V_x and V_xx at knot 0 under the policy.
-        value: (SVector<f64, NX>, SMatrix<f64, NX, NX>),
+        value: KnotZeroValue<NX>,
     },
     /// Q_uu not positive definite, or the stage QP failed, at this knot.
     Failed,
+}
+
+/// The value model at knot 0 that a carried tick measures its gap x0 − x̄_0 with.
+#[derive(Clone, Copy)]
+pub(super) struct KnotZeroValue<const NX: usize> {
+    /// V_x under the policy with its full step (the backward pass's).
+    pub(super) v_x: SVector<f64, NX>,
+    /// V_xx (the same for every step length).
+    pub(super) v_xx: SMatrix<f64, NX, NX>,
+    /// The gradient of the cost of the policy's rollout at step length 0, δu = K·δx, about
+    /// the held trajectory: l_x + Kᵀl_u + (f_x + f_u K)ᵀ·(the next knot's), from l_T,x. Taken
+    /// only while a gap is open (zero otherwise).
+    pub(super) hold_v_x: SVector<f64, NX>,
+}
+
+impl<const NX: usize> KnotZeroValue<NX> {
+    /// All zeros: no backward pass to report.
+    pub(super) fn zeros() -> Self {
+        Self {
+            v_x: SVector::zeros(),
+            v_xx: SMatrix::zeros(),
+            hold_v_x: SVector::zeros(),
+        }
+    }
 }
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
@@ -38,6 +61,8 @@ where
         let bounded = self.problem.bounds.is_active();
         let mut v_x = self.terminal_derivatives.l_x;
         let mut v_xx = self.terminal_derivatives.l_xx;
+        let gap = self.initial_gap.is_some();
+        let mut hold_v_x = if gap { v_x } else { SVector::zeros() };
         let mut expected = [0.0; 2];
         let mut gradient_norm = 0.0;
         let mut second_order = SecondOrder::<NX, NU>::default();
@@ -137,6 +162,10 @@ where
                 q_uu,
             };
             value_update(&q, &step, &gain, &mut expected, &mut v_x, &mut v_xx);
+            if gap {
+                let next = hold_v_x;
+                hold_v_x = c.l_x + f_x.tr_mul(&next) + gain.tr_mul(&(c.l_u + f_u.tr_mul(&next)));
+            }
 
             let u = &self.solution.u[k];
             gradient_norm = step
@@ -153,7 +182,11 @@ where
         Ok(BackwardPass::Done {
             expected,
             gradient_norm,
-            value: (v_x, v_xx),
+            value: KnotZeroValue {
+                v_x,
+                v_xx,
+                hold_v_x,
+            },
         })
     }
 

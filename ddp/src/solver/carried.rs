@@ -6,14 +6,16 @@
 
 use std::time::Instant;
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
+use super::backward::KnotZeroValue;
 use super::derivatives::non_finite_derivatives;
+use super::line_search::AcceptedStep;
 use super::rollout::{Linearized, WarmStart};
 use super::state::Solver;
-use crate::{Solution, SolveError, Status};
+use crate::{IterationLog, Solution, SolveError, Status};
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
 where
@@ -102,23 +104,113 @@ where
         Ok(&self.solution)
     }
 
-    /// The merit the first step of a carried tick is measured against: the held points' cost
-    /// extended to a start at x̄_0 + `gap` by the backward pass's quadratic model of the value
-    /// at knot 0, J̄ + V_x·δ + ½δᵀV_xx δ (exact for linear dynamics and a quadratic cost
-    /// with no clamped step).
+    /// The merit the first step of a carried tick is measured against and the gap's term of
+    /// its expected reduction: with δ = `gap`, the held points' cost J̄ extended to the
+    /// policy's rollout at step length 0 from x̄_0 + δ, J̄ + v₀·δ + ½δᵀV_xx δ, and (v − v₀)·δ,
+    /// what the step adds to the gradient v₀ (the reduction's coefficient of α: the cost of
+    /// step length α is then the reference − α·(expected₀ + (v − v₀)·δ + α·expected₁)).
+    /// Exact, clamped knots included, for linear dynamics and a quadratic cost.
     pub(super) fn gap_reference(
         &self,
         gap: &SVector<f64, NX>,
-        value: &(SVector<f64, NX>, SMatrix<f64, NX, NX>),
-    ) -> f64 {
-        let (v_x, v_xx) = value;
-        self.plain_cost + v_x.dot(gap) + 0.5 * gap.dot(&(v_xx * gap))
+        value: &KnotZeroValue<NX>,
+    ) -> (f64, f64) {
+        let reference =
+            self.plain_cost + value.hold_v_x.dot(gap) + 0.5 * gap.dot(&(value.v_xx * gap));
+        (reference, (value.v_x - value.hold_v_x).dot(gap))
+    }
+
+    /// The line search of a carried tick's first iteration. The full step is measured against
+    /// the value model's [`gap_reference`](Solver::gap_reference); when the model rejects it
+    /// (or it turns non-finite), against the true reference, the policy's rollout at step
+    /// length 0 from x0 (without derivatives, into the spare buffers); when that rejects it
+    /// too, the step-length-0 rollout is held and the shorter steps are tried from it. The gap
+    /// is closed in every case but a non-finite step-length-0 rollout after a rejected step.
+    pub(super) fn carried_line_search(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        expected: [f64; 2],
+        gap: &SVector<f64, NX>,
+        value: &KnotZeroValue<NX>,
+        entry: &mut IterationLog,
+    ) -> Option<AcceptedStep> {
+        let (reference, gap_term) = self.gap_reference(gap, value);
+        let alpha = self.options.step_lengths[0];
+        let first = self.trial_rollout(x0, alpha);
+        if let Some(merit) = first {
+            self.solution.cost = reference;
+            entry.cost = reference;
+            if let Some(step) = self.judge(alpha, merit, [expected[0] + gap_term, expected[1]]) {
+                self.initial_gap = None;
+                return Some(step);
+            }
+        }
+        let (first_plain, first_linearized) = (self.plain_cost_trial, self.trial_linearized);
+        self.swap_spare();
+        let linearize = std::mem::replace(&mut self.linearize_trials, false);
+        let hold = self.trial_rollout(x0, 0.0);
+        self.linearize_trials = linearize;
+        let hold = match (hold, first) {
+            (Some(hold), _) => hold,
+            // Only the full step is finite from x0: it closes the gap.
+            (None, Some(merit)) => {
+                self.swap_spare();
+                self.plain_cost_trial = first_plain;
+                self.trial_linearized = first_linearized;
+                self.initial_gap = None;
+                return Some(AcceptedStep {
+                    alpha,
+                    merit,
+                    actual: 0.0,
+                    predicted: 0.0,
+                });
+            }
+            (None, None) => return None,
+        };
+        self.initial_gap = None;
+        self.solution.cost = hold;
+        entry.cost = hold;
+        if let Some(merit) = first {
+            if let Some(step) = self.judge(alpha, merit, expected) {
+                self.swap_spare();
+                self.plain_cost_trial = first_plain;
+                self.trial_linearized = first_linearized;
+                return Some(step);
+            }
+        }
+        self.adopt_trial(hold);
+        self.line_search(x0, expected, 1)
+    }
+
+    /// Exchanges the trial trajectory with the spare buffers.
+    fn swap_spare(&mut self) {
+        std::mem::swap(&mut self.x_trial, &mut self.x_spare);
+        std::mem::swap(&mut self.u_trial, &mut self.u_spare);
+    }
+
+    /// After a carried tick's step tests passed: takes the (negligible) full step, so that the
+    /// held trajectory starts at x0, and returns its merit. Nothing to do without a gap.
+    pub(super) fn take_step_from(
+        &mut self,
+        x0: &SVector<f64, NX>,
+    ) -> Result<Option<f64>, SolveError> {
+        if self.initial_gap.is_none() {
+            return Ok(None);
+        }
+        match self.trial_rollout(x0, self.options.step_lengths[0]) {
+            Some(merit) => {
+                self.initial_gap = None;
+                self.adopt_trial(merit);
+                Ok(Some(merit))
+            }
+            None => self.close_gap(x0).map(|_| None),
+        }
     }
 
     /// After a carried tick's first step failed (rejected, or no backward pass): holds a
-    /// rollout from x0 instead of the shifted trajectory, the policy's at α = 0, or if that
-    /// turns non-finite the held controls' open-loop one (whose errors it returns). Nothing
-    /// to do once the gap is closed.
+    /// rollout from x0 instead of the shifted trajectory, the policy's at step length 0, or if
+    /// that turns non-finite the held controls' open-loop one (whose errors it returns).
+    /// Nothing to do once the gap is closed.
     pub(super) fn close_gap(&mut self, x0: &SVector<f64, NX>) -> Result<(), SolveError> {
         if self.initial_gap.take().is_none() {
             return Ok(());

@@ -3,11 +3,11 @@
 
 use std::time::Instant;
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use super::backward::BackwardPass;
+use super::backward::{BackwardPass, KnotZeroValue};
 use super::state::Solver;
 use crate::{IterationLog, SolveError, Status};
 
@@ -55,7 +55,7 @@ where
                         failures += 1;
                         self.increase_regularization();
                         if self.lambda > regularization.max {
-                            break (None, f64::NAN, (SVector::zeros(), SMatrix::zeros()));
+                            break (None, f64::NAN, KnotZeroValue::zeros());
                         }
                     }
                     Err(error) => {
@@ -85,22 +85,26 @@ where
             std::mem::swap(&mut self.solution.gains, &mut self.gains_work);
             self.policy_fresh = self.lambda == 0.0;
 
-            // A carried tick's held trajectory starts at x̄_0, not x0: the step is measured
-            // against the quadratic model's cost of staying on it from x0, and always taken
-            // (a rollout from x0 is due anyway), so the step tests wait for the next iteration.
-            if let Some(gap) = &self.initial_gap {
-                self.solution.cost = self.gap_reference(gap, &value);
-                entry.cost = self.solution.cost;
-            } else if let Some(status) = self.step_converged(expected, gradient_norm) {
+            if let Some(status) = self.step_converged(expected, gradient_norm) {
                 if status == Status::ConvergedGradient {
                     self.decrease_regularization();
+                }
+                // A carried tick's held trajectory starts at x̄_0: the negligible step starts it
+                // at x0.
+                if let Some(merit) = self.take_step_from(x0)? {
+                    entry.cost = merit;
+                    entry.step_length = self.options.step_lengths[0];
                 }
                 self.solution.status = status;
                 self.push_log(entry, started);
                 break;
             }
 
-            match self.line_search(x0, expected) {
+            let accepted = match self.initial_gap {
+                Some(gap) => self.carried_line_search(x0, expected, &gap, &value, &mut entry),
+                None => self.line_search(x0, expected, 0),
+            };
+            match accepted {
                 Some(step) => {
                     self.decrease_regularization();
                     self.initial_gap = None;

@@ -24,39 +24,47 @@ where
     D: Dynamics<NX, NU>,
     C: Cost<NX, NU>,
 {
-    /// Tries the step lengths in order from x0 with the fresh policy and the backward pass's
-    /// `expected` reduction terms; the first whose reduction ratio passes (or whose change is
-    /// below the cost's round-off) is accepted. `None` when none is.
+    /// Tries the step lengths in order from the one at index `first`, from x0 with the fresh
+    /// policy and the backward pass's `expected` reduction terms; the first step
+    /// [`judged`](Solver::judge) acceptable is accepted. `None` when none is.
     pub(super) fn line_search(
         &mut self,
         x0: &SVector<f64, NX>,
         expected: [f64; 2],
+        first: usize,
     ) -> Option<AcceptedStep> {
-        for index in 0..self.options.step_lengths.len() {
+        for index in first..self.options.step_lengths.len() {
             let alpha = self.options.step_lengths[index];
             let Some(merit) = self.trial_rollout(x0, alpha) else {
                 continue;
             };
-            let actual = self.solution.cost - merit;
-            let predicted = -alpha * (expected[0] + alpha * expected[1]);
-            let ratio = if predicted > 0.0 {
-                actual / predicted
-            } else {
-                actual.signum()
-            };
-            // Below the cost's round-off the comparison says nothing: trust the model.
-            let round_off = 1e-12 * self.solution.cost.abs().max(1.0);
-            let within_round_off = predicted.abs() <= round_off && actual >= -round_off;
-            if ratio > self.options.min_reduction_ratio || within_round_off {
-                return Some(AcceptedStep {
-                    alpha,
-                    merit,
-                    actual,
-                    predicted,
-                });
+            if let Some(step) = self.judge(alpha, merit, expected) {
+                return Some(step);
             }
         }
         None
+    }
+
+    /// The step of length `alpha` and merit `merit` if its reduction of the current merit
+    /// passes the ratio test against −α·(expected[0] + α·expected[1]), or its change is below
+    /// the cost's round-off.
+    pub(super) fn judge(&self, alpha: f64, merit: f64, expected: [f64; 2]) -> Option<AcceptedStep> {
+        let actual = self.solution.cost - merit;
+        let predicted = -alpha * (expected[0] + alpha * expected[1]);
+        let ratio = if predicted > 0.0 {
+            actual / predicted
+        } else {
+            actual.signum()
+        };
+        // Below the cost's round-off the comparison says nothing: trust the model.
+        let round_off = 1e-12 * self.solution.cost.abs().max(1.0);
+        let within_round_off = predicted.abs() <= round_off && actual >= -round_off;
+        (ratio > self.options.min_reduction_ratio || within_round_off).then_some(AcceptedStep {
+            alpha,
+            merit,
+            actual,
+            predicted,
+        })
     }
 
     /// Makes the trial trajectory (and its constraint values) the current one, of merit

@@ -35,6 +35,9 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) solution: Solution<NX, NU>,
     pub(crate) x_trial: Vec<SVector<f64, NX>>,
     pub(crate) u_trial: Vec<SVector<f64, NU>>,
+    /// A second trial trajectory: a carried tick's full step while its reference is rolled out.
+    pub(crate) x_spare: Vec<SVector<f64, NX>>,
+    pub(crate) u_spare: Vec<SVector<f64, NU>>,
     pub(crate) feedforward_work: Vec<SVector<f64, NU>>,
     pub(crate) gains_work: Vec<SMatrix<f64, NU, NX>>,
     pub(crate) linearizations: Vec<Linearization<NX, NU>>,
@@ -85,6 +88,8 @@ where
             solution: Solution::with_capacity(t, options.max_iterations, rows),
             x_trial: vec![SVector::zeros(); t + 1],
             u_trial: vec![SVector::zeros(); t],
+            x_spare: vec![SVector::zeros(); t + 1],
+            u_spare: vec![SVector::zeros(); t],
             feedforward_work: vec![SVector::zeros(); t],
             gains_work: vec![SMatrix::zeros(); t],
             linearizations: vec![Linearization::default(); t],
