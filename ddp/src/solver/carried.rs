@@ -30,8 +30,9 @@ where
 
     /// Moves the held derivatives `knots` forward like the trajectory (call after the
     /// trajectory and the start knot moved) and takes them anew at the knots the shift repeated
-    /// and at the terminal knot, whose absolute knots changed. Marks them stale when they are
-    /// not carried or turn non-finite.
+    /// and at the terminal knot, whose absolute knots changed; the states after the repeated
+    /// knots become the model's steps from them. Marks the derivatives stale when they are not
+    /// carried or turn non-finite.
     pub(crate) fn shift_derivatives(&mut self, knots: usize) {
         if !self.derivatives_carried() {
             self.derivatives_stale = true;
@@ -42,7 +43,7 @@ where
         let n = knots.min(t);
         self.linearizations.rotate_left(n);
         self.cost_derivatives.rotate_left(n);
-        let (x, u) = (&self.solution.x, &self.solution.u);
+        let (x, u) = (&mut self.solution.x, &self.solution.u);
         for k in t - n..t {
             let lin = &mut self.linearizations[k];
             problem.dynamics.linearize(&x[k], &u[k], lin);
@@ -54,6 +55,9 @@ where
                 self.derivatives_stale = true;
                 return;
             }
+            // The repeated knots' states follow from their controls: the held trajectory stays
+            // a rollout (from x̄_0), which the backward pass's linear model takes it to be.
+            x[k + 1] = lin.f;
         }
         let td = &mut self.terminal_derivatives;
         problem
