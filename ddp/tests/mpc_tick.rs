@@ -118,6 +118,7 @@ fn held_below_the_target_both_schemes_reach_the_optimum() {
     let [between, carried, rollout] = hold(x, 0.0, 3);
     assert!(between <= 1e-8, "carried vs rollout: {between:e} N·m");
     assert!(carried <= 1e-8, "carried vs the optimum: {carried:e} N·m");
+    assert!(rollout <= 1e-8, "rollout vs the optimum: {rollout:e} N·m");
     let [between, carried, rollout] = hold(x, 0.0, 1);
     assert!(
         carried <= 5e-4 && rollout <= 5e-4,
