@@ -1,7 +1,8 @@
 //! The two-rate scheme's ticks on the screw-cable SEA (paper preset) at the examples' horizon
-//! (100 knots of 1 ms): one MPC update (shift, warm start, bounded iterations; held at rest after
-//! a 0.5 rad step, where the smoothed friction makes the model stiffest) and one 5 kHz board tick
-//! (Kalman estimator update + feedback law).
+//! (100 knots of 1 ms): one MPC update (shift, bounded iterations on the carried derivatives, or
+//! with `TickScheme::Rollout` a warm-start rollout first; held at rest after a 0.5 rad step,
+//! where the smoothed friction makes the model stiffest) and one 5 kHz board tick (Kalman
+//! estimator update + feedback law).
 //!
 //! On a shared machine the wall time of a tick counts the time the thread waits for a core; the
 //! `[thread CPU time]` benches time the same tick and iteration by the thread's own CPU clock,
@@ -13,7 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
 use sinew::actuators::tasks;
-use sinew::ddp::Mpc;
+use sinew::ddp::{Mpc, TickScheme};
 use sinew::dynamics::{Integrator, Linearization};
 use sinew::executor::{Estimator, FeedbackLaw, Policy, SafeMode};
 use sinew::prelude::*;
@@ -85,15 +86,43 @@ fn phase_solver() -> (
     Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
     SVector<f64, 4>,
 ) {
+    phase_solver_with(Options {
+        exact_policy: false,
+        ..Options::default()
+    })
+}
+
+/// [`phase_solver`] with no stopping test on the step (tolerances 0), so that each of its
+/// iterations runs the line search: a whole iteration (warm-start rollout with the
+/// derivatives, backward pass, the line search's rollout of the accepted full step).
+fn line_search_solver() -> (
+    Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
+    SVector<f64, 4>,
+) {
+    let (mut solver, x0) = phase_solver_with(Options {
+        exact_policy: false,
+        tolerance_cost: 0.0,
+        tolerance_gradient: 0.0,
+        tolerance_expected_reduction: 0.0,
+        ..Options::default()
+    });
+    let held = solver.solution().u.clone();
+    let s = solver.solve(&x0, WarmStart::Controls(&held)).unwrap();
+    assert_eq!(s.log[0].step_length, 1.0, "the full step is taken");
+    (solver, x0)
+}
+
+fn phase_solver_with(
+    options: Options,
+) -> (
+    Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
+    SVector<f64, 4>,
+) {
     let sea = ScrewCableSea::paper();
     let task = tasks::position(&sea, SVector::from([0.5]));
     let dynamics = Discretized::new(sea, SemiImplicitEuler, DT).with_substeps(4);
     let problem = Problem::new(dynamics, task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
-    let options = Options {
-        exact_policy: false,
-        ..Options::default()
-    };
     let rest = SVector::from([0.5 * sea.parameters.reduction, 0.0, 0.5, 0.0]);
     let x0 = rest + SVector::from([1e-3, 0.0, 0.0, 0.0]);
     let mut solver = Solver::new(problem, options).unwrap();
@@ -105,9 +134,11 @@ fn phase_solver() -> (
 
 /// The phases of the examples' tick on its trajectory at rest (0.5 rad, a 1 mrad motor-angle
 /// offset at knot 0): the derivatives along the horizon (f_x, f_u by the chain rule through the
-/// 4 sub-steps, the cost's gradient and Hessian), one backward pass, one rollout with the cost
-/// (what the line search does per trial step), and one whole iteration of the solver (one
-/// tick: rollout and derivatives from the new state, backward pass, line search).
+/// 4 sub-steps, the cost's gradient and Hessian; a carried tick takes them in its line search's
+/// rollout), one backward pass, one rollout with the cost (what a line search without
+/// derivatives does per trial step), and one solve of one iteration from the held controls
+/// (rollout and derivatives from the state, backward pass, and, in the second row, the line
+/// search; in the first the step test stops it before).
 fn tick_phases(c: &mut Criterion) {
     let (mut solver, x0) = phase_solver();
     c.bench_function("tick phase: derivatives, T=100", |b| {
@@ -131,6 +162,13 @@ fn tick_phases(c: &mut Criterion) {
     one_iteration(
         c,
         "one iteration, T=100 (from the held controls)",
+        solver,
+        x0,
+    );
+    let (solver, x0) = line_search_solver();
+    one_iteration(
+        c,
+        "one iteration with its line search, T=100 (from the held controls)",
         solver,
         x0,
     );
@@ -254,7 +292,8 @@ mod thread_cpu {
     }
 }
 
-/// The examples' tick and one iteration from held controls, timed by the thread's CPU clock.
+/// The examples' tick (both schemes) and one iteration from held controls (stopped before its
+/// line search by the step test, and with its line search), timed by the thread's CPU clock.
 #[cfg(target_os = "linux")]
 fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
     tick(
@@ -262,10 +301,22 @@ fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
         "mpc tick, examples' scheme (semi-implicit Euler x4, 1 iteration) [thread CPU time]",
         mpc_for(SemiImplicitEuler, 4, 1, false),
     );
+    tick(
+        c,
+        "mpc tick, examples' scheme, rollout first (TickScheme::Rollout) [thread CPU time]",
+        mpc_for(SemiImplicitEuler, 4, 1, false).with_tick_scheme(TickScheme::Rollout),
+    );
     let (solver, x0) = phase_solver();
     one_iteration(
         c,
         "one iteration, T=100 (from the held controls) [thread CPU time]",
+        solver,
+        x0,
+    );
+    let (solver, x0) = line_search_solver();
+    one_iteration(
+        c,
+        "one iteration with its line search, T=100 (from the held controls) [thread CPU time]",
         solver,
         x0,
     );

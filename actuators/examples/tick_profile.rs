@@ -2,7 +2,7 @@
 //!
 //! ```sh
 //! cargo build --release -p sinew-actuators --example tick_profile
-//! for phase in none tick iteration bench-iteration derivatives backward rollout; do
+//! for phase in none tick tick-rollout iteration bench-iteration derivatives backward rollout; do
 //!   valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.$phase \
 //!     target/release/examples/tick_profile $phase 200 2>&1 | grep refs
 //! done
@@ -11,9 +11,11 @@
 //!
 //! Every run first holds the MPC of `benches/mpc.rs` (screw-cable SEA, paper preset, semi-implicit
 //! Euler in 4 sub-steps, T = 100 knots of 1 ms, one iteration per tick) at rest after a 0.5 rad
-//! step for 2000 ticks (2 s), then repeats one phase N times: `tick` (a whole `Mpc::update`),
-//! `iteration` (a one-iteration solve from the held state and controls: the tick's work without
-//! the shift), `bench-iteration` (the bench's "one iteration", from 1 mrad off rest, where the
+//! step for 2000 ticks (2 s), then repeats one phase N times: `tick` (a whole `Mpc::update`, on
+//! the carried derivatives), `tick-rollout` (the same with `TickScheme::Rollout`, which rolls the
+//! shifted controls out from the new state first),
+//! `iteration` (a one-iteration solve from the held state and controls: `tick-rollout`'s work
+//! without the shift), `bench-iteration` (the bench's "one iteration", from 1 mrad off rest, where the
 //! step test stops the iteration before its line search), `derivatives` (f_x, f_u and the cost's
 //! derivatives along the held trajectory), `backward` (one backward pass), `rollout` (one
 //! forward rollout with the cost, as the line search does), `none` (nothing: the baseline to
@@ -27,7 +29,7 @@ use std::time::Instant;
 
 use sinew_actuators::{tasks, ScrewCableSea};
 use sinew_costs::{Cost, Reference, StepReference};
-use sinew_ddp::{ControlBounds, Mpc, Options, Problem, Solver, WarmStart};
+use sinew_ddp::{ControlBounds, Mpc, Options, Problem, Solver, TickScheme, WarmStart};
 use sinew_dynamics::{Discretized, Dynamics, SVector, SemiImplicitEuler, TimeStep};
 
 const DT: f64 = 1e-3;
@@ -61,15 +63,19 @@ fn main() {
     };
     let mut mpc = Mpc::new(problem(step), options.clone(), 1).unwrap();
     mpc.initialize(0.0, &SVector::zeros()).unwrap();
-    let mut t = 0.0;
-    let mut tick = |mpc: &mut Mpc<_, _, 4, 1>| {
-        t += DT;
-        // The next state as predicted, slightly off: the estimate never matches exactly.
+    let mut rollout_mpc = Mpc::new(problem(step), options.clone(), 1)
+        .unwrap()
+        .with_tick_scheme(TickScheme::Rollout);
+    rollout_mpc.initialize(0.0, &SVector::zeros()).unwrap();
+    // The next state as predicted, slightly off: the estimate never matches exactly.
+    let tick = |mpc: &mut Mpc<_, _, 4, 1>| {
+        let t = mpc.t0() + DT;
         let x = mpc.solution().x[1] + SVector::from([1e-3, 0.0, 1e-5, 0.0]);
         black_box(mpc.update(t, &x).unwrap().cost);
     };
     for _ in 0..2000 {
         tick(&mut mpc);
+        tick(&mut rollout_mpc);
     }
     // A solver on the same problem, holding the MPC's trajectory (whose horizon is past the
     // reference's step by now: the reference is 0.5 rad throughout).
@@ -100,6 +106,7 @@ fn main() {
     };
     let mut phases: Vec<Phase> = vec![
         ("tick", Box::new(|| tick(&mut mpc))),
+        ("tick-rollout", Box::new(|| tick(&mut rollout_mpc))),
         (
             "iteration",
             Box::new(|| {
@@ -140,7 +147,7 @@ fn main() {
         }
         other => {
             let Some((_, f)) = phases.iter_mut().find(|(name, _)| *name == other) else {
-                panic!("unknown phase {other}: none, time, tick, iteration, bench-iteration, derivatives, backward, rollout")
+                panic!("unknown phase {other}: none, time, tick, tick-rollout, iteration, bench-iteration, derivatives, backward, rollout")
             };
             (0..n).for_each(|_| f());
         }

@@ -310,15 +310,18 @@ fn biased_position_run() -> sinew_executor::two_rate::StepMetrics {
 
 #[test]
 fn the_biased_position_run_keeps_the_decoupled_estimators_steady_error() {
-    // The biased force model leaves the link short whatever the estimator; the hand-written
-    // estimator with decoupled pressure filters left it 0.179 rad short. The coupled update
-    // (the encoder's innovation also correcting the pressures) left it 0.208 rad short.
+    // The biased force model leaves the link short whatever the estimator. With MPC ticks that
+    // rolled the shifted controls out first, the hand-written estimator with decoupled
+    // pressure filters left it 0.179 rad short and the coupled update (the encoder's
+    // innovation also correcting the pressures) 0.208 rad. The ticks on carried derivatives
+    // leave it 0.154 rad short with the decoupled filters, closer to the 0.153 rad of ticks
+    // run to convergence (10 iterations each, either scheme) than the rollout ticks' 0.184.
     let m = biased_position_run();
     println!(
         "biased position run: steady error {} rad, IAE {} rad·s",
         m.steady_state_error, m.integrated_abs_error
     );
-    let former = 0.179;
+    let former = 0.154;
     assert!(
         (m.steady_state_error - former).abs() <= 0.05 * former,
         "steady error {} rad against the decoupled estimator's {former} rad",
