@@ -68,8 +68,9 @@ where
         let mut second_order = SecondOrder::<NX, NU>::default();
 
         for k in (0..t).rev() {
-            let lin = &self.linearizations[k];
-            let c = &self.cost_derivatives[k];
+            let index = self.derivative_index(k);
+            let lin = &self.linearizations[index];
+            let c = &self.cost_derivatives[index];
             let (f_x, f_u) = (&lin.f_x, &lin.f_u);
 
             // (9)–(13), Gauss–Newton part.

@@ -41,13 +41,13 @@ where
         let problem = &self.problem;
         let t = problem.horizon;
         let n = knots.min(t);
-        self.linearizations.rotate_left(n);
-        self.cost_derivatives.rotate_left(n);
-        let (x, u) = (&mut self.solution.x, &self.solution.u);
+        self.derivative_offset = (self.derivative_offset + n) % t;
         for k in t - n..t {
-            let lin = &mut self.linearizations[k];
+            let index = self.derivative_index(k);
+            let (x, u) = (&mut self.solution.x, &self.solution.u);
+            let lin = &mut self.linearizations[index];
             problem.dynamics.linearize(&x[k], &u[k], lin);
-            let cd = &mut self.cost_derivatives[k];
+            let cd = &mut self.cost_derivatives[index];
             problem
                 .cost
                 .running_derivatives(problem.start_knot + k, &x[k], &u[k], cd);
@@ -62,7 +62,7 @@ where
         let td = &mut self.terminal_derivatives;
         problem
             .cost
-            .terminal_derivatives(problem.start_knot + t, &x[t], td);
+            .terminal_derivatives(problem.start_knot + t, &self.solution.x[t], td);
         if !td.is_finite() {
             self.derivatives_stale = true;
         }

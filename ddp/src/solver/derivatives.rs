@@ -15,6 +15,7 @@ where
 {
     /// f_x, f_u and the cost derivatives along the current trajectory.
     pub fn compute_derivatives(&mut self) -> Result<(), SolveError> {
+        self.derivative_offset = 0;
         let problem = &self.problem;
         let (x, u) = (&self.solution.x, &self.solution.u);
         for k in 0..problem.horizon {

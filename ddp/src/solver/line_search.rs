@@ -81,6 +81,7 @@ where
         self.derivatives_stale = !self.trial_linearized;
         if self.trial_linearized {
             std::mem::swap(&mut self.linearizations, &mut self.linearizations_trial);
+            self.derivative_offset = 0;
             std::mem::swap(&mut self.cost_derivatives, &mut self.cost_derivatives_trial);
             std::mem::swap(
                 &mut self.terminal_derivatives,

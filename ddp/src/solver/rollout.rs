@@ -73,6 +73,9 @@ where
         }
         let problem = &self.problem;
         let linearize = self.augmented.is_none();
+        if linearize {
+            self.derivative_offset = 0;
+        }
         let mut derivative_error = None;
         self.x_trial[0] = *x0;
         let mut cost = 0.0;

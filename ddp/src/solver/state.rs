@@ -43,6 +43,9 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) linearizations: Vec<Linearization<NX, NU>>,
     pub(crate) cost_derivatives: Vec<CostDerivatives<NX, NU>>,
     pub(crate) terminal_derivatives: TerminalDerivatives<NX>,
+    /// Knot k's entries of `linearizations` and `cost_derivatives` are at index
+    /// (k + offset) mod T: a receding-horizon shift moves the offset instead of the entries.
+    pub(crate) derivative_offset: usize,
     /// The derivatives a linearising trial rollout takes along its trajectory, adopted with it.
     pub(crate) linearizations_trial: Vec<Linearization<NX, NU>>,
     pub(crate) cost_derivatives_trial: Vec<CostDerivatives<NX, NU>>,
@@ -95,6 +98,7 @@ where
             linearizations: vec![Linearization::default(); t],
             cost_derivatives: vec![CostDerivatives::default(); t],
             terminal_derivatives: TerminalDerivatives::default(),
+            derivative_offset: 0,
             linearizations_trial: vec![Linearization::default(); t],
             cost_derivatives_trial: vec![CostDerivatives::default(); t],
             terminal_derivatives_trial: TerminalDerivatives::default(),
@@ -113,6 +117,17 @@ where
             problem,
             options,
         })
+    }
+
+    /// The index of knot `k`'s derivatives (k < T).
+    #[inline(always)]
+    pub(crate) fn derivative_index(&self, k: usize) -> usize {
+        let index = k + self.derivative_offset;
+        if index >= self.problem.horizon {
+            index - self.problem.horizon
+        } else {
+            index
+        }
     }
 
     /// The problem.
