@@ -6,7 +6,9 @@
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::{Cost, TrackingCost};
-use sinew_ddp::{ControlBounds, Mpc, Options, Problem, Solver, TickScheme, WarmStart};
+use sinew_ddp::{
+    ControlBounds, Knots, LinearRows, Mpc, Options, Problem, Solver, TickScheme, WarmStart,
+};
 use sinew_dynamics::models::Pendulum;
 use sinew_dynamics::{Discretized, Dynamics, Rk4, TimeStep};
 
@@ -169,4 +171,53 @@ fn in_closed_loop_with_an_offset_every_tick_both_schemes_track_alike() {
     for x in finals {
         assert!((x[0] - TARGET).abs() < 0.02, "ends at {} rad", x[0]);
     }
+}
+
+/// With a path constraint (a speed limit, through the augmented Lagrangian) the ticks take the
+/// rollout path whatever the scheme, as its terms come with the derivative pass: both schemes
+/// publish the same controls, bit for bit, and the limit holds on the model's trajectory.
+#[test]
+fn with_a_path_constraint_both_schemes_tick_alike() {
+    const SPEED: f64 = 1.2; // rad/s; the unconstrained swing-up reaches 1.65
+    let constrained = || {
+        problem(0.0).with_constraint(
+            "speed",
+            Knots::States,
+            LinearRows::state_magnitude(1, SPEED),
+        )
+    };
+    let mut unconstrained_peak = 0.0f64;
+    let x = SVector::<f64, 2>::zeros();
+    let mut schemes = [TickScheme::Carried, TickScheme::Rollout].map(|scheme| {
+        let mut mpc = Mpc::new(constrained(), options(false), 2)
+            .unwrap()
+            .with_tick_scheme(scheme);
+        mpc.initialize(0.0, &x).unwrap();
+        mpc
+    });
+    let mut free = mpc(TickScheme::Carried, 0.0, 1, false);
+    let plant = Discretized::new(Pendulum::default(), Rk4, DT);
+    let (mut x, mut x_free) = (x, x);
+    let mut peak = 0.0f64;
+    for tick in 1..=100 {
+        x = plant.step(&x, &schemes[0].solution().u[0]);
+        x_free = plant.step(&x_free, &free.solution().u[0]);
+        let t = tick as f64 * DT;
+        for mpc in &mut schemes {
+            mpc.update(t, &x).unwrap();
+        }
+        free.update(t, &x_free).unwrap();
+        assert_eq!(
+            schemes[0].solution().u,
+            schemes[1].solution().u,
+            "tick {tick}"
+        );
+        peak = peak.max(x[1].abs());
+        unconstrained_peak = unconstrained_peak.max(x_free[1].abs());
+    }
+    assert!(
+        unconstrained_peak > 1.2 * SPEED,
+        "free peak {unconstrained_peak} rad/s"
+    );
+    assert!(peak <= 1.02 * SPEED, "peak {peak} rad/s against {SPEED}");
 }

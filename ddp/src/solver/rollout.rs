@@ -162,7 +162,8 @@ where
         let problem = &self.problem;
         let s = &self.solution;
         let t = problem.horizon;
-        let linearize = self.linearize_trials;
+        // Path constraints' terms come with the derivative pass, not with a rollout.
+        let linearize = self.linearize_trials && self.augmented.is_none();
         let mut derivatives_finite = true;
         self.trial_linearized = false;
         self.x_trial[0] = *x0;
