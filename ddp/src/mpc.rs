@@ -28,10 +28,12 @@ pub struct MpcUpdate {
 pub enum TickScheme {
     /// The line search's rollouts take the derivatives of the trajectory they produce, and the
     /// next tick's first backward pass runs on those of the accepted one, shifted with it (the
-    /// knots the shift repeats and the terminal knot are linearised anew). Its line search
-    /// starts from the new state estimate with u = ū + α·k + K(x − x̄): the gains close the gap
-    /// x̂ − x̄_0, and the step is measured against the held points' cost extended to x̂ by the
-    /// backward pass's value model. One rollout per tick (the real-time iteration of Diehl et
+    /// knots the shift repeats are linearised anew and rolled forward with the model, the
+    /// terminal knot's derivatives taken at its new absolute knot). Its line search starts from
+    /// the new state estimate with u = ū + α·k + K(x − x̄): the gains close the gap x̂ − x̄_0,
+    /// and the full step is measured against the held points' cost extended to x̂ by the
+    /// backward pass's value model, or, when that rejects it, against the true rollout at step
+    /// length 0. One rollout per tick in most ticks (the real-time iteration of Diehl et
     /// al.). A tick after a full solve, an error or a change through
     /// [`Mpc::problem_mut`] takes the [`Rollout`](TickScheme::Rollout) path, and so does every
     /// tick with path constraints (their terms come with the derivative pass).
@@ -188,8 +190,9 @@ where
         })
     }
 
-    /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot) and
-    /// the horizon's start knot with it; constraint multipliers and carried derivatives move
+    /// Moves the held trajectory `knots` forward in place (the tail repeats the last knot; with
+    /// carried derivatives its states become the model's steps) and the horizon's start knot
+    /// with it; constraint multipliers and carried derivatives move
     /// with their knots.
     fn shift(&mut self, knots: usize) {
         if knots == 0 {
