@@ -252,7 +252,13 @@ where
         self.solver.problem().start_knot()
     }
 
-    /// The problem, mutable: change references, weights or a known disturbance in place.
+    /// The problem.
+    pub fn problem(&self) -> &Problem<D, C, NX, NU> {
+        self.solver.problem()
+    }
+
+    /// The problem, mutable: change references, weights or a known disturbance in place (the
+    /// next tick then rolls out first: the carried derivatives may no longer be the problem's).
     pub fn problem_mut(&mut self) -> &mut Problem<D, C, NX, NU> {
         self.solver.problem_mut()
     }

@@ -221,3 +221,44 @@ fn with_a_path_constraint_both_schemes_tick_alike() {
     );
     assert!(peak <= 1.02 * SPEED, "peak {peak} rad/s against {SPEED}");
 }
+
+/// Estimates that jump far from the held trajectory (±0.4 rad and ±4 rad/s every fifth tick)
+/// make the value model of the gap poor, so that some full steps are rejected and judged
+/// against the true rollout at step length 0, or searched shorter from it. Whatever path a
+/// carried tick takes, it holds a rollout from the estimate: x_0 = x̂, every x_{k+1} the
+/// model's step from (x_k, u_k), the controls inside the bounds, the reported cost that
+/// trajectory's.
+#[test]
+fn a_carried_tick_always_holds_a_rollout_from_the_estimate() {
+    let mut mpc = mpc(TickScheme::Carried, 0.0, 1, false);
+    let model = Discretized::new(Pendulum::default(), Rk4, DT);
+    let mut x = SVector::<f64, 2>::zeros();
+    let mut shorter = 0;
+    for tick in 1..=200 {
+        x = model.step(&x, &mpc.solution().u[0]);
+        if tick % 5 == 0 {
+            let sign = if tick % 10 == 0 { -1.0 } else { 1.0 };
+            x += SVector::from([0.4 * sign, -4.0 * sign]);
+        }
+        let update = mpc.update(tick as f64 * DT, &x).unwrap();
+        let s = mpc.solution();
+        if s.log[0].step_length < 1.0 {
+            shorter += 1;
+        }
+        assert_eq!(s.x[0], x, "tick {tick}");
+        let (c, start) = (mpc.problem().cost(), mpc.start_knot());
+        let mut cost = c.terminal(start + T, &s.x[T]);
+        for k in 0..T {
+            assert!(s.u[k][0].abs() <= LIMIT, "tick {tick}, knot {k}");
+            let next = model.step(&s.x[k], &s.u[k]);
+            assert!((next - s.x[k + 1]).amax() <= 1e-12, "tick {tick}, knot {k}");
+            cost += c.running(start + k, &s.x[k], &s.u[k]);
+        }
+        assert!(
+            (update.cost - cost).abs() <= 1e-9 * cost.max(1.0),
+            "tick {tick}: reported {} vs {cost}",
+            update.cost
+        );
+    }
+    assert!(shorter > 0, "no full step was rejected");
+}
