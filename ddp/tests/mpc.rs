@@ -2,8 +2,9 @@
 //! finite-horizon LQ tracking control for the reference window starting at the current knot,
 //! computed independently by a Riccati recursion; a borrowed, shared or wrapped cost shifts as
 //! the owned one does, and all match a solve from scratch on the shifted reference; updates
-//! allocate nothing; the knot period is the dynamics' time step; a tick evaluates the model once
-//! per knot for its derivatives and once per knot per trial step.
+//! allocate nothing; the knot period is the dynamics' time step; a warm-started solve evaluates
+//! the model once per knot for its derivatives and once per knot per trial step, and an MPC tick
+//! on carried derivatives once per knot in all (its line search's rollout linearises).
 
 use std::cell::Cell;
 use std::rc::Rc;
