@@ -10,16 +10,41 @@ use crate::error::non_finite;
 use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError, Status};
 
 /// The outcome of one backward pass.
-pub(super) enum BackwardPass {
+pub(super) enum BackwardPass<const NX: usize> {
     /// The policy is in the solver's work buffers; the expected reduction is
     /// −α·(expected[0] + α·expected[1]) for a step α, and the gradient norm is the largest
     /// feedforward over the knots relative to |u| + 1.
     Done {
         expected: [f64; 2],
         gradient_norm: f64,
+        value: KnotZeroValue<NX>,
     },
     /// Q_uu not positive definite, or the stage QP failed, at this knot.
     Failed,
+}
+
+/// The value model at knot 0 that a carried tick measures its gap x0 − x̄_0 with.
+#[derive(Clone, Copy)]
+pub(super) struct KnotZeroValue<const NX: usize> {
+    /// V_x under the policy with its full step (the backward pass's).
+    pub(super) v_x: SVector<f64, NX>,
+    /// V_xx (the same for every step length).
+    pub(super) v_xx: SMatrix<f64, NX, NX>,
+    /// The gradient of the cost of the policy's rollout at step length 0, δu = K·δx, about
+    /// the held trajectory: l_x + Kᵀl_u + (f_x + f_u K)ᵀ·(the next knot's), from l_T,x. Taken
+    /// only while a gap is open (zero otherwise).
+    pub(super) hold_v_x: SVector<f64, NX>,
+}
+
+impl<const NX: usize> KnotZeroValue<NX> {
+    /// All zeros: no backward pass to report.
+    pub(super) fn zeros() -> Self {
+        Self {
+            v_x: SVector::zeros(),
+            v_xx: SMatrix::zeros(),
+            hold_v_x: SVector::zeros(),
+        }
+    }
 }
 
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
@@ -29,20 +54,23 @@ where
 {
     /// One backward pass about the current trajectory with the current λ: the policy k, K into
     /// `feedforward_work` and `gains_work`.
-    pub(super) fn backward_pass(&mut self) -> Result<BackwardPass, SolveError> {
+    pub(super) fn backward_pass(&mut self) -> Result<BackwardPass<NX>, SolveError> {
         let t = self.problem.horizon;
         let lambda = self.lambda;
         let full_ddp = self.options.mode == Mode::FullDdp;
         let bounded = self.problem.bounds.is_active();
         let mut v_x = self.terminal_derivatives.l_x;
         let mut v_xx = self.terminal_derivatives.l_xx;
+        let gap = self.initial_gap.is_some();
+        let mut hold_v_x = if gap { v_x } else { SVector::zeros() };
         let mut expected = [0.0; 2];
         let mut gradient_norm = 0.0;
         let mut second_order = SecondOrder::<NX, NU>::default();
 
         for k in (0..t).rev() {
-            let lin = &self.linearizations[k];
-            let c = &self.cost_derivatives[k];
+            let index = self.derivative_index(k);
+            let lin = &self.linearizations[index];
+            let c = &self.cost_derivatives[index];
             let (f_x, f_u) = (&lin.f_x, &lin.f_u);
 
             // (9)–(13), Gauss–Newton part.
@@ -135,6 +163,10 @@ where
                 q_uu,
             };
             value_update(&q, &step, &gain, &mut expected, &mut v_x, &mut v_xx);
+            if gap {
+                let next = hold_v_x;
+                hold_v_x = c.l_x + f_x.tr_mul(&next) + gain.tr_mul(&(c.l_u + f_u.tr_mul(&next)));
+            }
 
             let u = &self.solution.u[k];
             gradient_norm = step
@@ -151,6 +183,11 @@ where
         Ok(BackwardPass::Done {
             expected,
             gradient_norm,
+            value: KnotZeroValue {
+                v_x,
+                v_xx,
+                hold_v_x,
+            },
         })
     }
 
@@ -170,6 +207,7 @@ where
                 self.solution.status = Status::NumericalError;
                 return Err(error);
             }
+            self.derivatives_stale = false;
         }
         let lambda = self.lambda;
         for trial in [0.0, lambda] {

@@ -7,7 +7,7 @@ use nalgebra::SVector;
 use sinew_costs::Cost;
 use sinew_dynamics::Dynamics;
 
-use super::backward::BackwardPass;
+use super::backward::{BackwardPass, KnotZeroValue};
 use super::state::Solver;
 use crate::{IterationLog, SolveError, Status};
 
@@ -44,17 +44,18 @@ where
 
             // Backward pass, raising λ until Q_uu is positive definite and the QPs succeed.
             let mut failures = 0;
-            let (expected, gradient_norm) = loop {
+            let (expected, gradient_norm, value) = loop {
                 match self.backward_pass() {
                     Ok(BackwardPass::Done {
                         expected,
                         gradient_norm,
-                    }) => break (Some(expected), gradient_norm),
+                        value,
+                    }) => break (Some(expected), gradient_norm, value),
                     Ok(BackwardPass::Failed) => {
                         failures += 1;
                         self.increase_regularization();
                         if self.lambda > regularization.max {
-                            break (None, f64::NAN);
+                            break (None, f64::NAN, KnotZeroValue::zeros());
                         }
                     }
                     Err(error) => {
@@ -77,6 +78,7 @@ where
             let Some(expected) = expected else {
                 self.solution.status = Status::RegularizationLimit;
                 self.push_log(entry, started);
+                self.close_gap(x0)?;
                 break;
             };
             std::mem::swap(&mut self.solution.feedforward, &mut self.feedforward_work);
@@ -87,14 +89,25 @@ where
                 if status == Status::ConvergedGradient {
                     self.decrease_regularization();
                 }
+                // A carried tick's held trajectory starts at x̄_0: the negligible step starts it
+                // at x0.
+                if let Some(merit) = self.take_step_from(x0)? {
+                    entry.cost = merit;
+                    entry.step_length = self.options.step_lengths[0];
+                }
                 self.solution.status = status;
                 self.push_log(entry, started);
                 break;
             }
 
-            match self.line_search(x0, expected) {
+            let accepted = match self.initial_gap {
+                Some(gap) => self.carried_line_search(x0, expected, &gap, &value, &mut entry),
+                None => self.line_search(x0, expected, 0),
+            };
+            match accepted {
                 Some(step) => {
                     self.decrease_regularization();
+                    self.initial_gap = None;
                     self.adopt_trial(step.merit);
                     entry.cost = step.merit;
                     entry.step_length = step.alpha;
@@ -109,6 +122,7 @@ where
                 None => {
                     self.increase_regularization();
                     self.push_log(entry, started);
+                    self.close_gap(x0)?;
                     if self.lambda > regularization.max {
                         self.solution.status = Status::RegularizationLimit;
                         break;

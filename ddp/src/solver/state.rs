@@ -35,11 +35,27 @@ pub struct Solver<D, C, const NX: usize, const NU: usize> {
     pub(crate) solution: Solution<NX, NU>,
     pub(crate) x_trial: Vec<SVector<f64, NX>>,
     pub(crate) u_trial: Vec<SVector<f64, NU>>,
+    /// A second trial trajectory: a carried tick's full step while its reference is rolled out.
+    pub(crate) x_spare: Vec<SVector<f64, NX>>,
+    pub(crate) u_spare: Vec<SVector<f64, NU>>,
     pub(crate) feedforward_work: Vec<SVector<f64, NU>>,
     pub(crate) gains_work: Vec<SMatrix<f64, NU, NX>>,
     pub(crate) linearizations: Vec<Linearization<NX, NU>>,
     pub(crate) cost_derivatives: Vec<CostDerivatives<NX, NU>>,
     pub(crate) terminal_derivatives: TerminalDerivatives<NX>,
+    /// Knot k's entries of `linearizations` and `cost_derivatives` are at index
+    /// (k + offset) mod T: a receding-horizon shift moves the offset instead of the entries.
+    pub(crate) derivative_offset: usize,
+    /// The derivatives a linearising trial rollout takes along its trajectory, adopted with it.
+    pub(crate) linearizations_trial: Vec<Linearization<NX, NU>>,
+    pub(crate) cost_derivatives_trial: Vec<CostDerivatives<NX, NU>>,
+    pub(crate) terminal_derivatives_trial: TerminalDerivatives<NX>,
+    /// The line search's rollouts take the derivatives along the way (set for an MPC tick).
+    pub(crate) linearize_trials: bool,
+    /// The last trial rollout left finite derivatives of its trajectory in the trial buffers.
+    pub(crate) trial_linearized: bool,
+    /// x0 − x̄_0 while the first iteration of a carried tick has yet to close it.
+    pub(crate) initial_gap: Option<SVector<f64, NX>>,
     pub(crate) linear_qp: Option<LinearQp<NU>>,
     pub(crate) augmented: Option<AugmentedLagrangian<NX, NU>>,
     /// J of the current trajectory without constraint terms (solution.cost holds the merit
@@ -75,11 +91,20 @@ where
             solution: Solution::with_capacity(t, options.max_iterations, rows),
             x_trial: vec![SVector::zeros(); t + 1],
             u_trial: vec![SVector::zeros(); t],
+            x_spare: vec![SVector::zeros(); t + 1],
+            u_spare: vec![SVector::zeros(); t],
             feedforward_work: vec![SVector::zeros(); t],
             gains_work: vec![SMatrix::zeros(); t],
             linearizations: vec![Linearization::default(); t],
             cost_derivatives: vec![CostDerivatives::default(); t],
             terminal_derivatives: TerminalDerivatives::default(),
+            derivative_offset: 0,
+            linearizations_trial: vec![Linearization::default(); t],
+            cost_derivatives_trial: vec![CostDerivatives::default(); t],
+            terminal_derivatives_trial: TerminalDerivatives::default(),
+            linearize_trials: false,
+            trial_linearized: false,
+            initial_gap: None,
             linear_qp,
             augmented,
             plain_cost: f64::NAN,
@@ -94,6 +119,17 @@ where
         })
     }
 
+    /// The index of knot `k`'s derivatives (k < T).
+    #[inline(always)]
+    pub(crate) fn derivative_index(&self, k: usize) -> usize {
+        let index = k + self.derivative_offset;
+        if index >= self.problem.horizon {
+            index - self.problem.horizon
+        } else {
+            index
+        }
+    }
+
     /// The problem.
     pub fn problem(&self) -> &Problem<D, C, NX, NU> {
         &self.problem
@@ -102,6 +138,8 @@ where
     /// The problem, mutable: change references, disturbances or weights in place between
     /// solves (the horizon and constraint structure are fixed at construction).
     pub fn problem_mut(&mut self) -> &mut Problem<D, C, NX, NU> {
+        // The held derivatives may no longer be the problem's.
+        self.derivatives_stale = true;
         &mut self.problem
     }
 
