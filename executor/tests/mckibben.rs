@@ -321,10 +321,10 @@ fn the_biased_position_run_keeps_the_decoupled_estimators_steady_error() {
         "biased position run: steady error {} rad, IAE {} rad·s",
         m.steady_state_error, m.integrated_abs_error
     );
-    let former = 0.154;
+    let reference = 0.154;
     assert!(
-        (m.steady_state_error - former).abs() <= 0.05 * former,
-        "steady error {} rad against the decoupled estimator's {former} rad",
+        (m.steady_state_error - reference).abs() <= 0.05 * reference,
+        "steady error {} rad against the decoupled estimator's {reference} rad",
         m.steady_state_error
     );
 }
