@@ -86,10 +86,15 @@ fn phase_solver() -> (
     Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
     SVector<f64, 4>,
 ) {
-    phase_solver_with(Options {
-        exact_policy: false,
-        ..Options::default()
-    })
+    phase_solver_with(
+        Options {
+            exact_policy: false,
+            ..Options::default()
+        },
+        ScrewCableSea::paper(),
+        SemiImplicitEuler,
+        4,
+    )
 }
 
 /// [`phase_solver`] with no stopping test on the step (tolerances 0), so that each of its
@@ -99,28 +104,47 @@ fn line_search_solver() -> (
     Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
     SVector<f64, 4>,
 ) {
-    let (mut solver, x0) = phase_solver_with(Options {
-        exact_policy: false,
-        tolerance_cost: 0.0,
-        tolerance_gradient: 0.0,
-        tolerance_expected_reduction: 0.0,
-        ..Options::default()
-    });
+    line_search_solver_for(ScrewCableSea::paper(), SemiImplicitEuler, 4)
+}
+
+/// [`line_search_solver`] on another model and discretisation.
+fn line_search_solver_for<I: Integrator + Copy>(
+    sea: ScrewCableSea,
+    integrator: I,
+    substeps: usize,
+) -> (
+    Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
+    SVector<f64, 4>,
+) {
+    let (mut solver, x0) = phase_solver_with(
+        Options {
+            exact_policy: false,
+            tolerance_cost: 0.0,
+            tolerance_gradient: 0.0,
+            tolerance_expected_reduction: 0.0,
+            ..Options::default()
+        },
+        sea,
+        integrator,
+        substeps,
+    );
     let held = solver.solution().u.clone();
     let s = solver.solve(&x0, WarmStart::Controls(&held)).unwrap();
     assert_eq!(s.log[0].step_length, 1.0, "the full step is taken");
     (solver, x0)
 }
 
-fn phase_solver_with(
+fn phase_solver_with<I: Integrator + Copy>(
     options: Options,
+    sea: ScrewCableSea,
+    integrator: I,
+    substeps: usize,
 ) -> (
     Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
     SVector<f64, 4>,
 ) {
-    let sea = ScrewCableSea::paper();
     let task = tasks::position(&sea, SVector::from([0.5]));
-    let dynamics = Discretized::new(sea, SemiImplicitEuler, DT).with_substeps(4);
+    let dynamics = Discretized::new(sea, integrator, DT).with_substeps(substeps);
     let problem = Problem::new(dynamics, task, HORIZON)
         .with_bounds(ControlBounds::symmetric(SVector::from([10.0])));
     let rest = SVector::from([0.5 * sea.parameters.reduction, 0.0, 0.5, 0.0]);
@@ -317,6 +341,15 @@ fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
     one_iteration(
         c,
         "one iteration with its line search, T=100 (from the held controls) [thread CPU time]",
+        solver,
+        x0,
+    );
+    // The paper's C++ code's problem: its model (the `romeo-code` preset: eq. (1) with the dry
+    // friction off) integrated by one RK4 step per 1 ms knot.
+    let (solver, x0) = line_search_solver_for(ScrewCableSea::romeo_code(), Rk4, 1);
+    one_iteration(
+        c,
+        "one iteration with its line search, T=100, the paper code's model (no dry friction, RK4 x1) [thread CPU time]",
         solver,
         x0,
     );
