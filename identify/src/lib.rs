@@ -39,6 +39,7 @@ pub mod servo;
 mod smoothing;
 mod stepping;
 pub mod torque;
+mod window_starts;
 mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};

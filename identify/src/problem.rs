@@ -2,12 +2,15 @@
 //! started from the measured angles and the initial velocities that best explain it
 //! (variable projection), and their Jacobian from forward-mode AD sensitivities.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use nalgebra::{Const, DMatrix, DVector, SVector, U1};
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::num_dual::DualSVec64;
 
 use crate::evaluation::Signals;
 use crate::log::BenchLog;
+use crate::window_starts::{EvaluationPoint, Reuse, WindowStart};
 use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
 /// Gauss–Newton iterations for a window's initial state (it is nearly linear in them).
@@ -91,11 +94,64 @@ impl Problem<'_> {
         set: WindowSet,
         jacobian: Option<&mut DMatrix<f64>>,
     ) -> Option<DVector<f64>> {
+        self.residuals_from(phi, set, jacobian, None)
+            .map(|(r, _)| r)
+    }
+
+    /// [`residuals`](Self::residuals) that reuses and updates what `reuse` holds of earlier
+    /// evaluations of this problem: the window starts at the same point (a Jacobian after
+    /// the residuals there) and the last Jacobian (the same point asked for again). The
+    /// numbers are those of `residuals`.
+    pub(crate) fn residuals_reusing(
+        &self,
+        phi: &DVector<f64>,
+        set: WindowSet,
+        jacobian: Option<&mut DMatrix<f64>>,
+        reuse: &mut Reuse,
+    ) -> Option<DVector<f64>> {
+        let at = EvaluationPoint {
+            phi: phi.clone(),
+            set,
+            weights: self.weights,
+        };
+        if let Some((r, j)) = reuse.jacobian_at(&at) {
+            if let Some(out) = jacobian {
+                out.clone_from(j);
+            }
+            return Some(r.clone());
+        }
+        let with_jacobian = jacobian.is_some();
+        let mut j = DMatrix::zeros(0, 0);
+        let (r, starts) = self.residuals_from(
+            phi,
+            set,
+            with_jacobian.then_some(&mut j),
+            reuse.starts_at(&at),
+        )?;
+        if let Some(starts) = starts {
+            reuse.starts = Some((at.clone(), starts));
+        }
+        if let Some(out) = jacobian {
+            out.clone_from(&j);
+            reuse.jacobian = Some((at, r.clone(), j));
+        }
+        Some(r)
+    }
+
+    /// The residuals (and the Jacobian if asked) from the window starts `known` if given,
+    /// else with the starts estimated, which are returned.
+    fn residuals_from(
+        &self,
+        phi: &DVector<f64>,
+        set: WindowSet,
+        jacobian: Option<&mut DMatrix<f64>>,
+        known: Option<&[WindowStart]>,
+    ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let model = self.model_at(phi)?;
         if model.state_dimension() == 5 {
-            self.residuals_nx::<5>(&model, set, jacobian)
+            self.residuals_nx::<5>(&model, set, jacobian, known)
         } else {
-            self.residuals_nx::<4>(&model, set, jacobian)
+            self.residuals_nx::<4>(&model, set, jacobian, known)
         }
     }
 
@@ -104,64 +160,92 @@ impl Problem<'_> {
         model: &ScrewCableSea,
         set: WindowSet,
         mut jacobian: Option<&mut DMatrix<f64>>,
-    ) -> Option<DVector<f64>> {
+        known: Option<&[WindowStart]>,
+    ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let n = self.residual_count(set);
         let p = self.free.len();
         let values: [f64; PARAMETER_COUNT] =
             std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
         let windows: Vec<&Window> = self.windows.select(set).collect();
+        if known.is_some_and(|k| k.len() != windows.len()) {
+            return self.residuals_nx::<NX>(model, set, jacobian, None);
+        }
         let with_jacobian = jacobian.is_some();
         // Windows are independent: simulated in parallel, assembled in order (deterministic).
-        let blocks = parallel_map(&windows, |window| {
-            self.window_block::<NX>(model, &values, window, with_jacobian)
+        let blocks = parallel_map(windows.len(), |i| {
+            let start = known.map(|k| &k[i]);
+            self.window_block::<NX>(model, &values, windows[i], start, with_jacobian)
         });
         let mut r = DVector::zeros(n);
         if let Some(j) = jacobian.as_deref_mut() {
             *j = DMatrix::zeros(n, p);
         }
+        let mut starts = Vec::with_capacity(if known.is_none() { windows.len() } else { 0 });
         let mut row = 0;
-        for block in blocks {
-            let (r_w, j_w) = block?;
+        for (i, block) in blocks.into_iter().enumerate() {
+            let (start, j_w) = block?;
+            // A window without a known start has estimated one.
+            let r_w = &start.as_ref().or(known.map(|k| &k[i]))?.residuals;
             let rows = r_w.len();
-            r.rows_mut(row, rows).copy_from(&r_w);
+            r.rows_mut(row, rows).copy_from(r_w);
             if let (Some(j), Some(j_w)) = (jacobian.as_deref_mut(), j_w) {
                 j.rows_mut(row, rows).copy_from(&j_w);
             }
             row += rows;
+            starts.extend(start);
         }
         (r.iter().all(|v| v.is_finite())
             && jacobian.is_none_or(|j| j.iter().all(|v| v.is_finite())))
-        .then_some(r)
+        .then_some((r, known.is_none().then_some(starts)))
     }
 
-    /// One window's residuals and, if asked, its rows of the (projected) Jacobian.
+    /// One window's rows of the (projected) Jacobian if asked, from its start `known` if
+    /// given; else with its start estimated, which is returned.
     fn window_block<const NX: usize>(
         &self,
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
+        known: Option<&WindowStart>,
         with_jacobian: bool,
-    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
+    ) -> Option<(Option<WindowStart>, Option<DMatrix<f64>>)> {
         let p = self.free.len();
         let rows = self.window_rows(window);
-        let (r_w, jz, x0) = self.solve_initial_state::<NX>(model, values, window)?;
+        let estimated = match known {
+            Some(_) => None,
+            None => {
+                let (residuals, state_jacobian, x0) =
+                    self.solve_initial_state::<NX>(model, values, window)?;
+                let mut state = [0.0; 5];
+                state[..NX].copy_from_slice(x0.as_slice());
+                Some(WindowStart {
+                    residuals,
+                    state_jacobian,
+                    state,
+                })
+            }
+        };
         if !with_jacobian {
-            return Some((r_w, None));
+            return Some((estimated, None));
         }
+        let start = known.or(estimated.as_ref())?;
+        let x0 = SVector::<f64, NX>::from_column_slice(&start.state[..NX]);
+        let jz = &start.state_jacobian;
         let mut jt = DMatrix::zeros(rows, p);
         for chunk_start in (0..p).step_by(CHUNK) {
             self.jacobian_chunk::<NX>(model, values, window, &x0, chunk_start, &mut jt)?;
         }
         if !self.estimate_initial_state {
-            return Some((r_w, Some(jt)));
+            return Some((estimated, Some(jt)));
         }
         // Variable projection (Kaufman): remove the part of ∂r/∂φ that the window's initial
         // state absorbs, J̃ = J − J_z (J_zᵀJ_z)⁻¹ J_zᵀ J.
-        let normal = jz.tr_mul(&jz);
+        let normal = jz.tr_mul(jz);
         let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
         let normal = normal + DMatrix::identity(jz.ncols(), jz.ncols()) * ridge;
         let coefficients = normal.cholesky()?.solve(&jz.tr_mul(&jt));
-        Some((r_w, Some(jt - &jz * coefficients)))
+        let projected = jt - jz * coefficients;
+        Some((estimated, Some(projected)))
     }
 
     /// The initial velocities of a window that best explain it for `model`, by
@@ -362,30 +446,43 @@ impl Problem<'_> {
     }
 }
 
-/// `f` applied to every item on up to `available_parallelism` scoped threads, results in item
-/// order.
-fn parallel_map<'a, T, F>(items: &[&'a Window], f: F) -> Vec<T>
+/// `f(i)` for every i in 0..count on up to `available_parallelism` scoped threads, results
+/// in index order. Each thread takes the next index as it finishes one, so a thread slowed
+/// by other work on the machine (or a window that costs more) does not hold the others up.
+fn parallel_map<T, F>(count: usize, f: F) -> Vec<T>
 where
     T: Send,
-    F: Fn(&'a Window) -> T + Sync,
+    F: Fn(usize) -> T + Sync,
 {
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
-        .min(items.len());
+        .min(count);
     if threads <= 1 {
-        return items.iter().map(|w| f(w)).collect();
+        return (0..count).map(f).collect();
     }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(|| part.iter().map(|w| f(w)).collect::<Vec<T>>()))
+    let next = AtomicUsize::new(0);
+    let mut done: Vec<(usize, T)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= count {
+                            break out;
+                        }
+                        out.push((i, f(i)));
+                    }
+                })
+            })
             .collect();
         workers
             .into_iter()
             .flat_map(|worker| worker.join().expect("a window worker panicked"))
             .collect()
-    })
+    });
+    done.sort_unstable_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, t)| t).collect()
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use crate::evaluation::{evaluation, lag1_autocorrelation};
 pub use crate::evaluation::{Evaluation, Signals};
 use crate::log::BenchLog;
 use crate::problem::Problem;
+use crate::window_starts::Reuse;
 use crate::windows::{WindowSet, WindowTrace, Windows};
 
 pub(crate) mod options;
@@ -108,7 +109,8 @@ pub(crate) fn fit_on_windows(
         },
         estimate_initial_state: true,
     };
-    let (first, second) = two_passes(&mut problem, phi, &box_bounds, options)?;
+    let mut reuse = Reuse::default();
+    let (first, second) = two_passes(&mut problem, phi, &box_bounds, options, &mut reuse)?;
     if !second.converged {
         warnings.push(format!(
             "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
@@ -123,7 +125,7 @@ pub(crate) fn fit_on_windows(
 
     let mut jacobian = DMatrix::zeros(0, 0);
     let r = problem
-        .residuals(&phi, WindowSet::Training, Some(&mut jacobian))
+        .residuals_reusing(&phi, WindowSet::Training, Some(&mut jacobian), &mut reuse)
         .ok_or_else(|| FitError::Diverged {
             t: log.t[0],
             what: "the fitted model's sensitivities are not finite on the training windows".into(),

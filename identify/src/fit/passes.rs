@@ -8,20 +8,27 @@ use super::options::{FitError, FitOptions};
 use crate::evaluation::{evaluation, Signals};
 use crate::lm::{levenberg_marquardt, LmPass, StepTolerance, Stopping};
 use crate::problem::Problem;
+use crate::window_starts::Reuse;
 use crate::windows::{WindowSet, Windows};
 
 /// Runs both passes of `problem` from `phi` within `bounds`, setting `problem.weights` (to
 /// `options.weights` if given, else to the noise scales estimated along the way). Returns the
-/// first and the second pass.
+/// first and the second pass. `reuse` belongs to `problem` (evaluations shared between the
+/// passes and with the caller).
 pub(crate) fn two_passes(
     problem: &mut Problem<'_>,
     phi: DVector<f64>,
     bounds: &[(f64, f64)],
     options: &FitOptions,
+    reuse: &mut Reuse,
 ) -> Result<(LmPass, LmPass), FitError> {
     let log = problem.log;
+    // Given weights are set first: the start's evaluation is then the first pass's.
+    if let Some(weights) = options.weights {
+        problem.weights = weights;
+    }
     let start = problem
-        .residuals(&phi, WindowSet::Training, None)
+        .residuals_reusing(&phi, WindowSet::Training, None, reuse)
         .ok_or_else(|| diverged_at_start(problem, &phi))?;
     problem.weights = options
         .weights
@@ -34,12 +41,13 @@ pub(crate) fn two_passes(
             windows: &warm_up_windows,
             ..problem.clone()
         };
-        pass(&warm_up, phi, bounds, options)?
+        // Other windows: another problem, with its own reuse.
+        pass(&warm_up, phi, bounds, options, &mut Reuse::default())?
     } else {
-        pass(problem, phi, bounds, options)?
+        pass(problem, phi, bounds, options, reuse)?
     };
     let r = problem
-        .residuals(&first.theta, WindowSet::Training, None)
+        .residuals_reusing(&first.theta, WindowSet::Training, None, reuse)
         .ok_or_else(|| FitError::Diverged {
             t: log.t[0],
             what: "the model of the first (warm-up) pass diverges on the full training windows"
@@ -48,7 +56,7 @@ pub(crate) fn two_passes(
     if options.weights.is_none() {
         problem.weights = rms_weights(&r, problem.weights);
     }
-    let second = pass(problem, first.theta.clone(), bounds, options)?;
+    let second = pass(problem, first.theta.clone(), bounds, options, reuse)?;
     Ok((first, second))
 }
 
@@ -82,11 +90,12 @@ fn pass(
     phi: DVector<f64>,
     bounds: &[(f64, f64)],
     options: &FitOptions,
+    reuse: &mut Reuse,
 ) -> Result<LmPass, FitError> {
     levenberg_marquardt(
         |phi, jacobian| {
             problem
-                .residuals(phi, WindowSet::Training, jacobian)
+                .residuals_reusing(phi, WindowSet::Training, jacobian, reuse)
                 .ok_or_else(|| FitError::Diverged {
                     t: problem.log.t[0],
                     what: "the model diverges or has non-finite sensitivities on the training \

@@ -1,0 +1,56 @@
+//! What one evaluation of the output-error problem leaves for the next at the same point.
+//! Levenberg–Marquardt evaluates the residuals at a trial point and, when it accepts the
+//! step, their Jacobian at that same point; each window's initial velocities (several
+//! Gauss–Newton simulations) are the same both times, and so are the residuals and the
+//! Jacobian that the end of one pass, the start of the next and the fit's final uncertainty
+//! ask for at the same point. Kept here, they are computed once; every number is unchanged.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::evaluation::Signals;
+use crate::windows::WindowSet;
+
+/// A window's initial state re-estimated for a model: its weighted residuals, their Jacobian
+/// in the free initial states, and the state (the first `NX` of five entries).
+#[derive(Clone, Debug)]
+pub(crate) struct WindowStart {
+    pub(crate) residuals: DVector<f64>,
+    pub(crate) state_jacobian: DMatrix<f64>,
+    pub(crate) state: [f64; 5],
+}
+
+/// Where an evaluation was made: the point φ, the windows and the signal weights σ (rad).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct EvaluationPoint {
+    pub(crate) phi: DVector<f64>,
+    pub(crate) set: WindowSet,
+    pub(crate) weights: Signals,
+}
+
+/// The last window starts and the last Jacobian of one problem (one model structure, log,
+/// window set and integration grid: a `Reuse` must not be shared between problems).
+#[derive(Debug, Default)]
+pub(crate) struct Reuse {
+    /// Every window's start at the last point evaluated without a stored start.
+    pub(crate) starts: Option<(EvaluationPoint, Vec<WindowStart>)>,
+    /// The residuals and their Jacobian at the last point a Jacobian was asked for.
+    pub(crate) jacobian: Option<(EvaluationPoint, DVector<f64>, DMatrix<f64>)>,
+}
+
+impl Reuse {
+    /// The window starts stored for `at`, if any.
+    pub(crate) fn starts_at(&self, at: &EvaluationPoint) -> Option<&[WindowStart]> {
+        self.starts
+            .as_ref()
+            .filter(|(point, _)| point == at)
+            .map(|(_, starts)| starts.as_slice())
+    }
+
+    /// The residuals and Jacobian stored for `at`, if any.
+    pub(crate) fn jacobian_at(&self, at: &EvaluationPoint) -> Option<(&DVector<f64>, &DMatrix<f64>)> {
+        self.jacobian
+            .as_ref()
+            .filter(|(point, _, _)| point == at)
+            .map(|(_, r, j)| (r, j))
+    }
+}
