@@ -232,8 +232,28 @@ impl Problem<'_> {
         let x0 = SVector::<f64, NX>::from_column_slice(&start.state[..NX]);
         let jz = &start.state_jacobian;
         let mut jt = DMatrix::zeros(rows, p);
-        for chunk_start in (0..p).step_by(CHUNK) {
-            self.jacobian_chunk::<NX>(model, values, window, &x0, chunk_start, &mut jt)?;
+        // Chunks of CHUNK columns, the last one no wider than it needs (a dual number costs
+        // about one simulation per lane: 9 free parameters take 8 + 2 lanes, not 8 + 8).
+        let mut chunk_start = 0;
+        while chunk_start < p {
+            let width = match p - chunk_start {
+                1..=2 => 2,
+                3..=4 => 4,
+                _ => CHUNK,
+            };
+            match width {
+                2 => self.jacobian_chunk::<NX, 2>(model, values, window, &x0, chunk_start, &mut jt),
+                4 => self.jacobian_chunk::<NX, 4>(model, values, window, &x0, chunk_start, &mut jt),
+                _ => self.jacobian_chunk::<NX, CHUNK>(
+                    model,
+                    values,
+                    window,
+                    &x0,
+                    chunk_start,
+                    &mut jt,
+                ),
+            }?;
+            chunk_start += width;
         }
         if !self.estimate_initial_state {
             return Some((estimated, Some(jt)));
@@ -258,7 +278,7 @@ impl Problem<'_> {
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
     ) -> Option<(DVector<f64>, DMatrix<f64>, SVector<f64, NX>)> {
-        type Z = DualSVec64<3>;
+        type Z = DualSVec64<2>;
         // The velocities; the 5-state form's current follows from the command history.
         let free_states: &[usize] = &[1, 3];
         let m = free_states.len();
@@ -284,8 +304,8 @@ impl Problem<'_> {
                 self.substeps,
                 |k, theta, q| {
                     if k >= first {
-                        let dtheta = theta.eps.unwrap_generic(Const::<3>, U1);
-                        let dq = q.eps.unwrap_generic(Const::<3>, U1);
+                        let dtheta = theta.eps.unwrap_generic(Const::<2>, U1);
+                        let dq = q.eps.unwrap_generic(Const::<2>, U1);
                         r[row] = (theta.re - self.log.theta_m[k]) * wt;
                         r[row + 1] = (q.re - self.log.q[k]) * wq;
                         for c in 0..m {
@@ -353,8 +373,8 @@ impl Problem<'_> {
         Some((r, jz, x0))
     }
 
-    /// Columns chunk_start.. chunk_start + CHUNK of one window's Jacobian in one dual pass.
-    fn jacobian_chunk<const NX: usize>(
+    /// Columns chunk_start.. chunk_start + W of one window's Jacobian in one dual pass.
+    fn jacobian_chunk<const NX: usize, const W: usize>(
         &self,
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
@@ -363,30 +383,31 @@ impl Problem<'_> {
         chunk_start: usize,
         jacobian: &mut DMatrix<f64>,
     ) -> Option<()> {
-        type D = DualSVec64<CHUNK>;
-        let mut seeded: [D; PARAMETER_COUNT] = std::array::from_fn(|i| D::from_re(values[i]));
-        let chunk_end = (chunk_start + CHUNK).min(self.free.len());
+        let mut seeded: [DualSVec64<W>; PARAMETER_COUNT] =
+            std::array::from_fn(|i| DualSVec64::<W>::from_re(values[i]));
+        let chunk_end = (chunk_start + W).min(self.free.len());
         for j in chunk_start..chunk_end {
             let p = self.free[j];
             let slope = self.transforms[j].slope(values[p as usize]);
-            seeded[p as usize] = D::from_re(values[p as usize]).derivative(j - chunk_start);
+            seeded[p as usize] =
+                DualSVec64::<W>::from_re(values[p as usize]).derivative(j - chunk_start);
             // d p/d φ_j: scale the seed.
             seeded[p as usize].eps *= slope;
         }
         let first = window.start + self.windows.settle.max(1);
         let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
         let mut row = 0;
-        let ok = simulate_window::<D, NX>(
+        let ok = simulate_window::<DualSVec64<W>, NX>(
             model,
             &seeded,
             self.log,
             window,
-            x0.map(D::from_re),
+            x0.map(DualSVec64::<W>::from_re),
             self.substeps,
             |k, theta, q| {
                 if k >= first {
-                    let dtheta = theta.eps.unwrap_generic(Const::<CHUNK>, U1);
-                    let dq = q.eps.unwrap_generic(Const::<CHUNK>, U1);
+                    let dtheta = theta.eps.unwrap_generic(Const::<W>, U1);
+                    let dq = q.eps.unwrap_generic(Const::<W>, U1);
                     for j in chunk_start..chunk_end {
                         let c = j - chunk_start;
                         jacobian[(row, j)] = dtheta[c] * wt;

@@ -47,7 +47,10 @@ impl Reuse {
     }
 
     /// The residuals and Jacobian stored for `at`, if any.
-    pub(crate) fn jacobian_at(&self, at: &EvaluationPoint) -> Option<(&DVector<f64>, &DMatrix<f64>)> {
+    pub(crate) fn jacobian_at(
+        &self,
+        at: &EvaluationPoint,
+    ) -> Option<(&DVector<f64>, &DMatrix<f64>)> {
         self.jacobian
             .as_ref()
             .filter(|(point, _, _)| point == at)

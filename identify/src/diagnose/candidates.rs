@@ -9,8 +9,8 @@ use sinew_actuators::ScrewCableSea;
 use sinew_actuators::ScrewCableParameter;
 
 use crate::fit::{
-    default_free_parameters, evaluate, fit_on_windows, stable_substeps_for_log, Bounds, Evaluation,
-    Fit, FitOptions, Signals,
+    default_free_parameters, evaluate, finish_best, fit_on_windows, stable_substeps_for_log,
+    start_on_windows, Bounds, Evaluation, Fit, FitOptions, Signals,
 };
 use crate::log::BenchLog;
 use crate::windows::{WindowSet, Windows};
@@ -106,24 +106,6 @@ fn unpinned(
     out
 }
 
-/// The better of two refits (lower training cost; a failed one loses).
-fn better(
-    a: Result<Fit, crate::fit::FitError>,
-    b: Result<Fit, crate::fit::FitError>,
-) -> Result<Fit, crate::fit::FitError> {
-    match (a, b) {
-        (Ok(a), Ok(b)) => Ok(
-            if a.report.training.weighted_rss <= b.report.training.weighted_rss {
-                a
-            } else {
-                b
-            },
-        ),
-        (Ok(a), Err(_)) => Ok(a),
-        (Err(_), b) => b,
-    }
-}
-
 /// The cost on the profile `windows` of `model` with only `partners` refitted by the same
 /// short fit as a profile: the baseline a profile's gain is measured from, so that an effect
 /// is not credited with what refitting its partners on a subset of windows alone gains.
@@ -160,7 +142,7 @@ pub(super) fn partner_baseline(
 /// one's explained fraction, at least the effect's `PROFILED_SHAPES`), started at a small
 /// amplitude in the regression's direction, gets a short fit of its amplitudes and its
 /// [partners](super::effects::Effect::PARTNERS) on a few training windows; the shape with
-/// the lowest cost wins.
+/// the lowest cost after the first of the fit's two passes is finished and wins.
 pub(super) fn profile(
     kind: EffectKind,
     trials: Vec<Trial>,
@@ -188,7 +170,7 @@ pub(super) fn profile(
         max_iterations: iterations,
         ..*fit_options
     };
-    let mut best: Option<(f64, Screened)> = None;
+    let mut started = Vec::new();
     for trial in trials.into_iter().take(keep) {
         let norm = trial.coefficients.iter().map(|c| c * c).sum::<f64>().sqrt();
         // A third of the unit amplitude along the regression's direction: its size is not
@@ -207,7 +189,7 @@ pub(super) fn profile(
             .filter(|p| p.effect() == Some(name) && !kind.is_shape(*p))
             .collect();
         free.extend_from_slice(kind.partners());
-        let Ok(profiled) = fit_on_windows(
+        let Ok(first_pass) = start_on_windows(
             &start,
             log,
             windows,
@@ -215,6 +197,15 @@ pub(super) fn profile(
             &options,
             Some(&bounds(nominal)),
         ) else {
+            continue;
+        };
+        started.push((trial, start, free, first_pass));
+    }
+    // Only the shape whose first pass ends lowest gets the second (the next if that fails):
+    // as in `finish_best`, and here for a few dozen shapes of a flat screening.
+    started.sort_by(|a, b| a.3.first_pass_rss().total_cmp(&b.3.first_pass_rss()));
+    for (trial, start, free, first_pass) in started {
+        let Ok(profiled) = first_pass.finish() else {
             continue;
         };
         let cost = profiled.report.training.weighted_rss;
@@ -233,20 +224,15 @@ pub(super) fn profile(
                 }
             }
         }
-        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((
-                cost,
-                Screened {
-                    model,
-                    explained: trial.explained,
-                    shape: trial.shape.clone(),
-                    profile_cost: cost,
-                    profile_gain: 0.0,
-                },
-            ));
-        }
+        return Some(Screened {
+            model,
+            explained: trial.explained,
+            shape: trial.shape.clone(),
+            profile_cost: cost,
+            profile_gain: 0.0,
+        });
     }
-    best.map(|(_, s)| s)
+    None
 }
 
 /// The score of a candidate whose profile ranked `rank` (0: best) at `step`, below the
@@ -366,7 +352,7 @@ pub(super) fn score(
         .map_or(f64::INFINITY, |e| e.weighted_rss)
     };
     let refit = |start: &ScrewCableSea| {
-        fit_on_windows(
+        start_on_windows(
             start,
             fit_log,
             &windows,
@@ -375,28 +361,18 @@ pub(super) fn score(
             Some(&bounds(nominal)),
         )
     };
-    let profiled = refit(&screened.model);
-    let candidate = if rss(&screened.model) <= rss(&current.model) {
-        profiled
-    } else {
-        better(
-            profiled,
-            refit(&nested(kind, &screened.model, &current.model)),
-        )
-    };
+    let mut others = Vec::new();
+    if rss(&screened.model) > rss(&current.model) {
+        others.push(refit(&nested(kind, &screened.model, &current.model)));
+    }
     // When the current model presses on its box, a third start: the profiled effect with
     // those parameters back at their nominal values, so that the effect can take up what
     // the degenerate direction had absorbed.
     let pinned = pinned(&current.model, nominal);
-    let candidate = if pinned.is_empty() {
-        candidate
-    } else {
-        better(
-            candidate,
-            refit(&unpinned(&screened.model, nominal, &pinned)),
-        )
-    };
-    let candidate = match candidate {
+    if !pinned.is_empty() {
+        others.push(refit(&unpinned(&screened.model, nominal, &pinned)));
+    }
+    let candidate = match finish_best(refit(&screened.model), others) {
         Ok(f) => f,
         Err(e) => {
             score.rejection = Some(format!("refit failed: {e}"));

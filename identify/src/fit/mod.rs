@@ -21,12 +21,13 @@ mod report;
 mod substeps;
 mod uncertainty;
 
+use crate::lm::LmPass;
 use options::check_options;
 pub use options::{FitError, FitOptions};
 pub use parameters::default_free_parameters;
 pub(crate) use parameters::Bounds;
 use parameters::{box_bounds, fitted_parameters, start_values};
-use passes::two_passes;
+use passes::{first_pass, second_pass};
 use report::parameter_estimates;
 pub use report::{Fit, FitReport, MotorTorqueGain, ParameterEstimate};
 pub use substeps::{stable_substeps, stable_substeps_for_log};
@@ -81,6 +82,32 @@ pub(crate) fn fit_on_windows(
     options: &FitOptions,
     bounds: Option<&Bounds>,
 ) -> Result<Fit, FitError> {
+    start_on_windows(initial, log, windows, free, options, bounds)?.finish()
+}
+
+/// A fit of [`fit_on_windows`] stopped after its first Levenberg–Marquardt pass: of several
+/// starts of one fit, only the best after that pass needs the second.
+pub(crate) struct Started<'a> {
+    initial: ScrewCableSea,
+    free: Vec<ScrewCableParameter>,
+    box_bounds: Vec<(f64, f64)>,
+    warnings: Vec<String>,
+    options: FitOptions,
+    problem: Problem<'a>,
+    reuse: Reuse,
+    first: LmPass,
+    first_rss: f64,
+}
+
+/// The first pass of [`fit_on_windows`].
+pub(crate) fn start_on_windows<'a>(
+    initial: &ScrewCableSea,
+    log: &'a BenchLog,
+    windows: &'a Windows,
+    free: &[ScrewCableParameter],
+    options: &FitOptions,
+    bounds: Option<&Bounds>,
+) -> Result<Started<'a>, FitError> {
     check_options(options)?;
     let mut warnings = Vec::new();
     let free = fitted_parameters(initial, free, &mut warnings);
@@ -110,68 +137,135 @@ pub(crate) fn fit_on_windows(
         estimate_initial_state: true,
     };
     let mut reuse = Reuse::default();
-    let (first, second) = two_passes(&mut problem, phi, &box_bounds, options, &mut reuse)?;
-    if !second.converged {
-        warnings.push(format!(
-            "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
-            options.max_iterations, options.tolerance
-        ));
-    }
-    let phi = second.theta;
-    let model = problem.model_at(&phi).ok_or_else(|| FitError::Diverged {
-        t: log.t[0],
-        what: "the fitted parameters left the model's valid range".into(),
-    })?;
-
-    let mut jacobian = DMatrix::zeros(0, 0);
-    let r = problem
-        .residuals_reusing(&phi, WindowSet::Training, Some(&mut jacobian), &mut reuse)
-        .ok_or_else(|| FitError::Diverged {
-            t: log.t[0],
-            what: "the fitted model's sensitivities are not finite on the training windows".into(),
-        })?;
-    let training = evaluation(&r, problem.weights);
-    let heldout = problem
-        .residuals(&phi, WindowSet::Heldout, None)
-        .map_or(evaluation(&DVector::zeros(0), problem.weights), |r| {
-            evaluation(&r, problem.weights)
-        });
-    let rho = lag1_autocorrelation(&r);
-    let uncertainty = Uncertainty::of(&problem, &model, &jacobian, &r);
-    warnings.extend(uncertainty.warnings(&problem, &model));
-    let standard_errors = uncertainty.standard_errors;
-    let gain_error = free
-        .iter()
-        .position(|&f| f == ScrewCableParameter::TorqueConstant)
-        .map_or(0.0, |i| standard_errors[i] * model.parameters.efficiency);
-    let report = FitReport {
-        model: "screw-cable",
-        friction_law: model.friction.name(),
-        effects: model.effects.enabled(),
-        parameters: parameter_estimates(initial, &model, &free, &standard_errors),
-        free_parameters: free.iter().map(|p| p.name()).collect(),
-        parameter_count: free.len(),
-        correlation: uncertainty.correlation,
-        motor_torque_gain: MotorTorqueGain {
-            value: model.parameters.efficiency * model.parameters.torque_constant,
-            standard_error: gain_error,
-        },
-        training,
-        heldout,
-        signal_weights: problem.weights,
-        residual_autocorrelation: rho,
-        condition_number: uncertainty.condition_number,
-        substeps: problem.substeps,
-        iterations: first.iterations + second.iterations,
-        converged: second.converged,
+    let (first, r) = first_pass(&mut problem, phi, &box_bounds, options, &mut reuse)?;
+    let first_rss = evaluation(&r, problem.weights).weighted_rss;
+    Ok(Started {
+        initial: *initial,
+        free,
+        box_bounds,
         warnings,
-        windows: (
-            windows.select(WindowSet::Training).count(),
-            windows.select(WindowSet::Heldout).count(),
-        ),
         options: *options,
-    };
-    Ok(Fit { model, report })
+        problem,
+        reuse,
+        first,
+        first_rss,
+    })
+}
+
+/// Of several starts of one fit (`first` and `others`), the one whose first pass ends lowest,
+/// finished (the next one when its second pass fails; ties go to the earlier start): the
+/// second pass of a start already behind after the first rarely overtakes, and costs as
+/// much as the first. The error of the last start tried when none finishes.
+pub(crate) fn finish_best<'a>(
+    first: Result<Started<'a>, FitError>,
+    others: Vec<Result<Started<'a>, FitError>>,
+) -> Result<Fit, FitError> {
+    let mut error = None;
+    let mut started = Vec::new();
+    for start in std::iter::once(first).chain(others) {
+        match start {
+            Ok(start) => started.push(start),
+            Err(e) => error = Some(e),
+        }
+    }
+    started.sort_by(|a, b| a.first_rss.total_cmp(&b.first_rss));
+    for start in started {
+        match start.finish() {
+            Ok(fit) => return Ok(fit),
+            Err(e) => error = Some(e),
+        }
+    }
+    Err(error.unwrap_or_else(|| FitError::Diverged {
+        t: f64::NAN,
+        what: "every start of the fit failed".into(),
+    }))
+}
+
+impl Started<'_> {
+    /// The weighted RSS (–) on the training windows after the first pass, at the weights of
+    /// the second (comparable between starts of one fit with given weights).
+    pub(crate) fn first_pass_rss(&self) -> f64 {
+        self.first_rss
+    }
+
+    /// The second pass and the fit's report.
+    pub(crate) fn finish(self) -> Result<Fit, FitError> {
+        let Self {
+            initial,
+            free,
+            box_bounds,
+            mut warnings,
+            options,
+            problem,
+            mut reuse,
+            first,
+            ..
+        } = self;
+        let (initial, options, log, windows) = (&initial, &options, problem.log, problem.windows);
+        let second = second_pass(&problem, &first, &box_bounds, options, &mut reuse)?;
+        if !second.converged {
+            warnings.push(format!(
+                "Levenberg–Marquardt stopped at the iteration limit ({}) before the tolerance {}",
+                options.max_iterations, options.tolerance
+            ));
+        }
+        let phi = second.theta;
+        let model = problem.model_at(&phi).ok_or_else(|| FitError::Diverged {
+            t: log.t[0],
+            what: "the fitted parameters left the model's valid range".into(),
+        })?;
+
+        let mut jacobian = DMatrix::zeros(0, 0);
+        let r = problem
+            .residuals_reusing(&phi, WindowSet::Training, Some(&mut jacobian), &mut reuse)
+            .ok_or_else(|| FitError::Diverged {
+                t: log.t[0],
+                what: "the fitted model's sensitivities are not finite on the training windows"
+                    .into(),
+            })?;
+        let training = evaluation(&r, problem.weights);
+        let heldout = problem
+            .residuals(&phi, WindowSet::Heldout, None)
+            .map_or(evaluation(&DVector::zeros(0), problem.weights), |r| {
+                evaluation(&r, problem.weights)
+            });
+        let rho = lag1_autocorrelation(&r);
+        let uncertainty = Uncertainty::of(&problem, &model, &jacobian, &r);
+        warnings.extend(uncertainty.warnings(&problem, &model));
+        let standard_errors = uncertainty.standard_errors;
+        let gain_error = free
+            .iter()
+            .position(|&f| f == ScrewCableParameter::TorqueConstant)
+            .map_or(0.0, |i| standard_errors[i] * model.parameters.efficiency);
+        let report = FitReport {
+            model: "screw-cable",
+            friction_law: model.friction.name(),
+            effects: model.effects.enabled(),
+            parameters: parameter_estimates(initial, &model, &free, &standard_errors),
+            free_parameters: free.iter().map(|p| p.name()).collect(),
+            parameter_count: free.len(),
+            correlation: uncertainty.correlation,
+            motor_torque_gain: MotorTorqueGain {
+                value: model.parameters.efficiency * model.parameters.torque_constant,
+                standard_error: gain_error,
+            },
+            training,
+            heldout,
+            signal_weights: problem.weights,
+            residual_autocorrelation: rho,
+            condition_number: uncertainty.condition_number,
+            substeps: problem.substeps,
+            iterations: first.iterations + second.iterations,
+            converged: second.converged,
+            warnings,
+            windows: (
+                windows.select(WindowSet::Training).count(),
+                windows.select(WindowSet::Heldout).count(),
+            ),
+            options: *options,
+        };
+        Ok(Fit { model, report })
+    }
 }
 
 /// Evaluates `model` on a set of windows with the given signal weights σ (rad): the same

@@ -11,17 +11,17 @@ use crate::problem::Problem;
 use crate::window_starts::Reuse;
 use crate::windows::{WindowSet, Windows};
 
-/// Runs both passes of `problem` from `phi` within `bounds`, setting `problem.weights` (to
-/// `options.weights` if given, else to the noise scales estimated along the way). Returns the
-/// first and the second pass. `reuse` belongs to `problem` (evaluations shared between the
-/// passes and with the caller).
-pub(crate) fn two_passes(
+/// Runs the first pass of `problem` from `phi` within `bounds`, setting `problem.weights` (to
+/// `options.weights` if given, else to the noise scales estimated along the way, before and
+/// after it). Returns the pass and its residuals on the full training windows. `reuse`
+/// belongs to `problem` (evaluations shared between the passes and with the caller).
+pub(crate) fn first_pass(
     problem: &mut Problem<'_>,
     phi: DVector<f64>,
     bounds: &[(f64, f64)],
     options: &FitOptions,
     reuse: &mut Reuse,
-) -> Result<(LmPass, LmPass), FitError> {
+) -> Result<(LmPass, DVector<f64>), FitError> {
     let log = problem.log;
     // Given weights are set first: the start's evaluation is then the first pass's.
     if let Some(weights) = options.weights {
@@ -56,8 +56,18 @@ pub(crate) fn two_passes(
     if options.weights.is_none() {
         problem.weights = rms_weights(&r, problem.weights);
     }
-    let second = pass(problem, first.theta.clone(), bounds, options, reuse)?;
-    Ok((first, second))
+    Ok((first, r))
+}
+
+/// The second pass of `problem`, from the end of its `first`.
+pub(crate) fn second_pass(
+    problem: &Problem<'_>,
+    first: &LmPass,
+    bounds: &[(f64, f64)],
+    options: &FitOptions,
+    reuse: &mut Reuse,
+) -> Result<LmPass, FitError> {
+    pass(problem, first.theta.clone(), bounds, options, reuse)
 }
 
 /// The error of a model that diverges at the start values, at the first training window it
