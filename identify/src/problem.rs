@@ -628,4 +628,76 @@ mod tests {
         let model = ScrewCableSea::paper().with_effects(effects).unwrap();
         check_jacobian_with(model, false, 2e-5);
     }
+
+    /// What a `Reuse` hands back is what a fresh evaluation computes, to the bit: the
+    /// Jacobian from the stored window starts of the residuals at the same point, the
+    /// residuals and Jacobian asked for again, and a point it does not hold.
+    #[test]
+    fn reused_evaluations_equal_fresh_ones() {
+        let model = ScrewCableSea::paper();
+        let log = simulate_bench(
+            &model,
+            &BenchConfig {
+                duration: 0.3,
+                ..BenchConfig::default()
+            },
+        )
+        .unwrap();
+        let windows = Windows::new(&log, 0.05, 0.005, 0, 4);
+        let free = model.available_parameters();
+        let transforms = vec![Transform::Log; free.len()];
+        let phi = DVector::from_iterator(
+            free.len(),
+            free.iter().map(|p| model.parameter(*p).unwrap().ln()),
+        );
+        let problem = Problem {
+            base: model,
+            free,
+            transforms,
+            log: &log,
+            windows: &windows,
+            substeps: 2,
+            weights: Signals {
+                theta_m: 1e-3,
+                q: 1e-4,
+            },
+            estimate_initial_state: true,
+        };
+        let fresh = |phi: &DVector<f64>| {
+            let mut j = DMatrix::zeros(0, 0);
+            let r = problem
+                .residuals(phi, WindowSet::Training, Some(&mut j))
+                .unwrap();
+            (r, j)
+        };
+        let mut reuse = Reuse::default();
+        let plain = problem
+            .residuals_reusing(&phi, WindowSet::Training, None, &mut reuse)
+            .unwrap();
+        let mut from_starts = DMatrix::zeros(0, 0);
+        let r = problem
+            .residuals_reusing(
+                &phi,
+                WindowSet::Training,
+                Some(&mut from_starts),
+                &mut reuse,
+            )
+            .unwrap();
+        let (r_fresh, j_fresh) = fresh(&phi);
+        assert_eq!(plain, r_fresh);
+        assert_eq!(r, r_fresh);
+        assert_eq!(from_starts, j_fresh);
+        let mut again = DMatrix::zeros(0, 0);
+        let r_again = problem
+            .residuals_reusing(&phi, WindowSet::Training, Some(&mut again), &mut reuse)
+            .unwrap();
+        assert_eq!((r_again, again), (r_fresh, j_fresh));
+        let moved = phi.map(|v| v + 1e-3);
+        let mut j_moved = DMatrix::zeros(0, 0);
+        let r_moved = problem
+            .residuals_reusing(&moved, WindowSet::Training, Some(&mut j_moved), &mut reuse)
+            .unwrap();
+        assert_eq!((r_moved, j_moved), fresh(&moved));
+        assert_ne!(fresh(&moved).0, fresh(&phi).0);
+    }
 }
