@@ -33,6 +33,7 @@ mod log;
 pub mod model;
 pub mod named_log;
 mod noise;
+mod parallel;
 mod problem;
 mod sensors;
 pub mod servo;

@@ -2,14 +2,13 @@
 //! started from the measured angles and the initial velocities that best explain it
 //! (variable projection), and their Jacobian from forward-mode AD sensitivities.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::{Const, DMatrix, DVector, SVector, U1};
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::num_dual::DualSVec64;
 
 use crate::evaluation::Signals;
 use crate::log::BenchLog;
+use crate::parallel::parallel_map;
 use crate::window_starts::{EvaluationPoint, Reuse, WindowStart};
 use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
@@ -465,45 +464,6 @@ impl Problem<'_> {
             })
             .collect()
     }
-}
-
-/// `f(i)` for every i in 0..count on up to `available_parallelism` scoped threads, results
-/// in index order. Each thread takes the next index as it finishes one, so a thread slowed
-/// by other work on the machine (or a window that costs more) does not hold the others up.
-fn parallel_map<T, F>(count: usize, f: F) -> Vec<T>
-where
-    T: Send,
-    F: Fn(usize) -> T + Sync,
-{
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(count);
-    if threads <= 1 {
-        return (0..count).map(f).collect();
-    }
-    let next = AtomicUsize::new(0);
-    let mut done: Vec<(usize, T)> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= count {
-                            break out;
-                        }
-                        out.push((i, f(i)));
-                    }
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|worker| worker.join().expect("a window worker panicked"))
-            .collect()
-    });
-    done.sort_unstable_by_key(|(i, _)| *i);
-    done.into_iter().map(|(_, t)| t).collect()
 }
 
 #[cfg(test)]
