@@ -9,7 +9,7 @@ use sinew_dynamics::num_dual::DualSVec64;
 use crate::evaluation::Signals;
 use crate::log::BenchLog;
 use crate::parallel::parallel_map;
-use crate::window_starts::{EvaluationPoint, Reuse, WindowStart};
+use crate::window_starts::{EvaluationPoint, Reuse, Starts, WindowStart};
 use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
 /// Gauss–Newton iterations for a window's initial state (it is nearly linear in them).
@@ -93,7 +93,7 @@ impl Problem<'_> {
         set: WindowSet,
         jacobian: Option<&mut DMatrix<f64>>,
     ) -> Option<DVector<f64>> {
-        self.residuals_from(phi, set, jacobian, None)
+        self.residuals_from(phi, set, jacobian, Starts::Estimate)
             .map(|(r, _)| r)
     }
 
@@ -121,36 +121,40 @@ impl Problem<'_> {
         }
         let with_jacobian = jacobian.is_some();
         let mut j = DMatrix::zeros(0, 0);
-        let (r, starts) = self.residuals_from(
-            phi,
-            set,
-            with_jacobian.then_some(&mut j),
-            reuse.starts_at(&at),
-        )?;
-        if let Some(starts) = starts {
-            reuse.starts = Some((at.clone(), starts));
+        let starts = match (reuse.starts_at(&at), reuse.anchor_for(&at)) {
+            (Some(known), _) => Starts::Known(known),
+            (None, Some(near)) => Starts::Near(near),
+            (None, None) => Starts::Estimate,
+        };
+        let (r, estimated) =
+            self.residuals_from(phi, set, with_jacobian.then_some(&mut j), starts)?;
+        if let Some(estimated) = estimated {
+            reuse.starts = Some((at.clone(), estimated));
         }
         if let Some(out) = jacobian {
             out.clone_from(&j);
+            // The point of the last Jacobian is Levenberg–Marquardt's current one: the next
+            // trial points start their windows from its starts.
+            reuse.anchor = reuse.starts.clone();
             reuse.jacobian = Some((at, r.clone(), j));
         }
         Some(r)
     }
 
-    /// The residuals (and the Jacobian if asked) from the window starts `known` if given,
-    /// else with the starts estimated, which are returned.
+    /// The residuals (and the Jacobian if asked) from the window starts `starts`; the starts
+    /// estimated, if they were, are returned.
     fn residuals_from(
         &self,
         phi: &DVector<f64>,
         set: WindowSet,
         jacobian: Option<&mut DMatrix<f64>>,
-        known: Option<&[WindowStart]>,
+        starts: Starts<'_>,
     ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let model = self.model_at(phi)?;
         if model.state_dimension() == 5 {
-            self.residuals_nx::<5>(&model, set, jacobian, known)
+            self.residuals_nx::<5>(&model, set, jacobian, starts)
         } else {
-            self.residuals_nx::<4>(&model, set, jacobian, known)
+            self.residuals_nx::<4>(&model, set, jacobian, starts)
         }
     }
 
@@ -159,21 +163,24 @@ impl Problem<'_> {
         model: &ScrewCableSea,
         set: WindowSet,
         mut jacobian: Option<&mut DMatrix<f64>>,
-        known: Option<&[WindowStart]>,
+        starts: Starts<'_>,
     ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let n = self.residual_count(set);
         let p = self.free.len();
         let values: [f64; PARAMETER_COUNT] =
             std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
         let windows: Vec<&Window> = self.windows.select(set).collect();
-        if known.is_some_and(|k| k.len() != windows.len()) {
-            return self.residuals_nx::<NX>(model, set, jacobian, None);
-        }
+        let (known, near) = match starts {
+            Starts::Known(k) if k.len() == windows.len() => (Some(k), None),
+            Starts::Near(g) if g.len() == windows.len() => (None, Some(g)),
+            _ => (None, None),
+        };
         let with_jacobian = jacobian.is_some();
         // Windows are independent: simulated in parallel, assembled in order (deterministic).
         let blocks = parallel_map(windows.len(), |i| {
             let start = known.map(|k| &k[i]);
-            self.window_block::<NX>(model, &values, windows[i], start, with_jacobian)
+            let guess = near.map(|g| &g[i].state);
+            self.window_block::<NX>(model, &values, windows[i], start, guess, with_jacobian)
         });
         let mut r = DVector::zeros(n);
         if let Some(j) = jacobian.as_deref_mut() {
@@ -206,6 +213,7 @@ impl Problem<'_> {
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
         known: Option<&WindowStart>,
+        guess: Option<&[f64; 5]>,
         with_jacobian: bool,
     ) -> Option<(Option<WindowStart>, Option<DMatrix<f64>>)> {
         let p = self.free.len();
@@ -214,7 +222,7 @@ impl Problem<'_> {
             Some(_) => None,
             None => {
                 let (residuals, state_jacobian, x0) =
-                    self.solve_initial_state::<NX>(model, values, window)?;
+                    self.solve_initial_state::<NX>(model, values, window, guess)?;
                 let mut state = [0.0; 5];
                 state[..NX].copy_from_slice(x0.as_slice());
                 Some(WindowStart {
@@ -276,6 +284,7 @@ impl Problem<'_> {
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
+        guess: Option<&[f64; 5]>,
     ) -> Option<(DVector<f64>, DMatrix<f64>, SVector<f64, NX>)> {
         type Z = DualSVec64<2>;
         // The velocities; the 5-state form's current follows from the command history.
@@ -284,6 +293,13 @@ impl Problem<'_> {
         let rows = self.window_rows(window);
         let lifted: [Z; PARAMETER_COUNT] = std::array::from_fn(|i| Z::from_re(values[i]));
         let mut x0 = measured_state::<NX>(self.log, self.windows, window);
+        // Near the point that gave `guess` the solution is near its velocities: the
+        // Gauss–Newton iteration starts there and stops after one or two simulations.
+        if let Some(guess) = guess.filter(|g| g.iter().all(|v| v.is_finite())) {
+            for &i in free_states {
+                x0[i] = guess[i];
+            }
+        }
         let first = window.start + self.windows.settle.max(1);
         let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
         let mut r = DVector::zeros(rows);
@@ -432,7 +448,7 @@ impl Problem<'_> {
                 let visit = |k, theta, q| trace.push((k, theta, q));
                 if model.state_dimension() == 5 {
                     let x0 = self
-                        .solve_initial_state::<5>(model, &values, w)
+                        .solve_initial_state::<5>(model, &values, w, None)
                         .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
                     simulate_window::<f64, 5>(
                         model,
@@ -445,7 +461,7 @@ impl Problem<'_> {
                     );
                 } else {
                     let x0 = self
-                        .solve_initial_state::<4>(model, &values, w)
+                        .solve_initial_state::<4>(model, &values, w, None)
                         .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
                     simulate_window::<f64, 4>(
                         model,
@@ -589,9 +605,10 @@ mod tests {
         check_jacobian_with(model, false, 2e-5);
     }
 
-    /// What a `Reuse` hands back is what a fresh evaluation computes, to the bit: the
-    /// Jacobian from the stored window starts of the residuals at the same point, the
-    /// residuals and Jacobian asked for again, and a point it does not hold.
+    /// What a `Reuse` hands back at a point it holds is what a fresh evaluation computes, to
+    /// the bit: the Jacobian from the stored window starts of the residuals at the same
+    /// point, the residuals and Jacobian asked for again. At a nearby point the windows start
+    /// from the stored starts and end where a fresh estimate ends, within its tolerance.
     #[test]
     fn reused_evaluations_equal_fresh_ones() {
         let model = ScrewCableSea::paper();
@@ -657,7 +674,15 @@ mod tests {
         let r_moved = problem
             .residuals_reusing(&moved, WindowSet::Training, Some(&mut j_moved), &mut reuse)
             .unwrap();
-        assert_eq!((r_moved, j_moved), fresh(&moved));
-        assert_ne!(fresh(&moved).0, fresh(&phi).0);
+        let (r_fresh_moved, j_fresh_moved) = fresh(&moved);
+        let cost = r_fresh_moved.norm_squared();
+        assert!(
+            (r_moved.norm_squared() / cost - 1.0).abs() < 1e-6,
+            "cost {} from the stored starts, {cost} fresh",
+            r_moved.norm_squared()
+        );
+        let jacobian_error = (&j_moved - &j_fresh_moved).norm() / j_fresh_moved.norm();
+        assert!(jacobian_error < 1e-3, "Jacobian off by {jacobian_error:e}");
+        assert!((cost / r_fresh.norm_squared() - 1.0).abs() > 1e-3);
     }
 }

@@ -3,7 +3,8 @@
 //! step, their Jacobian at that same point; each window's initial velocities (several
 //! Gauss–Newton simulations) are the same both times, and so are the residuals and the
 //! Jacobian that the end of one pass, the start of the next and the fit's final uncertainty
-//! ask for at the same point. Kept here, they are computed once; every number is unchanged.
+//! ask for at the same point. Kept here, they are computed once; and the trial points near
+//! the current one start their windows' Gauss–Newton iterations from its starts.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -35,6 +36,19 @@ pub(crate) struct Reuse {
     pub(crate) starts: Option<(EvaluationPoint, Vec<WindowStart>)>,
     /// The residuals and their Jacobian at the last point a Jacobian was asked for.
     pub(crate) jacobian: Option<(EvaluationPoint, DVector<f64>, DMatrix<f64>)>,
+    /// The window starts at that point: where those of nearby points start from.
+    pub(crate) anchor: Option<(EvaluationPoint, Vec<WindowStart>)>,
+}
+
+/// Where a problem's window starts come from.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Starts<'a> {
+    /// Estimated from the smoothed measurement.
+    Estimate,
+    /// Known: estimated at this very point.
+    Known(&'a [WindowStart]),
+    /// Estimated from these, found at a nearby point (the same windows and weights).
+    Near(&'a [WindowStart]),
 }
 
 impl Reuse {
@@ -43,6 +57,14 @@ impl Reuse {
         self.starts
             .as_ref()
             .filter(|(point, _)| point == at)
+            .map(|(_, starts)| starts.as_slice())
+    }
+
+    /// The starts at the last Jacobian's point if it had the windows and weights of `at`.
+    pub(crate) fn anchor_for(&self, at: &EvaluationPoint) -> Option<&[WindowStart]> {
+        self.anchor
+            .as_ref()
+            .filter(|(point, _)| point.set == at.set && point.weights == at.weights)
             .map(|(_, starts)| starts.as_slice())
     }
 
