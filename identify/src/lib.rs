@@ -37,12 +37,14 @@ mod log;
 pub mod model;
 pub mod named_log;
 mod noise;
+mod parallel;
 mod problem;
 mod sensors;
 pub mod servo;
 mod smoothing;
 mod stepping;
 pub mod torque;
+mod window_starts;
 mod windows;
 
 pub use bench::{simulate_bench, BenchConfig, BenchError, Pid};

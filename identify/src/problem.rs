@@ -8,6 +8,8 @@ use sinew_dynamics::num_dual::DualSVec64;
 
 use crate::evaluation::Signals;
 use crate::log::BenchLog;
+use crate::parallel::parallel_map;
+use crate::window_starts::{EvaluationPoint, Reuse, Starts, WindowStart};
 use crate::windows::{measured_state, simulate_window, Window, WindowSet, WindowTrace, Windows};
 
 /// Gauss–Newton iterations for a window's initial state (it is nearly linear in them).
@@ -91,11 +93,68 @@ impl Problem<'_> {
         set: WindowSet,
         jacobian: Option<&mut DMatrix<f64>>,
     ) -> Option<DVector<f64>> {
+        self.residuals_from(phi, set, jacobian, Starts::Estimate)
+            .map(|(r, _)| r)
+    }
+
+    /// [`residuals`](Self::residuals) that reuses and updates what `reuse` holds of earlier
+    /// evaluations of this problem: the window starts at the same point (a Jacobian after
+    /// the residuals there) and the last Jacobian (the same point asked for again). The
+    /// numbers are those of `residuals`.
+    pub(crate) fn residuals_reusing(
+        &self,
+        phi: &DVector<f64>,
+        set: WindowSet,
+        jacobian: Option<&mut DMatrix<f64>>,
+        reuse: &mut Reuse,
+    ) -> Option<DVector<f64>> {
+        let at = EvaluationPoint {
+            phi: phi.clone(),
+            set,
+            weights: self.weights,
+        };
+        if let Some((r, j)) = reuse.jacobian_at(&at) {
+            if let Some(out) = jacobian {
+                out.clone_from(j);
+            }
+            return Some(r.clone());
+        }
+        let with_jacobian = jacobian.is_some();
+        let mut j = DMatrix::zeros(0, 0);
+        let starts = match (reuse.starts_at(&at), reuse.anchor_for(&at)) {
+            (Some(known), _) => Starts::Known(known),
+            (None, Some(near)) => Starts::Near(near),
+            (None, None) => Starts::Estimate,
+        };
+        let (r, estimated) =
+            self.residuals_from(phi, set, with_jacobian.then_some(&mut j), starts)?;
+        if let Some(estimated) = estimated {
+            reuse.starts = Some((at.clone(), estimated));
+        }
+        if let Some(out) = jacobian {
+            out.clone_from(&j);
+            // The point of the last Jacobian is Levenberg–Marquardt's current one: the next
+            // trial points start their windows from its starts.
+            reuse.anchor = reuse.starts.clone();
+            reuse.jacobian = Some((at, r.clone(), j));
+        }
+        Some(r)
+    }
+
+    /// The residuals (and the Jacobian if asked) from the window starts `starts`; the starts
+    /// estimated, if they were, are returned.
+    fn residuals_from(
+        &self,
+        phi: &DVector<f64>,
+        set: WindowSet,
+        jacobian: Option<&mut DMatrix<f64>>,
+        starts: Starts<'_>,
+    ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let model = self.model_at(phi)?;
         if model.state_dimension() == 5 {
-            self.residuals_nx::<5>(&model, set, jacobian)
+            self.residuals_nx::<5>(&model, set, jacobian, starts)
         } else {
-            self.residuals_nx::<4>(&model, set, jacobian)
+            self.residuals_nx::<4>(&model, set, jacobian, starts)
         }
     }
 
@@ -104,64 +163,116 @@ impl Problem<'_> {
         model: &ScrewCableSea,
         set: WindowSet,
         mut jacobian: Option<&mut DMatrix<f64>>,
-    ) -> Option<DVector<f64>> {
+        starts: Starts<'_>,
+    ) -> Option<(DVector<f64>, Option<Vec<WindowStart>>)> {
         let n = self.residual_count(set);
         let p = self.free.len();
         let values: [f64; PARAMETER_COUNT] =
             std::array::from_fn(|i| model.parameter(ScrewCableParameter::ALL[i]).unwrap_or(0.0));
         let windows: Vec<&Window> = self.windows.select(set).collect();
+        let (known, near) = match starts {
+            Starts::Known(k) if k.len() == windows.len() => (Some(k), None),
+            Starts::Near(g) if g.len() == windows.len() => (None, Some(g)),
+            _ => (None, None),
+        };
         let with_jacobian = jacobian.is_some();
         // Windows are independent: simulated in parallel, assembled in order (deterministic).
-        let blocks = parallel_map(&windows, |window| {
-            self.window_block::<NX>(model, &values, window, with_jacobian)
+        let blocks = parallel_map(windows.len(), |i| {
+            let start = known.map(|k| &k[i]);
+            let guess = near.map(|g| &g[i].state);
+            self.window_block::<NX>(model, &values, windows[i], start, guess, with_jacobian)
         });
         let mut r = DVector::zeros(n);
         if let Some(j) = jacobian.as_deref_mut() {
             *j = DMatrix::zeros(n, p);
         }
+        let mut starts = Vec::with_capacity(if known.is_none() { windows.len() } else { 0 });
         let mut row = 0;
-        for block in blocks {
-            let (r_w, j_w) = block?;
+        for (i, block) in blocks.into_iter().enumerate() {
+            let (start, j_w) = block?;
+            // A window without a known start has estimated one.
+            let r_w = &start.as_ref().or(known.map(|k| &k[i]))?.residuals;
             let rows = r_w.len();
-            r.rows_mut(row, rows).copy_from(&r_w);
+            r.rows_mut(row, rows).copy_from(r_w);
             if let (Some(j), Some(j_w)) = (jacobian.as_deref_mut(), j_w) {
                 j.rows_mut(row, rows).copy_from(&j_w);
             }
             row += rows;
+            starts.extend(start);
         }
         (r.iter().all(|v| v.is_finite())
             && jacobian.is_none_or(|j| j.iter().all(|v| v.is_finite())))
-        .then_some(r)
+        .then_some((r, known.is_none().then_some(starts)))
     }
 
-    /// One window's residuals and, if asked, its rows of the (projected) Jacobian.
+    /// One window's rows of the (projected) Jacobian if asked, from its start `known` if
+    /// given; else with its start estimated, which is returned.
     fn window_block<const NX: usize>(
         &self,
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
+        known: Option<&WindowStart>,
+        guess: Option<&[f64; 5]>,
         with_jacobian: bool,
-    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
+    ) -> Option<(Option<WindowStart>, Option<DMatrix<f64>>)> {
         let p = self.free.len();
         let rows = self.window_rows(window);
-        let (r_w, jz, x0) = self.solve_initial_state::<NX>(model, values, window)?;
+        let estimated = match known {
+            Some(_) => None,
+            None => {
+                let (residuals, state_jacobian, x0) =
+                    self.solve_initial_state::<NX>(model, values, window, guess)?;
+                let mut state = [0.0; 5];
+                state[..NX].copy_from_slice(x0.as_slice());
+                Some(WindowStart {
+                    residuals,
+                    state_jacobian,
+                    state,
+                })
+            }
+        };
         if !with_jacobian {
-            return Some((r_w, None));
+            return Some((estimated, None));
         }
+        let start = known.or(estimated.as_ref())?;
+        let x0 = SVector::<f64, NX>::from_column_slice(&start.state[..NX]);
+        let jz = &start.state_jacobian;
         let mut jt = DMatrix::zeros(rows, p);
-        for chunk_start in (0..p).step_by(CHUNK) {
-            self.jacobian_chunk::<NX>(model, values, window, &x0, chunk_start, &mut jt)?;
+        // Chunks of CHUNK columns, the last one no wider than it needs (a dual number costs
+        // about one simulation per lane: 9 free parameters take 8 + 2 lanes, not 8 + 8).
+        let mut chunk_start = 0;
+        while chunk_start < p {
+            let width = match p - chunk_start {
+                1..=2 => 2,
+                3..=4 => 4,
+                _ => CHUNK,
+            };
+            match width {
+                2 => self.jacobian_chunk::<NX, 2>(model, values, window, &x0, chunk_start, &mut jt),
+                4 => self.jacobian_chunk::<NX, 4>(model, values, window, &x0, chunk_start, &mut jt),
+                _ => self.jacobian_chunk::<NX, CHUNK>(
+                    model,
+                    values,
+                    window,
+                    &x0,
+                    chunk_start,
+                    &mut jt,
+                ),
+            }?;
+            chunk_start += width;
         }
         if !self.estimate_initial_state {
-            return Some((r_w, Some(jt)));
+            return Some((estimated, Some(jt)));
         }
         // Variable projection (Kaufman): remove the part of ∂r/∂φ that the window's initial
         // state absorbs, J̃ = J − J_z (J_zᵀJ_z)⁻¹ J_zᵀ J.
-        let normal = jz.tr_mul(&jz);
+        let normal = jz.tr_mul(jz);
         let ridge = 1e-12 * normal.diagonal().max().max(f64::MIN_POSITIVE);
         let normal = normal + DMatrix::identity(jz.ncols(), jz.ncols()) * ridge;
         let coefficients = normal.cholesky()?.solve(&jz.tr_mul(&jt));
-        Some((r_w, Some(jt - &jz * coefficients)))
+        let projected = jt - jz * coefficients;
+        Some((estimated, Some(projected)))
     }
 
     /// The initial velocities of a window that best explain it for `model`, by
@@ -173,14 +284,22 @@ impl Problem<'_> {
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
         window: &Window,
+        guess: Option<&[f64; 5]>,
     ) -> Option<(DVector<f64>, DMatrix<f64>, SVector<f64, NX>)> {
-        type Z = DualSVec64<3>;
+        type Z = DualSVec64<2>;
         // The velocities; the 5-state form's current follows from the command history.
         let free_states: &[usize] = &[1, 3];
         let m = free_states.len();
         let rows = self.window_rows(window);
         let lifted: [Z; PARAMETER_COUNT] = std::array::from_fn(|i| Z::from_re(values[i]));
         let mut x0 = measured_state::<NX>(self.log, self.windows, window);
+        // Near the point that gave `guess` the solution is near its velocities: the
+        // Gauss–Newton iteration starts there and stops after one or two simulations.
+        if let Some(guess) = guess.filter(|g| g.iter().all(|v| v.is_finite())) {
+            for &i in free_states {
+                x0[i] = guess[i];
+            }
+        }
         let first = window.start + self.windows.settle.max(1);
         let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
         let mut r = DVector::zeros(rows);
@@ -200,8 +319,8 @@ impl Problem<'_> {
                 self.substeps,
                 |k, theta, q| {
                     if k >= first {
-                        let dtheta = theta.eps.unwrap_generic(Const::<3>, U1);
-                        let dq = q.eps.unwrap_generic(Const::<3>, U1);
+                        let dtheta = theta.eps.unwrap_generic(Const::<2>, U1);
+                        let dq = q.eps.unwrap_generic(Const::<2>, U1);
                         r[row] = (theta.re - self.log.theta_m[k]) * wt;
                         r[row + 1] = (q.re - self.log.q[k]) * wq;
                         for c in 0..m {
@@ -269,8 +388,8 @@ impl Problem<'_> {
         Some((r, jz, x0))
     }
 
-    /// Columns chunk_start.. chunk_start + CHUNK of one window's Jacobian in one dual pass.
-    fn jacobian_chunk<const NX: usize>(
+    /// Columns chunk_start.. chunk_start + W of one window's Jacobian in one dual pass.
+    fn jacobian_chunk<const NX: usize, const W: usize>(
         &self,
         model: &ScrewCableSea,
         values: &[f64; PARAMETER_COUNT],
@@ -279,30 +398,31 @@ impl Problem<'_> {
         chunk_start: usize,
         jacobian: &mut DMatrix<f64>,
     ) -> Option<()> {
-        type D = DualSVec64<CHUNK>;
-        let mut seeded: [D; PARAMETER_COUNT] = std::array::from_fn(|i| D::from_re(values[i]));
-        let chunk_end = (chunk_start + CHUNK).min(self.free.len());
+        let mut seeded: [DualSVec64<W>; PARAMETER_COUNT] =
+            std::array::from_fn(|i| DualSVec64::<W>::from_re(values[i]));
+        let chunk_end = (chunk_start + W).min(self.free.len());
         for j in chunk_start..chunk_end {
             let p = self.free[j];
             let slope = self.transforms[j].slope(values[p as usize]);
-            seeded[p as usize] = D::from_re(values[p as usize]).derivative(j - chunk_start);
+            seeded[p as usize] =
+                DualSVec64::<W>::from_re(values[p as usize]).derivative(j - chunk_start);
             // d p/d φ_j: scale the seed.
             seeded[p as usize].eps *= slope;
         }
         let first = window.start + self.windows.settle.max(1);
         let (wt, wq) = (1.0 / self.weights.theta_m, 1.0 / self.weights.q);
         let mut row = 0;
-        let ok = simulate_window::<D, NX>(
+        let ok = simulate_window::<DualSVec64<W>, NX>(
             model,
             &seeded,
             self.log,
             window,
-            x0.map(D::from_re),
+            x0.map(DualSVec64::<W>::from_re),
             self.substeps,
             |k, theta, q| {
                 if k >= first {
-                    let dtheta = theta.eps.unwrap_generic(Const::<CHUNK>, U1);
-                    let dq = q.eps.unwrap_generic(Const::<CHUNK>, U1);
+                    let dtheta = theta.eps.unwrap_generic(Const::<W>, U1);
+                    let dq = q.eps.unwrap_generic(Const::<W>, U1);
                     for j in chunk_start..chunk_end {
                         let c = j - chunk_start;
                         jacobian[(row, j)] = dtheta[c] * wt;
@@ -328,7 +448,7 @@ impl Problem<'_> {
                 let visit = |k, theta, q| trace.push((k, theta, q));
                 if model.state_dimension() == 5 {
                     let x0 = self
-                        .solve_initial_state::<5>(model, &values, w)
+                        .solve_initial_state::<5>(model, &values, w, None)
                         .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
                     simulate_window::<f64, 5>(
                         model,
@@ -341,7 +461,7 @@ impl Problem<'_> {
                     );
                 } else {
                     let x0 = self
-                        .solve_initial_state::<4>(model, &values, w)
+                        .solve_initial_state::<4>(model, &values, w, None)
                         .map_or_else(|| measured_state(self.log, self.windows, w), |s| s.2);
                     simulate_window::<f64, 4>(
                         model,
@@ -360,32 +480,6 @@ impl Problem<'_> {
             })
             .collect()
     }
-}
-
-/// `f` applied to every item on up to `available_parallelism` scoped threads, results in item
-/// order.
-fn parallel_map<'a, T, F>(items: &[&'a Window], f: F) -> Vec<T>
-where
-    T: Send,
-    F: Fn(&'a Window) -> T + Sync,
-{
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(items.len());
-    if threads <= 1 {
-        return items.iter().map(|w| f(w)).collect();
-    }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(|| part.iter().map(|w| f(w)).collect::<Vec<T>>()))
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|worker| worker.join().expect("a window worker panicked"))
-            .collect()
-    })
 }
 
 #[cfg(test)]
@@ -509,5 +603,91 @@ mod tests {
         };
         let model = ScrewCableSea::paper().with_effects(effects).unwrap();
         check_jacobian_with(model, false, 2e-5);
+    }
+
+    /// What a `Reuse` hands back at a point it holds is what a fresh evaluation computes, to
+    /// the bit: the Jacobian from the stored window starts of the residuals at the same
+    /// point, the residuals and Jacobian asked for again. At a nearby point the windows start
+    /// from the stored starts and end near where a fresh estimate from the measurement ends
+    /// (not exactly: that one stops within its few iterations, and here 0.1 % higher).
+    #[test]
+    fn reused_evaluations_equal_fresh_ones() {
+        let model = ScrewCableSea::paper();
+        let log = simulate_bench(
+            &model,
+            &BenchConfig {
+                duration: 0.3,
+                ..BenchConfig::default()
+            },
+        )
+        .unwrap();
+        let windows = Windows::new(&log, 0.05, 0.005, 0, 4);
+        let free = model.available_parameters();
+        let transforms = vec![Transform::Log; free.len()];
+        let phi = DVector::from_iterator(
+            free.len(),
+            free.iter().map(|p| model.parameter(*p).unwrap().ln()),
+        );
+        let problem = Problem {
+            base: model,
+            free,
+            transforms,
+            log: &log,
+            windows: &windows,
+            substeps: 2,
+            weights: Signals {
+                theta_m: 1e-3,
+                q: 1e-4,
+            },
+            estimate_initial_state: true,
+        };
+        let fresh = |phi: &DVector<f64>| {
+            let mut j = DMatrix::zeros(0, 0);
+            let r = problem
+                .residuals(phi, WindowSet::Training, Some(&mut j))
+                .unwrap();
+            (r, j)
+        };
+        let mut reuse = Reuse::default();
+        let plain = problem
+            .residuals_reusing(&phi, WindowSet::Training, None, &mut reuse)
+            .unwrap();
+        let mut from_starts = DMatrix::zeros(0, 0);
+        let r = problem
+            .residuals_reusing(
+                &phi,
+                WindowSet::Training,
+                Some(&mut from_starts),
+                &mut reuse,
+            )
+            .unwrap();
+        let (r_fresh, j_fresh) = fresh(&phi);
+        assert_eq!(plain, r_fresh);
+        assert_eq!(r, r_fresh);
+        assert_eq!(from_starts, j_fresh);
+        let mut again = DMatrix::zeros(0, 0);
+        let r_again = problem
+            .residuals_reusing(&phi, WindowSet::Training, Some(&mut again), &mut reuse)
+            .unwrap();
+        assert_eq!((&r_again, &again), (&r_fresh, &j_fresh));
+        let moved = phi.map(|v| v + 1e-3);
+        let mut j_moved = DMatrix::zeros(0, 0);
+        let r_moved = problem
+            .residuals_reusing(&moved, WindowSet::Training, Some(&mut j_moved), &mut reuse)
+            .unwrap();
+        let (r_fresh_moved, j_fresh_moved) = fresh(&moved);
+        let cost = r_fresh_moved.norm_squared();
+        assert!(
+            (r_moved.norm_squared() / cost - 1.0).abs() < 1e-2,
+            "cost {} from the stored starts, {cost} fresh",
+            r_moved.norm_squared()
+        );
+        let jacobian_error = (&j_moved - &j_fresh_moved).norm() / j_fresh_moved.norm();
+        assert!(jacobian_error < 5e-2, "Jacobian off by {jacobian_error:e}");
+        println!(
+            "cost {} from the stored starts, {cost} fresh; Jacobian off by {jacobian_error:e}",
+            r_moved.norm_squared()
+        );
+        assert!((cost / r_fresh.norm_squared() - 1.0).abs() > 1e-3);
     }
 }
