@@ -54,6 +54,38 @@ impl FitPlan<'_> {
         let first = fit_model(model, &heads, start, self.options)?;
         fit_model(model, logs, &first.theta(), self.options)
     }
+
+    /// The lowest-cost fit of `model` from each of `starts`; the last error when none
+    /// succeeds.
+    fn best_of<M, const NX: usize, const NY: usize>(
+        &self,
+        model: &M,
+        logs: &[SignalLog],
+        starts: Vec<Vec<f64>>,
+    ) -> Result<FittedModel<M>, GenericFitError>
+    where
+        M: Diagnosable<NX, NY>,
+    {
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        let mut last_error = None;
+        for start in starts {
+            match self.fit(model, logs, &start) {
+                Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
+                    best = Some((fit.cost, fit.theta()))
+                }
+                Ok(_) => {}
+                Err(e) => last_error = Some(e),
+            }
+        }
+        match (best, last_error) {
+            (Some((_, theta)), _) => Ok(FittedModel {
+                model: model.clone(),
+                theta,
+            }),
+            (None, Some(e)) => Err(e),
+            (None, None) => Err(GenericFitError::NoLogs),
+        }
+    }
 }
 
 /// The nominal model fitted from each of its [`nominal_starts`](Diagnosable::nominal_starts);
@@ -66,25 +98,7 @@ pub(super) fn fit_nominal<M, const NX: usize, const NY: usize>(
 where
     M: Diagnosable<NX, NY>,
 {
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut last_error = None;
-    for start in model.nominal_starts() {
-        match plan.fit(model, logs, &start) {
-            Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
-                best = Some((fit.cost, fit.theta()))
-            }
-            Ok(_) => {}
-            Err(e) => last_error = Some(e),
-        }
-    }
-    match (best, last_error) {
-        (Some((_, theta)), _) => Ok(FittedModel {
-            model: model.clone(),
-            theta,
-        }),
-        (None, Some(e)) => Err(e),
-        (None, None) => Err(GenericFitError::NoLogs),
-    }
+    plan.best_of(model, logs, model.nominal_starts())
 }
 
 /// The best of fits of `model` from `from` with its new effects at the library's start and,
@@ -126,25 +140,7 @@ where
             .collect();
     }
     starts.dedup();
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut last_error = None;
-    for start in starts {
-        match plan.fit(model, logs, &start) {
-            Ok(fit) if best.as_ref().is_none_or(|b| fit.cost < b.0) => {
-                best = Some((fit.cost, fit.theta()))
-            }
-            Ok(_) => {}
-            Err(e) => last_error = Some(e),
-        }
-    }
-    match (best, last_error) {
-        (Some((_, theta)), _) => Ok(FittedModel {
-            model: model.clone(),
-            theta,
-        }),
-        (None, Some(e)) => Err(e),
-        (None, None) => Err(GenericFitError::NoLogs),
-    }
+    plan.best_of(model, logs, starts)
 }
 
 /// The final model on all logs: fitted from the nominal fit and from the first fold's

@@ -18,7 +18,9 @@ mod stiff_sea;
 
 pub use builtin::{BuiltinModel, UnknownModelError};
 pub use mckibben::McKibbenModel;
-pub use parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+pub use parametric::{
+    ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec, TWO_MASS_SIGNALS,
+};
 pub use runge_kutta::rk4;
 pub use screw_cable::ScrewCableModel;
 pub use stiff_sea::StiffSeaModel;

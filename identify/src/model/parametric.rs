@@ -60,6 +60,36 @@ pub struct SignalSpec {
     pub unit: &'static str,
 }
 
+/// The log signals of the two-mass SEAs driven by their current (the screw-cable and the stiff
+/// SEA): `current` (A, input), `external_torque` (N·m, known disturbance), `motor_angle` and
+/// `joint_angle` (rad, outputs; each model says on which side its motor angle is read).
+pub const TWO_MASS_SIGNALS: [SignalSpec; 4] = [
+    SignalSpec {
+        name: "current",
+        default_column: "current",
+        role: SignalRole::Input,
+        unit: "A",
+    },
+    SignalSpec {
+        name: "external_torque",
+        default_column: "external_torque",
+        role: SignalRole::Disturbance,
+        unit: "N·m",
+    },
+    SignalSpec {
+        name: "motor_angle",
+        default_column: "motor_angle",
+        role: SignalRole::Output,
+        unit: "rad",
+    },
+    SignalSpec {
+        name: "joint_angle",
+        default_column: "joint_angle",
+        role: SignalRole::Output,
+        unit: "rad",
+    },
+];
+
 /// A per-log constant read from a `# key = value` header line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ConstantSpec {

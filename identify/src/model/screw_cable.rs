@@ -14,7 +14,9 @@ use nalgebra::SVector;
 use sinew_actuators::{ScrewCableParameter, ScrewCableSea, PARAMETER_COUNT};
 use sinew_dynamics::Scalar;
 
-use super::parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::parametric::{
+    ConstantSpec, ParameterInfo, Parametric, Sign, SignalSpec, TWO_MASS_SIGNALS,
+};
 use super::runge_kutta::rk4;
 
 /// [`ScrewCableSea`] for identification: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)]; log
@@ -103,33 +105,6 @@ fn info(p: ScrewCableParameter, start: f64) -> ParameterInfo {
     }
 }
 
-const SIGNALS: [SignalSpec; 4] = [
-    SignalSpec {
-        name: "current",
-        default_column: "current",
-        role: SignalRole::Input,
-        unit: "A",
-    },
-    SignalSpec {
-        name: "external_torque",
-        default_column: "external_torque",
-        role: SignalRole::Disturbance,
-        unit: "N·m",
-    },
-    SignalSpec {
-        name: "motor_angle",
-        default_column: "motor_angle",
-        role: SignalRole::Output,
-        unit: "rad",
-    },
-    SignalSpec {
-        name: "joint_angle",
-        default_column: "joint_angle",
-        role: SignalRole::Output,
-        unit: "rad",
-    },
-];
-
 impl Parametric<4, 2> for ScrewCableModel {
     fn name(&self) -> &str {
         "screw-cable"
@@ -144,7 +119,7 @@ impl Parametric<4, 2> for ScrewCableModel {
     }
 
     fn signals(&self) -> &[SignalSpec] {
-        &SIGNALS
+        &TWO_MASS_SIGNALS
     }
 
     fn constants(&self) -> &[ConstantSpec] {

@@ -16,7 +16,9 @@ use sinew_dynamics::Scalar;
 use crate::effects::{Balance, EffectKind, EffectSet, SpringContext};
 use crate::generic_diagnose::Diagnosable;
 
-use super::parametric::{ConstantSpec, ParameterInfo, Parametric, Sign, SignalRole, SignalSpec};
+use super::parametric::{
+    ConstantSpec, ParameterInfo, Parametric, Sign, SignalSpec, TWO_MASS_SIGNALS,
+};
 use super::runge_kutta::rk4;
 
 /// [`StiffSea`] for identification: x = [θm (rad), θ̇m (rad/s), q (rad), q̇ (rad/s)]; log
@@ -144,32 +146,7 @@ impl Parametric<4, 2> for StiffSeaModel {
     }
 
     fn signals(&self) -> &[SignalSpec] {
-        &[
-            SignalSpec {
-                name: "current",
-                default_column: "current",
-                role: SignalRole::Input,
-                unit: "A",
-            },
-            SignalSpec {
-                name: "external_torque",
-                default_column: "external_torque",
-                role: SignalRole::Disturbance,
-                unit: "N·m",
-            },
-            SignalSpec {
-                name: "motor_angle",
-                default_column: "motor_angle",
-                role: SignalRole::Output,
-                unit: "rad",
-            },
-            SignalSpec {
-                name: "joint_angle",
-                default_column: "joint_angle",
-                role: SignalRole::Output,
-                unit: "rad",
-            },
-        ]
+        &TWO_MASS_SIGNALS
     }
 
     fn constants(&self) -> &[ConstantSpec] {
