@@ -186,15 +186,15 @@ fn tick_phases(c: &mut Criterion) {
     one_iteration(
         c,
         "one iteration, T=100 (from the held controls)",
-        solver,
-        x0,
+        (solver, x0),
+        None,
     );
     let (solver, x0) = line_search_solver();
     one_iteration(
         c,
         "one iteration with its line search, T=100 (from the held controls)",
-        solver,
-        x0,
+        (solver, x0),
+        None,
     );
 }
 
@@ -202,10 +202,10 @@ fn tick_phases(c: &mut Criterion) {
 fn one_iteration<M: Measurement + 'static, D: Dynamics<4, 1>, C: Cost<4, 1>>(
     c: &mut Criterion<M>,
     name: &str,
-    mut solver: Solver<D, C, 4, 1>,
-    x0: SVector<f64, 4>,
+    (mut solver, x0): (Solver<D, C, 4, 1>, SVector<f64, 4>),
+    held: Option<Vec<SVector<f64, 1>>>,
 ) {
-    let held = solver.solution().u.clone();
+    let held = held.unwrap_or_else(|| solver.solution().u.clone());
     c.bench_function(name, |b| {
         b.iter(|| {
             let s = solver.solve(&x0, WarmStart::Controls(&held)).unwrap();
@@ -334,15 +334,15 @@ fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
     one_iteration(
         c,
         "one iteration, T=100 (from the held controls) [thread CPU time]",
-        solver,
-        x0,
+        (solver, x0),
+        None,
     );
     let (solver, x0) = line_search_solver();
     one_iteration(
         c,
         "one iteration with its line search, T=100 (from the held controls) [thread CPU time]",
-        solver,
-        x0,
+        (solver, x0),
+        None,
     );
     // The paper's C++ code's problem: its model (the `romeo-code` preset: eq. (1) with the dry
     // friction off) integrated by one RK4 step per 1 ms knot.
@@ -350,9 +350,62 @@ fn cpu_time_ticks(c: &mut Criterion<thread_cpu::ThreadCpuTime>) {
     one_iteration(
         c,
         "one iteration with its line search, T=100, the paper code's model (no dry friction, RK4 x1) [thread CPU time]",
-        solver,
-        x0,
+        (solver, x0),
+        None,
     );
+    let options = Options {
+        exact_policy: false,
+        ..Options::default()
+    };
+    tick(
+        c,
+        "mpc tick, the paper code's problem (linear, exact discretisation) [thread CPU time]",
+        Mpc::new(paper_code_problem(), options, 1).unwrap(),
+    );
+    let (solver, x0) = paper_code_solver();
+    one_iteration(
+        c,
+        "one iteration with its line search, T=100, the paper code's problem (linear, exact discretisation) [thread CPU time]",
+        (solver, x0),
+        Some(vec![SVector::zeros(); HORIZON]),
+    );
+}
+
+/// The paper's C++ code's problem (`examples/paper_code_iteration.rs`): the `romeo_code`
+/// parameters with the current entering as K_T·i, no dry friction, so eq. (1) is linear and
+/// discretised exactly over 1 ms (its e^{A·dt}); the code's quadratic cost, target 1 rad; no
+/// bounds.
+fn paper_code_problem() -> Problem<impl Dynamics<4, 1> + TimeStep, impl Cost<4, 1>, 4, 1> {
+    let mut sea = ScrewCableSea::romeo_code();
+    sea.parameters.efficiency = 1.0;
+    let dynamics = sea.zero_order_hold(DT).unwrap();
+    Problem::new(dynamics, tasks::paper_code_regulation(1.0), HORIZON)
+}
+
+/// A solver on [`paper_code_problem`] after one iteration from zero controls at rest, the
+/// step tests off, no regularisation to start with (as the code).
+fn paper_code_solver() -> (
+    Solver<impl Dynamics<4, 1>, impl Cost<4, 1>, 4, 1>,
+    SVector<f64, 4>,
+) {
+    let options = Options {
+        max_iterations: 1,
+        tolerance_cost: 0.0,
+        tolerance_gradient: 0.0,
+        tolerance_expected_reduction: 0.0,
+        exact_policy: false,
+        regularization: sinew::ddp::Regularization {
+            initial: 0.0,
+            ..Default::default()
+        },
+        ..Options::default()
+    };
+    let mut solver = Solver::new(paper_code_problem(), options).unwrap();
+    let x0 = SVector::zeros();
+    let zeros = vec![SVector::zeros(); HORIZON];
+    let s = solver.solve(&x0, WarmStart::Controls(&zeros)).unwrap();
+    assert_eq!(s.log[0].step_length, 1.0, "the full step is taken");
+    (solver, x0)
 }
 
 criterion_group! {

@@ -27,6 +27,7 @@ mod reference_csv;
 mod screw_cable;
 mod screw_cable_access;
 mod screw_cable_dynamics;
+mod screw_cable_linear;
 mod screw_cable_parameter;
 pub mod smooth;
 mod stiff_sea;
@@ -39,5 +40,6 @@ pub use mckibben::{braid_coefficients, McKibbenCoefficients, McKibbenPair, McKib
 pub use params::ParameterError;
 pub use reference_csv::{load_reference_csv, ReferenceError};
 pub use screw_cable::{ScrewCableParameters, ScrewCableSea};
+pub use screw_cable_linear::LinearModelError;
 pub use screw_cable_parameter::{ScrewCableParameter, PARAMETER_COUNT};
 pub use stiff_sea::{StiffSea, StiffSeaCoefficients, StiffSeaParameters};

@@ -8,7 +8,7 @@
 //! (derivatives by AD).
 
 use nalgebra::{SMatrix, SVector};
-use sinew_costs::{Cost, CostDerivatives, Reference, TerminalDerivatives};
+use sinew_costs::{Cost, CostDerivatives, QuadraticCost, Reference, TerminalDerivatives};
 use sinew_dynamics::Scalar;
 
 /// Weights of a tracking task (units: cost per squared unit of the tracked quantity).
@@ -120,6 +120,30 @@ impl<const NX: usize, const NU: usize, R: Reference<1>> Cost<NX, NU> for OutputT
         out.l_xx =
             self.output * self.output.transpose() * (2.0 * w) + SMatrix::from_diagonal(&(ws * 2.0));
     }
+}
+
+/// The cost of the paper's own C++ DDP code (its Romeo actuator problem), on the screw-cable
+/// state x = [θm, θ̇m, q, q̇]: ½(x − x_d)ᵀQ(x − x_d) + ½R·u² on every knot and
+/// ½(x − x_d)ᵀQ(x − x_d) at the end, Q weighting the joint angle (1 per rad²) and the joint
+/// velocity (0.01 per (rad/s)²), R = 1e-4 per A², x_d the joint at `target` rad (the motor
+/// unweighted). Written without the constant ½x_dᵀQx_d.
+///
+/// ```
+/// use sinew_actuators::tasks;
+/// use sinew_costs::Cost;
+/// use sinew_dynamics::SVector;
+///
+/// let cost = tasks::paper_code_regulation(1.0);
+/// // At the target with no current only the dropped constant ½·1·1² is missing.
+/// let l: f64 = cost.running(0, &SVector::from([0.0, 0.0, 1.0, 0.0]), &SVector::from([0.0]));
+/// assert!((l + 0.5).abs() < 1e-15);
+/// ```
+pub fn paper_code_regulation(target: f64) -> QuadraticCost<4, 1> {
+    let q = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from([0.0, 0.0, 1.0, 0.01]));
+    let linear = -(q * SVector::from([0.0, 0.0, target, 0.0]));
+    QuadraticCost::new(q, SMatrix::from([[1e-4]]))
+        .with_linear(linear, SVector::zeros())
+        .with_terminal(q, linear)
 }
 
 /// Position control of the screw-cable actuator: q = `x[2]` tracks `reference` (rad) with

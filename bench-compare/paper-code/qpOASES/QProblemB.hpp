@@ -1,0 +1,2 @@
+// See ../qpOASES.hpp.
+#include "../qpOASES.hpp"
