@@ -410,3 +410,50 @@ fn reference_section_1_numbers() {
     let p = ScrewCableSea::paper().parameters;
     assert!((p.reduction * p.reduction * p.motor_inertia - 0.1274).abs() < 5e-5);
 }
+
+/// Without dry friction eq. (1) is linear, and its exact discretisation keeps the static
+/// equilibrium under an external torque where the equations put it: τ_s = −τ_ext on the load,
+/// μK_T·i = τ_s/R on the motor, at rest.
+#[test]
+fn exact_discretisation_holds_the_static_equilibrium() {
+    use sinew_dynamics::Dynamics;
+    let tau_ext = 0.8;
+    let sea = with_external_torque(ScrewCableSea::romeo_code(), tau_ext);
+    let p = sea.parameters;
+    let spring = -tau_ext;
+    let current = spring / (p.reduction * p.efficiency * p.torque_constant);
+    let q = 0.3;
+    let rest = State::from([p.reduction * (q + spring / p.stiffness), 0.0, q, 0.0]);
+    for dt in [1e-4, 1e-3, 1e-2] {
+        let exact = sea.zero_order_hold(dt).unwrap();
+        let next = exact.step(&rest, &SVector::from([current]));
+        assert!(
+            (next - rest).amax() <= 1e-12 * rest.amax(),
+            "dt = {dt}: {next} vs {rest}"
+        );
+        // A step of current leaves rest at once (the motor accelerates).
+        let pushed = exact.step(&rest, &SVector::from([current + 0.1]));
+        assert!(pushed[1] > 0.0);
+    }
+    // Dry friction or an effect make the equations nonlinear: refused, with the reason.
+    assert_eq!(
+        ScrewCableSea::paper()
+            .zero_order_hold(1e-3)
+            .unwrap_err()
+            .to_string(),
+        "coulomb_friction = 0.1 N·m: eq. (1) is linear only without dry friction"
+    );
+    let cogging = sinew_actuators::Effects {
+        cogging_torque: Some(sinew_actuators::effects::CoggingTorque {
+            amplitude: 0.01,
+            cycles_per_revolution: 6,
+            phase: 0.0,
+        }),
+        ..Default::default()
+    };
+    let with_effect = ScrewCableSea::romeo_code().with_effects(cogging).unwrap();
+    assert!(matches!(
+        with_effect.zero_order_hold(1e-3),
+        Err(sinew_actuators::LinearModelError::EffectOn)
+    ));
+}
