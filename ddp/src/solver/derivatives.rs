@@ -105,7 +105,7 @@ fn cost_entry_sum<const NX: usize, const NU: usize>(
 
 /// Which of the linearisation and the running-cost derivatives (without constraint terms) of
 /// a knot is not finite, if one is: the derivative pass's error then names it.
-#[inline]
+#[inline(always)]
 pub(super) fn non_finite_derivatives<const NX: usize, const NU: usize>(
     lin: &Linearization<NX, NU>,
     cd: &CostDerivatives<NX, NU>,

@@ -50,6 +50,35 @@ where
         x0: &SVector<f64, NX>,
         warm_start: WarmStart<'_, NU>,
     ) -> Result<Linearized, SolveError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.initial_rollout_avx2(x0, warm_start) };
+        }
+        self.initial_rollout_body(x0, warm_start)
+    }
+
+    /// [`initial_rollout`](Solver::initial_rollout) compiled with AVX2 (see
+    /// [`trial_rollout_avx2`](Solver::trial_rollout_avx2)).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn initial_rollout_avx2(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+    ) -> Result<Linearized, SolveError> {
+        self.initial_rollout_body(x0, warm_start)
+    }
+
+    #[inline(always)]
+    fn initial_rollout_body(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        warm_start: WarmStart<'_, NU>,
+    ) -> Result<Linearized, SolveError> {
         let t = self.problem.horizon;
         match warm_start {
             WarmStart::Zeros => self.u_trial.iter_mut().for_each(|u| *u = SVector::zeros()),
@@ -159,6 +188,30 @@ where
     /// iteration's (or the next MPC tick's) derivatives along; `trial_linearized` says whether
     /// they are finite.
     pub(super) fn trial_rollout(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.trial_rollout_avx2(x0, alpha) };
+        }
+        self.trial_rollout_body(x0, alpha)
+    }
+
+    /// [`trial_rollout`](Solver::trial_rollout) compiled with AVX2, the model's and the cost's
+    /// inlined code included: its copies of the derivative blocks and the block sums of the
+    /// finiteness tests move four numbers at a time instead of two (the knot loop of the paper
+    /// code's linear problem runs about a fifth faster). Without FMA, so the arithmetic and
+    /// its results are those of the baseline build, bit for bit.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn trial_rollout_avx2(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
+        self.trial_rollout_body(x0, alpha)
+    }
+
+    #[inline(always)]
+    fn trial_rollout_body(&mut self, x0: &SVector<f64, NX>, alpha: f64) -> Option<f64> {
         let problem = &self.problem;
         let s = &self.solution;
         let t = problem.horizon;
