@@ -305,3 +305,73 @@ where
         total
     }
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::{ControlBounds, Options, Problem};
+    use sinew_costs::QuadraticCost;
+    use sinew_dynamics::{models::Pendulum, Discretized, Rk4, SMatrix};
+
+    /// The rollouts' AVX2 build (no FMA) gives the baseline build's results bit for bit: the
+    /// trajectory, its cost and the derivatives taken along it, with clamped controls and
+    /// feedback from a state off the held trajectory.
+    #[test]
+    fn avx2_rollouts_match_the_baseline_bit_for_bit() {
+        if !std::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let dynamics = Discretized::new(Pendulum::default(), Rk4, 0.02).with_substeps(2);
+        let cost = QuadraticCost::<2, 1>::new(SMatrix::identity(), SMatrix::identity() * 0.1)
+            .with_terminal(SMatrix::identity() * 10.0, SVector::zeros());
+        let problem = Problem::new(dynamics, cost, 50)
+            .with_bounds(ControlBounds::symmetric(SVector::from([0.5])));
+        let options = Options {
+            max_iterations: 2,
+            ..Options::default()
+        };
+        let mut solver = Solver::new(problem, options).unwrap();
+        let x0 = SVector::from([2.5, 0.0]);
+        solver.solve(&x0, WarmStart::Zeros).unwrap();
+        assert!(
+            solver.solution.u.iter().any(|u| u[0].abs() == 0.5),
+            "a bound is hit"
+        );
+        let x1 = x0 + SVector::from([0.05, -0.1]);
+
+        solver.linearize_trials = true;
+        let base = solver.trial_rollout_body(&x1, 0.5);
+        let (x, u) = (solver.x_trial.clone(), solver.u_trial.clone());
+        let (lin, cd) = (
+            solver.linearizations_trial.clone(),
+            solver.cost_derivatives_trial.clone(),
+        );
+        // SAFETY: AVX2 checked above.
+        let avx = unsafe { solver.trial_rollout_avx2(&x1, 0.5) };
+        assert_eq!(base.map(f64::to_bits), avx.map(f64::to_bits));
+        assert!(base.is_some());
+        assert_eq!((x, u), (solver.x_trial.clone(), solver.u_trial.clone()));
+        assert_eq!(lin, solver.linearizations_trial);
+        assert_eq!(cd, solver.cost_derivatives_trial);
+
+        let controls = solver.solution.u.clone();
+        solver
+            .initial_rollout_body(&x1, WarmStart::Controls(&controls))
+            .unwrap();
+        let base = (
+            solver.solution.x.clone(),
+            solver.solution.cost.to_bits(),
+            solver.linearizations.clone(),
+            solver.cost_derivatives.clone(),
+        );
+        // SAFETY: AVX2 checked above.
+        unsafe { solver.initial_rollout_avx2(&x1, WarmStart::Controls(&controls)) }.unwrap();
+        let avx = (
+            solver.solution.x.clone(),
+            solver.solution.cost.to_bits(),
+            solver.linearizations.clone(),
+            solver.cost_derivatives.clone(),
+        );
+        assert_eq!(base, avx);
+    }
+}
