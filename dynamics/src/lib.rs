@@ -33,17 +33,20 @@ pub mod check;
 mod continuous;
 mod dynamics;
 mod integrators;
+mod lanes;
 pub mod math;
 pub mod models;
 mod scalar;
 pub mod seed;
+mod semi_implicit;
 mod time_step;
 
 pub use continuous::{ContinuousDynamics, Discretized, Integrator};
 pub use dynamics::{all_finite, Dynamics, EntrySum, Linearization, SecondOrder};
-pub use integrators::{ExplicitEuler, Rk4, SemiImplicitEuler};
+pub use integrators::{ExplicitEuler, Rk4};
 pub use time_step::{Sampled, TimeStep};
 
 pub use nalgebra::{SMatrix, SVector};
 pub use num_dual;
 pub use scalar::{lift, real_part, Scalar};
+pub use semi_implicit::SemiImplicitEuler;
