@@ -1,15 +1,12 @@
 //! Semi-implicit Euler, and its chain rule through the stages for models with an analytic
-//! Jacobian: the sub-steps' states first, then the tangents two columns at a time.
+//! Jacobian: at each step the state and the stages' tangent maps, then the tangents two
+//! columns at a time, in registers from the first step to the last.
 
 use nalgebra::SVector;
 
 use crate::continuous::{ContinuousDynamics, Integrator};
 use crate::lanes::Lanes;
 use crate::{Linearization, Scalar};
-
-/// Sub-steps whose stage Jacobians one pass keeps before it carries the tangents through them
-/// (the MPC's 4 sub-steps per knot: one pass per knot).
-const CHUNK: usize = 4;
 
 /// True when every component that is not a velocity has its rate in the state
 /// ([`ContinuousDynamics::velocity_of`]).
@@ -89,7 +86,7 @@ impl Integrator for SemiImplicitEuler {
         M: ContinuousDynamics<NX, NU> + ?Sized,
     {
         out.f = *x;
-        semi_implicit_steps::<M, 1, NX, NU>(model, u, dt, true, out)
+        semi_implicit_steps(model, u, dt, 1, true, out)
     }
 
     /// The tangents through the two stages. Stage 1 moves the velocity rows,
@@ -109,13 +106,12 @@ impl Integrator for SemiImplicitEuler {
     where
         M: ContinuousDynamics<NX, NU> + ?Sized,
     {
-        semi_implicit_steps::<M, 1, NX, NU>(model, u, dt, false, out)
+        semi_implicit_steps(model, u, dt, 1, false, out)
     }
 
-    /// [`CHUNK`] sub-steps per pass: their states and stage Jacobians first, then the tangents
-    /// through them two columns at a time, each pair in registers through the pass (carried
-    /// row by row with the states, the NX·(NX + NU) tangents, the state and the model's
-    /// coefficients do not fit the registers and go through memory at every sub-step).
+    /// The steps in one loop around one inlined copy of the step, so that the model's
+    /// coefficients and switches are read and checked once (hoisted out of the loop), with
+    /// the tangents in registers two columns at a time.
     fn linearize_steps<M, const NX: usize, const NU: usize>(
         &self,
         model: &M,
@@ -129,25 +125,7 @@ impl Integrator for SemiImplicitEuler {
         M: ContinuousDynamics<NX, NU> + ?Sized,
     {
         out.f = *x;
-        let steps = steps.max(1);
-        let mut left = if steps >= CHUNK {
-            if !semi_implicit_steps::<M, CHUNK, NX, NU>(model, u, dt, true, out) {
-                return false;
-            }
-            steps - CHUNK
-        } else {
-            if !semi_implicit_steps::<M, 1, NX, NU>(model, u, dt, true, out) {
-                return false;
-            }
-            steps - 1
-        };
-        while left >= CHUNK {
-            if !semi_implicit_steps::<M, CHUNK, NX, NU>(model, u, dt, false, out) {
-                return false;
-            }
-            left -= CHUNK;
-        }
-        (0..left).all(|_| semi_implicit_steps::<M, 1, NX, NU>(model, u, dt, false, out))
+        semi_implicit_steps(model, u, dt, steps.max(1), true, out)
     }
 }
 
@@ -194,12 +172,12 @@ fn scale_stage<const NX: usize, const NU: usize>(
     dt: f64,
     rows: impl Fn(usize) -> bool,
 ) {
-    for i in 0..NX {
+    for (i, kept) in nonzeros.iter().enumerate() {
         if !rows(i) {
             continue;
         }
-        for l in 0..NX {
-            if nonzeros[i][l] {
+        for (l, &kept) in kept.iter().enumerate() {
+            if kept {
                 let scaled = dt * c.f_x[(i, l)];
                 c.f_x[(i, l)] = if i == l { 1.0 + scaled } else { scaled };
             }
@@ -275,18 +253,98 @@ fn advance_rows<const NX: usize, const NU: usize>(
     }
 }
 
-/// `K` semi-implicit Euler steps of `out` (state and tangents, see [`Integrator::propagate`]);
-/// `from_identity` when the tangents on entry are those of no step (I, 0), which then are not
-/// read. The states first, keeping each stage's tangent map, then the tangents through the `K`
-/// steps one pair of columns at a time. Returns false (leaving `out` unspecified) when the
-/// model has no analytic Jacobian.
+/// The tangents as lanes, pair p (columns 2p and 2p + 1 of [∂x/∂x₀ | ∂x/∂u]) row by row: in
+/// `low[p]` for p < NX, else in `high[p − NX]` (there are at most NX + NU pairs).
+struct TangentLanes<const NX: usize, const NU: usize> {
+    low: [[Lanes; NX]; NX],
+    high: [[Lanes; NX]; NU],
+}
+
+impl<const NX: usize, const NU: usize> TangentLanes<NX, NU> {
+    /// The number of pairs: ⌈(NX + NU)/2⌉.
+    const PAIRS: usize = (NX + NU).div_ceil(2);
+
+    /// The lanes of `t`, or those of no step (I, 0) when `from_identity`.
+    #[inline(always)]
+    fn new(t: &Linearization<NX, NU>, from_identity: bool) -> Self {
+        let mut lanes = Self {
+            low: [[Lanes::splat(0.0); NX]; NX],
+            high: [[Lanes::splat(0.0); NX]; NU],
+        };
+        for pair in 0..Self::PAIRS {
+            let columns = [2 * pair, 2 * pair + 1];
+            *lanes.pair(pair) = std::array::from_fn(|i| {
+                Lanes::new(columns.map(|column| match from_identity {
+                    true if column == i => 1.0,
+                    true => 0.0,
+                    false => tangent(t, i, column),
+                }))
+            });
+        }
+        lanes
+    }
+
+    /// Pair `pair`'s rows.
+    #[inline(always)]
+    fn pair(&mut self, pair: usize) -> &mut [Lanes; NX] {
+        if pair < NX {
+            &mut self.low[pair]
+        } else {
+            &mut self.high[pair - NX]
+        }
+    }
+
+    /// Writes the lanes into `t`'s f_x and f_u.
+    #[inline(always)]
+    fn write(mut self, t: &mut Linearization<NX, NU>) {
+        for pair in 0..Self::PAIRS {
+            let columns = [2 * pair, 2 * pair + 1];
+            for (i, lanes) in self.pair(pair).iter().enumerate() {
+                for (&column, value) in columns.iter().zip(lanes.get()) {
+                    set_tangent(t, i, column, value);
+                }
+            }
+        }
+    }
+}
+
+/// `steps` semi-implicit Euler steps of `out` (state and tangents, see
+/// [`Integrator::propagate`]); `from_identity` when the tangents on entry are those of no step
+/// (I, 0), which then are not read and make the first stage's products trivial. Returns false
+/// (leaving `out` unspecified) when the model has no analytic Jacobian.
 #[inline(always)]
-fn semi_implicit_steps<M, const K: usize, const NX: usize, const NU: usize>(
+fn semi_implicit_steps<M, const NX: usize, const NU: usize>(
+    model: &M,
+    u: &SVector<f64, NU>,
+    dt: f64,
+    steps: usize,
+    from_identity: bool,
+    out: &mut Linearization<NX, NU>,
+) -> bool
+where
+    M: ContinuousDynamics<NX, NU> + ?Sized,
+{
+    let mut lanes = TangentLanes::new(out, from_identity);
+    let mut x = out.f;
+    let done = semi_implicit_step(model, u, dt, from_identity, &mut x, &mut lanes)
+        && (1..steps).all(|_| semi_implicit_step(model, u, dt, false, &mut x, &mut lanes));
+    if done {
+        out.f = x;
+        lanes.write(out);
+    }
+    done
+}
+
+/// One semi-implicit Euler step of the state `x` and the tangents `lanes`: the state and each
+/// stage's tangent map ([`scale_stage`]), then the tangents a pair of columns at a time.
+#[inline(always)]
+fn semi_implicit_step<M, const NX: usize, const NU: usize>(
     model: &M,
     u: &SVector<f64, NU>,
     dt: f64,
     from_identity: bool,
-    out: &mut Linearization<NX, NU>,
+    x: &mut SVector<f64, NX>,
+    lanes: &mut TangentLanes<NX, NU>,
 ) -> bool
 where
     M: ContinuousDynamics<NX, NU> + ?Sized,
@@ -295,70 +353,51 @@ where
     let nonzeros = model.jacobian_nonzeros();
     let velocity = |i: usize| model.is_velocity(i);
     let from_model = |i: usize| rate_from_model(model, i);
-    // Stage 1's tangent map at each step's state, stage 2's at its state with the new
-    // velocities (unused when every rate that is not a velocity is in the state).
-    let mut first = [Linearization::<NX, NU>::default(); K];
-    let mut second = [Linearization::<NX, NU>::default(); K];
-    let mut x = out.f;
-    for step in 0..K {
-        // Stage 1, velocity rows: v' = v + dt·a(x).
-        if !model.jacobian(&x, u, &mut first[step]) {
+    // Stage 1, velocity rows: v' = v + dt·a(x).
+    let mut first = Linearization::default();
+    if !model.jacobian(x, u, &mut first) {
+        return false;
+    }
+    for i in 0..NX {
+        if velocity(i) {
+            x[i] += first.f[i] * dt;
+        }
+    }
+    scale_stage(&mut first, &nonzeros, dt, velocity);
+    // Stage 2, the other rows from the state with the new velocities: p⁺ = p + dt·f_p(x').
+    // Its map is unused when every rate that is not a velocity is in the state.
+    let mid = *x;
+    let mut second = Linearization::default();
+    if !all_rates {
+        if !model.jacobian(&mid, u, &mut second) {
             return false;
         }
         for i in 0..NX {
-            if velocity(i) {
-                x[i] += first[step].f[i] * dt;
+            if from_model(i) {
+                x[i] = mid[i] + second.f[i] * dt;
             }
         }
-        scale_stage(&mut first[step], &nonzeros, dt, velocity);
-        // Stage 2, the other rows from the state with the new velocities: p⁺ = p + dt·f_p(x').
-        let mid = x;
-        if !all_rates {
-            if !model.jacobian(&mid, u, &mut second[step]) {
-                return false;
-            }
-            for i in 0..NX {
-                if from_model(i) {
-                    x[i] = mid[i] + second[step].f[i] * dt;
-                }
-            }
-            scale_stage(&mut second[step], &nonzeros, dt, from_model);
-        }
-        for i in 0..NX {
-            if let (false, Some(j)) = (model.is_velocity(i), model.velocity_of(i)) {
-                x[i] = mid[i] + mid[j] * dt;
-            }
+        scale_stage(&mut second, &nonzeros, dt, from_model);
+    }
+    for i in 0..NX {
+        if let (false, Some(j)) = (model.is_velocity(i), model.velocity_of(i)) {
+            x[i] = mid[i] + mid[j] * dt;
         }
     }
-    out.f = x;
 
     let dt_lanes = Lanes::splat(dt);
-    for pair in 0..(NX + NU).div_ceil(2) {
+    for pair in 0..TangentLanes::<NX, NU>::PAIRS {
         let columns = [2 * pair, 2 * pair + 1];
-        let mut m: [Lanes; NX] = std::array::from_fn(|i| {
-            Lanes::new(columns.map(|column| match from_identity {
-                true if column == i => 1.0,
-                true => 0.0,
-                false => tangent(out, i, column),
-            }))
-        });
-        for step in 0..K {
-            let identity = from_identity && step == 0;
-            advance_rows(&first[step], &nonzeros, columns, velocity, identity, &mut m);
-            let mid = m;
-            if !all_rates {
-                advance_rows(&second[step], &nonzeros, columns, from_model, false, &mut m);
-            }
-            // A rate that is a velocity x_j moves its row by dt times row j (A₂'s row is e_j).
-            for i in 0..NX {
-                if let (false, Some(j)) = (model.is_velocity(i), model.velocity_of(i)) {
-                    m[i] = mid[i].plus(mid[j].times(dt_lanes));
-                }
-            }
+        let m = lanes.pair(pair);
+        advance_rows(&first, &nonzeros, columns, velocity, from_identity, m);
+        let mid = *m;
+        if !all_rates {
+            advance_rows(&second, &nonzeros, columns, from_model, false, m);
         }
-        for (i, lanes) in m.iter().enumerate() {
-            for (&column, value) in columns.iter().zip(lanes.get()) {
-                set_tangent(out, i, column, value);
+        // A rate that is a velocity x_j moves its row by dt times row j (A₂'s row is e_j).
+        for i in 0..NX {
+            if let (false, Some(j)) = (model.is_velocity(i), model.velocity_of(i)) {
+                m[i] = mid[i].plus(mid[j].times(dt_lanes));
             }
         }
     }
