@@ -4,6 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::continuous::{ContinuousDynamics, Integrator};
+use crate::lanes::{set_tangent, Lanes};
 use crate::{Linearization, Scalar};
 
 /// Explicit (forward) Euler: x⁺ = x + dt·f(x, u). First order.
@@ -88,28 +89,101 @@ impl Integrator for Rk4 {
     {
         // Stage j: k_j = ẋ(x + c_j·dt·k_{j−1}), dk_j/dx = A_j·(I + c_j·dt·dk_{j−1}/dx),
         // dk_j/du = A_j·c_j·dt·dk_{j−1}/du + B_j; the step is x + dt/6·(k₁ + 2k₂ + 2k₃ + k₄).
-        let identity = SMatrix::<f64, NX, NX>::identity();
-        let mut c = Linearization::default();
-        if !model.jacobian(x, u, &mut c) {
+        // The stages' states and Jacobians first, then the tangents two columns at a time,
+        // with the products by the entries of A_j that the model declares structural zeros
+        // left out (the same sums: they add only zeros).
+        let mut stages = [Linearization::<NX, NU>::default(); 4];
+        if !model.jacobian(x, u, &mut stages[0]) {
             return false;
         }
-        let (mut k, mut k_x, mut k_u) = (c.f, c.f_x, c.f_u);
-        let (mut sum, mut sum_x, mut sum_u) = (k, k_x, k_u);
-        for (offset, weight) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
-            let a = offset * dt;
-            if !model.jacobian(&(x + k * a), u, &mut c) {
+        let mut sum = stages[0].f;
+        for (stage, (offset, weight)) in STAGES.into_iter().enumerate() {
+            let state = x + stages[stage].f * (offset * dt);
+            if !model.jacobian(&state, u, &mut stages[stage + 1]) {
                 return false;
             }
-            k_u = c.f_x * (k_u * a) + c.f_u;
-            k_x = c.f_x * (identity + k_x * a);
-            k = c.f;
-            sum += k * weight;
-            sum_x += k_x * weight;
-            sum_u += k_u * weight;
+            sum += stages[stage + 1].f * weight;
         }
         out.f = x + sum * (dt / 6.0);
-        out.f_x = identity + sum_x * (dt / 6.0);
-        out.f_u = sum_u * (dt / 6.0);
+
+        let nonzeros = model.jacobian_nonzeros();
+        let sixth = Lanes::splat(dt / 6.0);
+        for pair in 0..(NX + NU).div_ceil(2) {
+            let columns = [2 * pair, 2 * pair + 1];
+            // [I | 0]'s rows, −0 (the identity of addition, which folds away) in a column of
+            // ∂x/∂u.
+            let start: [Lanes; NX] = std::array::from_fn(|i| {
+                Lanes::new(columns.map(|column| match column {
+                    c if c == i => 1.0,
+                    c if c < NX => 0.0,
+                    _ => -0.0,
+                }))
+            });
+            // dk₁ = [A₁ | B₁].
+            let mut k: [Lanes; NX] = std::array::from_fn(|i| {
+                Lanes::new(columns.map(|column| jacobian_entry(&stages[0], &nonzeros, i, column)))
+            });
+            let mut sum = k;
+            for (stage, (offset, weight)) in STAGES.into_iter().enumerate() {
+                let c = &stages[stage + 1];
+                let a = Lanes::splat(offset * dt);
+                let y: [Lanes; NX] = std::array::from_fn(|l| start[l].plus(k[l].times(a)));
+                k = std::array::from_fn(|i| {
+                    let mut d: Option<Lanes> = None;
+                    for (l, &kept) in nonzeros[i].iter().enumerate() {
+                        if kept {
+                            let product = Lanes::splat(c.f_x[(i, l)]).times(y[l]);
+                            d = Some(d.map_or(product, |d| d.plus(product)));
+                        }
+                    }
+                    let d = d.unwrap_or(Lanes::splat(0.0));
+                    d.plus(Lanes::new(columns.map(|column| input_entry(c, i, column))))
+                });
+                let weight = Lanes::splat(weight);
+                sum = std::array::from_fn(|i| sum[i].plus(k[i].times(weight)));
+            }
+            for (i, (start, sum)) in start.iter().zip(&sum).enumerate() {
+                let lanes = start.plus(sum.times(sixth));
+                for (&column, value) in columns.iter().zip(lanes.get()) {
+                    set_tangent(out, i, column, value);
+                }
+            }
+        }
         true
+    }
+}
+
+/// RK4's stages after the first: the offset of each one's state, c_j (in steps), and the
+/// weight of its rate in the step.
+const STAGES: [(f64, f64); 3] = [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)];
+
+/// Entry (row, column) of [A | B] from `c`: 0 at a structural zero of A (`nonzeros`) and past
+/// the last column.
+#[inline(always)]
+fn jacobian_entry<const NX: usize, const NU: usize>(
+    c: &Linearization<NX, NU>,
+    nonzeros: &[[bool; NX]; NX],
+    row: usize,
+    column: usize,
+) -> f64 {
+    match column {
+        column if column < NX && nonzeros[row][column] => c.f_x[(row, column)],
+        column if column < NX => 0.0,
+        column => input_entry(c, row, column),
+    }
+}
+
+/// Entry (row, column − NX) of B from `c` for a column of ∂x/∂u, else −0 (the identity of
+/// addition: adding it folds away).
+#[inline(always)]
+fn input_entry<const NX: usize, const NU: usize>(
+    c: &Linearization<NX, NU>,
+    row: usize,
+    column: usize,
+) -> f64 {
+    if (NX..NX + NU).contains(&column) {
+        c.f_u[(row, column - NX)]
+    } else {
+        -0.0
     }
 }

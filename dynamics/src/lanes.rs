@@ -1,6 +1,9 @@
 //! Two f64 lanes in one SSE2 register on x86-64 (two values in an array elsewhere): one row of
-//! two tangent columns, or one Jacobian entry in both. The compiler's own vectoriser pairs the
-//! rows of one column instead (they are adjacent in memory) and falls back to scalar code.
+//! two tangent columns, or one Jacobian entry in both, for the integrators' chain rules. The
+//! compiler's own vectoriser pairs the rows of one column instead (they are adjacent in
+//! memory) and falls back to scalar code.
+
+use crate::Linearization;
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod imp {
@@ -93,3 +96,35 @@ mod imp {
 }
 
 pub(crate) use imp::Lanes;
+
+/// Entry (row, column) of the tangents [∂x/∂x₀ | ∂x/∂u] in `t`; 0 past the last column (the
+/// spare lane of an odd column count).
+#[inline(always)]
+pub(crate) fn tangent<const NX: usize, const NU: usize>(
+    t: &Linearization<NX, NU>,
+    row: usize,
+    column: usize,
+) -> f64 {
+    if column < NX {
+        t.f_x[(row, column)]
+    } else if column < NX + NU {
+        t.f_u[(row, column - NX)]
+    } else {
+        0.0
+    }
+}
+
+/// Sets entry (row, column) of the tangents in `t`; nothing past the last column.
+#[inline(always)]
+pub(crate) fn set_tangent<const NX: usize, const NU: usize>(
+    t: &mut Linearization<NX, NU>,
+    row: usize,
+    column: usize,
+    value: f64,
+) {
+    if column < NX {
+        t.f_x[(row, column)] = value;
+    } else if column < NX + NU {
+        t.f_u[(row, column - NX)] = value;
+    }
+}

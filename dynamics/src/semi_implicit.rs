@@ -5,7 +5,7 @@
 use nalgebra::SVector;
 
 use crate::continuous::{ContinuousDynamics, Integrator};
-use crate::lanes::Lanes;
+use crate::lanes::{set_tangent, tangent, Lanes};
 use crate::{Linearization, Scalar};
 
 /// True when every component that is not a velocity has its rate in the state
@@ -126,38 +126,6 @@ impl Integrator for SemiImplicitEuler {
     {
         out.f = *x;
         semi_implicit_steps(model, u, dt, steps.max(1), true, out)
-    }
-}
-
-/// Entry (row, column) of the tangents [∂x/∂x₀ | ∂x/∂u]; 0 past the last column (the spare
-/// lane of an odd column count).
-#[inline(always)]
-fn tangent<const NX: usize, const NU: usize>(
-    t: &Linearization<NX, NU>,
-    row: usize,
-    column: usize,
-) -> f64 {
-    if column < NX {
-        t.f_x[(row, column)]
-    } else if column < NX + NU {
-        t.f_u[(row, column - NX)]
-    } else {
-        0.0
-    }
-}
-
-/// Sets entry (row, column) of the tangents; nothing past the last column.
-#[inline(always)]
-fn set_tangent<const NX: usize, const NU: usize>(
-    t: &mut Linearization<NX, NU>,
-    row: usize,
-    column: usize,
-    value: f64,
-) {
-    if column < NX {
-        t.f_x[(row, column)] = value;
-    } else if column < NX + NU {
-        t.f_u[(row, column - NX)] = value;
     }
 }
 

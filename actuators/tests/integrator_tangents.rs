@@ -1,14 +1,14 @@
-//! Semi-implicit Euler's tangents (the analytic Jacobians chained through the stages, two
-//! columns at a time) equal forward-mode AD through the whole discrete step, for 1 to 9
-//! sub-steps, on models with the position-rate shortcut and smoothed dry friction (screw-cable
-//! and stiff SEA) and without it, with two inputs (McKibben pair, whose pressure rates take
-//! stage 2's model evaluation); one call for all sub-steps equals `linearize` and `propagate`
-//! step by step, bit for bit, and the state is the step's.
+//! Semi-implicit Euler's and RK4's tangents (the analytic Jacobians chained through the
+//! stages, two columns at a time) equal forward-mode AD through the whole discrete step, for
+//! 1 to 9 sub-steps, on models with the position-rate shortcut and smoothed dry friction
+//! (screw-cable and stiff SEA) and without it, with two inputs (McKibben pair, whose pressure
+//! rates take semi-implicit Euler's stage 2 model evaluation); one call for all sub-steps
+//! equals `linearize` and `propagate` step by step, bit for bit, and the state is the step's.
 
 use sinew_actuators::{McKibbenPair, ScrewCableSea, StiffSea};
 use sinew_dynamics::{
-    ContinuousDynamics, Discretized, Dynamics, Integrator, Linearization, SMatrix, SVector, Scalar,
-    SemiImplicitEuler,
+    ContinuousDynamics, Discretized, Dynamics, Integrator, Linearization, Rk4, SMatrix, SVector,
+    Scalar, SemiImplicitEuler,
 };
 
 /// A model seen through `derivative` and `is_velocity` only: no analytic Jacobian, so that
@@ -48,7 +48,8 @@ fn column_error<const R: usize, const C: usize>(
 }
 
 /// `exact_f` for a model whose analytic Jacobian's ẋ is bit for bit its `derivative` (the
-/// SEAs); the McKibben pair's is to rounding.
+/// SEAs), where semi-implicit Euler's linearised state is its step's bit for bit; the McKibben
+/// pair's ẋ is to rounding.
 fn compare<M, const NX: usize, const NU: usize>(
     name: &str,
     model: M,
@@ -58,10 +59,27 @@ fn compare<M, const NX: usize, const NU: usize>(
 ) where
     M: ContinuousDynamics<NX, NU> + Copy,
 {
+    compare_with(SemiImplicitEuler, name, model, exact_f, x, u);
+    // RK4's linearisation sums its stages' rates in another order than its step: f to rounding.
+    compare_with(Rk4, name, model, false, x, u);
+}
+
+fn compare_with<I, M, const NX: usize, const NU: usize>(
+    integrator: I,
+    name: &str,
+    model: M,
+    exact_f: bool,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+) where
+    I: Integrator + Copy + std::fmt::Debug,
+    M: ContinuousDynamics<NX, NU> + Copy,
+{
+    let name = format!("{name}, {integrator:?}");
     let dt = 1e-3;
     for substeps in 1..=9 {
-        let fast = Discretized::new(model, SemiImplicitEuler, dt).with_substeps(substeps);
-        let plain = Discretized::new(Plain(model), SemiImplicitEuler, dt).with_substeps(substeps);
+        let fast = Discretized::new(model, integrator, dt).with_substeps(substeps);
+        let plain = Discretized::new(Plain(model), integrator, dt).with_substeps(substeps);
         let (mut tangents, mut ad) = (Linearization::default(), Linearization::default());
         fast.linearize(x, u, &mut tangents);
         plain.linearize(x, u, &mut ad);
@@ -80,16 +98,16 @@ fn compare<M, const NX: usize, const NU: usize>(
 
         let h = dt / substeps as f64;
         let mut stepwise = Linearization::default();
-        assert!(SemiImplicitEuler.linearize(&model, x, u, h, &mut stepwise));
+        assert!(integrator.linearize(&model, x, u, h, &mut stepwise));
         for _ in 1..substeps {
-            assert!(SemiImplicitEuler.propagate(&model, u, h, &mut stepwise));
+            assert!(integrator.propagate(&model, u, h, &mut stepwise));
         }
         assert_eq!(stepwise, tangents, "{name}, {substeps} sub-steps");
     }
 }
 
 #[test]
-fn semi_implicit_tangents_equal_ad_through_the_step_for_every_sub_step_count() {
+fn the_tangents_equal_ad_through_the_step_for_every_sub_step_count() {
     let paper = ScrewCableSea::paper();
     assert!(paper.parameters.coulomb_friction > 0.0);
     // A sharper smooth sign: the friction's slope c·C_f·(1 − tanh²) dominates ∂θ̈m/∂θ̇m.
