@@ -129,6 +129,8 @@ impl Integrator for Rk4 {
                 let a = Lanes::splat(offset * dt);
                 let y: [Lanes; NX] = std::array::from_fn(|l| start[l].plus(k[l].times(a)));
                 k = std::array::from_fn(|i| {
+                    // The sum starts with the first kept product, as a dense product's sum
+                    // does (its other terms add only zeros).
                     let mut d: Option<Lanes> = None;
                     for (l, &kept) in nonzeros[i].iter().enumerate() {
                         if kept {
