@@ -308,7 +308,10 @@ where
 
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
-    use super::*;
+    use nalgebra::SVector;
+
+    use crate::solver::rollout::WarmStart;
+    use crate::solver::state::Solver;
     use crate::{ControlBounds, Options, Problem};
     use sinew_costs::QuadraticCost;
     use sinew_dynamics::{models::Pendulum, Discretized, Rk4, SMatrix};
