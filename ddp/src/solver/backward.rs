@@ -1,13 +1,17 @@
 //! The backward pass: the paper's eq. (9)–(17) with Tassa's control-limited step (ICRA 2014).
 
 use nalgebra::{Cholesky, SMatrix, SVector};
-use sinew_costs::Cost;
-use sinew_dynamics::{Dynamics, SecondOrder};
+use sinew_costs::{Cost, CostDerivatives};
+use sinew_dynamics::{Dynamics, Linearization, SecondOrder};
 
-use super::expansion::{expand, value_update, QExpansion};
+use super::expansion::{columns, dot, expand, value_update};
 use super::state::Solver;
 use crate::error::non_finite;
-use crate::{solve_box_qp, ControlBounds, Mode, Quantity, RegularizationKind, SolveError, Status};
+use crate::linear_qp::LinearQp;
+use crate::{
+    solve_box_qp, BoxQpOptions, ControlBounds, Mode, Quantity, RegularizationKind, SolveError,
+    Status,
+};
 
 /// The outcome of one backward pass.
 pub(super) enum BackwardPass<const NX: usize> {
@@ -47,6 +51,45 @@ impl<const NX: usize> KnotZeroValue<NX> {
     }
 }
 
+/// What every knot of one backward pass reads: the options hoisted out of the loop, the
+/// problem's dynamics and bounds, and the stage QP of general linear constraints.
+struct PassSetup<'a, D, const NX: usize, const NU: usize> {
+    dynamics: &'a D,
+    bounds: &'a ControlBounds<NU>,
+    box_qp: &'a BoxQpOptions,
+    linear_qp: &'a mut Option<LinearQp<NU>>,
+    lambda: f64,
+    full_ddp: bool,
+    state_regularization: bool,
+    bounded: bool,
+    gap: bool,
+}
+
+/// One stretch of knots whose derivatives are contiguous in the solver's buffers (the
+/// receding-horizon ring splits the horizon into at most two): entry i of every slice is knot
+/// `first_knot + i`.
+struct KnotRun<'a, const NX: usize, const NU: usize> {
+    first_knot: usize,
+    linearizations: &'a [Linearization<NX, NU>],
+    cost_derivatives: &'a [CostDerivatives<NX, NU>],
+    x: &'a [SVector<f64, NX>],
+    u: &'a [SVector<f64, NU>],
+    feedforward: &'a mut [SVector<f64, NU>],
+    gains: &'a mut [SMatrix<f64, NU, NX>],
+}
+
+/// What the pass carries from knot k + 1 to knot k.
+struct Sweep<const NX: usize, const NU: usize> {
+    v_x: SVector<f64, NX>,
+    v_xx: SMatrix<f64, NX, NX>,
+    hold_v_x: SVector<f64, NX>,
+    expected: [f64; 2],
+    gradient_norm: f64,
+    /// The step of knot k + 1 (the previous pass's last step at k = T − 1): the box-QP's
+    /// warm start.
+    warm: SVector<f64, NU>,
+}
+
 impl<D, C, const NX: usize, const NU: usize> Solver<D, C, NX, NU>
 where
     D: Dynamics<NX, NU>,
@@ -56,128 +99,78 @@ where
     /// `feedforward_work` and `gains_work`.
     pub(super) fn backward_pass(&mut self) -> Result<BackwardPass<NX>, SolveError> {
         let t = self.problem.horizon;
-        let lambda = self.lambda;
-        let full_ddp = self.options.mode == Mode::FullDdp;
-        let bounded = self.problem.bounds.is_active();
-        let mut v_x = self.terminal_derivatives.l_x;
-        let mut v_xx = self.terminal_derivatives.l_xx;
         let gap = self.initial_gap.is_some();
-        let mut hold_v_x = if gap { v_x } else { SVector::zeros() };
-        let mut expected = [0.0; 2];
-        let mut gradient_norm = 0.0;
-        let mut second_order = SecondOrder::<NX, NU>::default();
-
-        for k in (0..t).rev() {
-            let index = self.derivative_index(k);
-            let lin = &self.linearizations[index];
-            let c = &self.cost_derivatives[index];
-            let (f_x, f_u) = (&lin.f_x, &lin.f_u);
-
-            // (9)–(13), Gauss–Newton part.
-            let QExpansion {
-                q_x,
-                q_u,
-                mut q_xx,
-                mut q_ux,
-                mut q_uu,
-            } = expand(c, lin, &v_x, &v_xx);
-            if full_ddp {
-                // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13).
-                let (x, u) = (&self.solution.x[k], &self.solution.u[k]);
-                self.problem
-                    .dynamics
-                    .contract_second_order(x, u, &v_x, &mut second_order);
-                if !second_order.is_finite() {
-                    return Err(non_finite(
-                        k,
-                        Quantity::DynamicsSecondOrder,
-                        "backward pass",
-                    ));
-                }
-                // The value update reads Q_xx's upper triangle: keep it symmetric.
-                q_xx += (second_order.xx + second_order.xx.transpose()) * 0.5;
-                q_ux += second_order.ux;
-                q_uu += second_order.uu;
-            }
-
-            // Regularised Q_uu, Q_ux used for the step and the gains.
-            let (q_uu_reg, q_ux_reg) = match self.options.regularization.kind {
-                RegularizationKind::Control => {
-                    (q_uu + SMatrix::<f64, NU, NU>::identity() * lambda, q_ux)
-                }
-                RegularizationKind::State => {
-                    let f_u_t = f_u.transpose();
-                    (q_uu + f_u_t * f_u * lambda, q_ux + f_u_t * f_x * lambda)
-                }
-            };
-            let q_uu_reg = (q_uu_reg + q_uu_reg.transpose()) * 0.5;
-
-            // (14): the control step, within the box [u_lo − u, u_hi − u].
-            let (step, gain) = if let Some(qp) = &mut self.linear_qp {
-                match qp.solve(&q_uu_reg, &q_u, &q_ux_reg, &self.solution.u[k]) {
-                    Some(result) => result,
-                    None => return Ok(BackwardPass::Failed),
-                }
-            } else if let Some(newton) = interior_newton_step(
-                bounded,
-                &q_uu_reg,
-                &q_u,
-                &q_ux_reg,
-                &self.solution.u[k],
-                &self.problem.bounds,
-            ) {
-                newton
-            } else if bounded {
-                let u = &self.solution.u[k];
-                let bounds = &self.problem.bounds;
-                let warm = if k + 1 < t {
-                    self.feedforward_work[k + 1]
-                } else {
-                    self.solution.feedforward[k]
-                };
-                let qp = solve_box_qp(
-                    &q_uu_reg,
-                    &q_u,
-                    &(bounds.lower - u),
-                    &(bounds.upper - u),
-                    &warm,
-                    &self.options.box_qp,
-                );
-                if !qp.status.is_success() {
-                    return Ok(BackwardPass::Failed);
-                }
-                (qp.x, qp.free_solve(&q_ux_reg))
-            } else {
-                return Ok(BackwardPass::Failed);
-            };
-            if !step.iter().chain(gain.iter()).all(|v| v.is_finite()) {
+        let terminal = &self.terminal_derivatives;
+        let mut sweep = Sweep {
+            v_x: terminal.l_x,
+            v_xx: terminal.l_xx,
+            hold_v_x: if gap { terminal.l_x } else { SVector::zeros() },
+            expected: [0.0; 2],
+            gradient_norm: 0.0,
+            warm: self.solution.feedforward[t - 1],
+        };
+        let mut setup = PassSetup {
+            dynamics: &self.problem.dynamics,
+            bounds: &self.problem.bounds,
+            box_qp: &self.options.box_qp,
+            linear_qp: &mut self.linear_qp,
+            lambda: self.lambda,
+            full_ddp: self.options.mode == Mode::FullDdp,
+            state_regularization: self.options.regularization.kind == RegularizationKind::State,
+            bounded: self.problem.bounds.is_active(),
+            gap,
+        };
+        // Knot k's derivatives are at (k + offset) mod T: knots T − offset … T − 1 at the
+        // buffers' start, knots 0 … T − offset − 1 after them.
+        let offset = self.derivative_offset;
+        let wrap = t - offset;
+        let (lin_late, lin_early) = self.linearizations[..t].split_at(offset);
+        let (cost_late, cost_early) = self.cost_derivatives[..t].split_at(offset);
+        let (x_early, x_late) = self.solution.x[..t].split_at(wrap);
+        let (u_early, u_late) = self.solution.u[..t].split_at(wrap);
+        let (feedforward_early, feedforward_late) = self.feedforward_work[..t].split_at_mut(wrap);
+        let (gains_early, gains_late) = self.gains_work[..t].split_at_mut(wrap);
+        let runs = [
+            KnotRun {
+                first_knot: wrap,
+                linearizations: lin_late,
+                cost_derivatives: cost_late,
+                x: x_late,
+                u: u_late,
+                feedforward: feedforward_late,
+                gains: gains_late,
+            },
+            KnotRun {
+                first_knot: 0,
+                linearizations: lin_early,
+                cost_derivatives: cost_early,
+                x: x_early,
+                u: u_early,
+                feedforward: feedforward_early,
+                gains: gains_early,
+            },
+        ];
+        for run in runs {
+            if !sweep.run(&mut setup, run)? {
                 return Ok(BackwardPass::Failed);
             }
-
-            // (15)–(17), in the form that stays exact when the step is clamped (Tassa 2014).
-            let q = QExpansion {
-                q_x,
-                q_u,
-                q_xx,
-                q_ux,
-                q_uu,
-            };
-            value_update(&q, &step, &gain, &mut expected, &mut v_x, &mut v_xx);
-            if gap {
-                let next = hold_v_x;
-                hold_v_x = c.l_x + f_x.tr_mul(&next) + gain.tr_mul(&(c.l_u + f_u.tr_mul(&next)));
-            }
-
-            let u = &self.solution.u[k];
-            gradient_norm = step
-                .iter()
-                .zip(u.iter())
-                .map(|(s, u)| s.abs() / (u.abs() + 1.0))
-                .fold(gradient_norm, f64::max);
-            self.feedforward_work[k] = step;
-            self.gains_work[k] = gain;
         }
-        if !v_xx.iter().all(|v| v.is_finite()) {
+        // A non-finite step or gain on the Newton path is not tested at its knot: it makes
+        // V_xx (a gain), V_x and the expected reduction (a step) non-finite from there on.
+        let Sweep {
+            v_x,
+            v_xx,
+            hold_v_x,
+            expected,
+            gradient_norm,
+            ..
+        } = sweep;
+        if !v_xx
+            .iter()
+            .chain(v_x.iter())
+            .chain(expected.iter())
+            .all(|v| v.is_finite())
+        {
             return Ok(BackwardPass::Failed);
         }
         Ok(BackwardPass::Done {
@@ -224,6 +217,202 @@ where
         self.lambda = lambda;
         Ok(())
     }
+}
+
+impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
+    /// The knots of `run`, last first, their policy into the run's buffers. False when
+    /// Q_uu is not positive definite, a stage QP fails or a step or gain is not finite.
+    #[inline]
+    fn run<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        run: KnotRun<'_, NX, NU>,
+    ) -> Result<bool, SolveError> {
+        let n = run.linearizations.len();
+        let (cost_derivatives, x, u) = (
+            &run.cost_derivatives[..n],
+            &run.x[..n],
+            &run.u[..n],
+        );
+        let (feedforward, gains) = (&mut run.feedforward[..n], &mut run.gains[..n]);
+        for i in (0..n).rev() {
+            let knot = Knot {
+                k: run.first_knot + i,
+                lin: &run.linearizations[i],
+                c: &cost_derivatives[i],
+                x: &x[i],
+                u: &u[i],
+            };
+            let Some((step, gain)) = self.knot(setup, knot)? else {
+                return Ok(false);
+            };
+            feedforward[i] = step;
+            gains[i] = gain;
+        }
+        Ok(true)
+    }
+
+    /// One knot: (9)–(17). `None` when the knot ends the pass as failed.
+    #[inline(always)]
+    fn knot<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        knot: Knot<'_, NX, NU>,
+    ) -> Result<Option<Policy<NX, NU>>, SolveError> {
+        let Knot { k, lin, c, x, u } = knot;
+        // (9)–(13), Gauss–Newton part.
+        let mut q = expand(c, lin, &self.v_x, &self.v_xx);
+        if setup.full_ddp {
+            // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13).
+            let mut second_order = SecondOrder::<NX, NU>::default();
+            setup
+                .dynamics
+                .contract_second_order(x, u, &self.v_x, &mut second_order);
+            if !second_order.is_finite() {
+                return Err(non_finite(
+                    k,
+                    Quantity::DynamicsSecondOrder,
+                    "backward pass",
+                ));
+            }
+            // The value update and the step read Q_xx and Q_uu as symmetric: keep them so.
+            q.q_xx += (second_order.xx + second_order.xx.transpose()) * 0.5;
+            q.q_ux += second_order.ux;
+            q.q_uu += (second_order.uu + second_order.uu.transpose()) * 0.5;
+        }
+
+        // Regularised Q_uu, Q_ux used for the step and the gains (Q_uu stays symmetric).
+        let (mut q_uu_reg, mut q_ux_reg) = (q.q_uu, q.q_ux);
+        if setup.state_regularization {
+            let (f_x, f_u) = (columns(&lin.f_x), columns(&lin.f_u));
+            for a in 0..NU {
+                for b in 0..NU {
+                    q_uu_reg[(a, b)] += setup.lambda * dot(&f_u[a], &f_u[b]);
+                }
+                for j in 0..NX {
+                    q_ux_reg[(a, j)] += setup.lambda * dot(&f_u[a], &f_x[j]);
+                }
+            }
+        } else {
+            for a in 0..NU {
+                q_uu_reg[(a, a)] += setup.lambda;
+            }
+        }
+
+        // (14): the control step, within the box [u_lo − u, u_hi − u].
+        let newton = if setup.linear_qp.is_none() {
+            interior_newton_step(
+                setup.bounded,
+                &q_uu_reg,
+                &q.q_u,
+                &q_ux_reg,
+                u,
+                setup.bounds,
+            )
+        } else {
+            None
+        };
+        let (step, gain) = match newton {
+            // Tested here only in full DDP, whose next contraction must see a finite V_x.
+            Some(policy) if !setup.full_ddp || policy_finite(&policy) => policy,
+            Some(_) => return Ok(None),
+            None => {
+                // A non-finite entry carried from an earlier knot ends the pass before a QP
+                // sees it.
+                if !q_uu_reg
+                    .iter()
+                    .chain(q.q_u.iter())
+                    .chain(q_ux_reg.iter())
+                    .all(|v| v.is_finite())
+                {
+                    return Ok(None);
+                }
+                let policy = if let Some(qp) = setup.linear_qp {
+                    match qp.solve(&q_uu_reg, &q.q_u, &q_ux_reg, u) {
+                        Some(policy) => policy,
+                        None => return Ok(None),
+                    }
+                } else if setup.bounded {
+                    let bounds = setup.bounds;
+                    let qp = solve_box_qp(
+                        &q_uu_reg,
+                        &q.q_u,
+                        &(bounds.lower - u),
+                        &(bounds.upper - u),
+                        &self.warm,
+                        setup.box_qp,
+                    );
+                    if !qp.status.is_success() {
+                        return Ok(None);
+                    }
+                    (qp.x, qp.free_solve(&q_ux_reg))
+                } else {
+                    return Ok(None);
+                };
+                if !policy_finite(&policy) {
+                    return Ok(None);
+                }
+                policy
+            }
+        };
+
+        // (15)–(17), in the form that stays exact when the step is clamped (Tassa 2014).
+        value_update(
+            &q,
+            &step,
+            &gain,
+            &mut self.expected,
+            &mut self.v_x,
+            &mut self.v_xx,
+        );
+        if setup.gap {
+            self.hold_v_x = hold_gradient(c, lin, &gain, &self.hold_v_x);
+        }
+        self.gradient_norm = step
+            .iter()
+            .zip(u.iter())
+            .map(|(s, u)| s.abs() / (u.abs() + 1.0))
+            .fold(self.gradient_norm, f64::max);
+        self.warm = step;
+        Ok(Some((step, gain)))
+    }
+}
+
+/// One knot's inputs to the backward pass.
+struct Knot<'a, const NX: usize, const NU: usize> {
+    k: usize,
+    lin: &'a Linearization<NX, NU>,
+    c: &'a CostDerivatives<NX, NU>,
+    x: &'a SVector<f64, NX>,
+    u: &'a SVector<f64, NU>,
+}
+
+/// A stage policy: the step k and the gain K.
+type Policy<const NX: usize, const NU: usize> = (SVector<f64, NU>, SMatrix<f64, NU, NX>);
+
+/// Every entry of the step and the gain is finite.
+#[inline]
+fn policy_finite<const NX: usize, const NU: usize>((step, gain): &Policy<NX, NU>) -> bool {
+    step.iter().chain(gain.iter()).all(|v| v.is_finite())
+}
+
+/// The gap gradient one knot earlier: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next).
+#[inline(always)]
+fn hold_gradient<const NX: usize, const NU: usize>(
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    gain: &SMatrix<f64, NU, NX>,
+    next: &SVector<f64, NX>,
+) -> SVector<f64, NX> {
+    let (f_x, f_u, next) = (columns(&lin.f_x), columns(&lin.f_u), &columns(next)[0]);
+    let control: [f64; NU] = std::array::from_fn(|a| c.l_u[a] + dot(&f_u[a], next));
+    SVector::from_fn(|i, _| {
+        let mut g = c.l_x[i] + dot(&f_x[i], next);
+        for (a, control) in control.iter().enumerate() {
+            g += gain[(a, i)] * control;
+        }
+        g
+    })
 }
 
 /// The Newton step −Q_uu⁻¹Q_u and gain −Q_uu⁻¹Q_ux when Q_uu is positive definite and (with

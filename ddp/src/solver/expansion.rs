@@ -17,32 +17,63 @@ pub(super) struct QExpansion<const NX: usize, const NU: usize> {
     pub(super) q_xx: SMatrix<f64, NX, NX>,
     /// Q_ux = l_ux + f_uᵀV'_xx f_x.
     pub(super) q_ux: SMatrix<f64, NU, NX>,
-    /// Q_uu = l_uu + f_uᵀV'_xx f_u.
+    /// Q_uu = l_uu + f_uᵀV'_xx f_u, exactly symmetric.
     pub(super) q_uu: SMatrix<f64, NU, NU>,
 }
 
-/// Σ_l a[(l, i)]·b[(l, j)]: column i of `a` against column j of `b`.
+/// The columns of a fixed-size matrix, each contiguous (nalgebra stores them so).
 #[inline(always)]
-fn column_dot<const N: usize, const CA: usize, const CB: usize>(
-    a: &SMatrix<f64, N, CA>,
-    i: usize,
-    b: &SMatrix<f64, N, CB>,
-    j: usize,
-) -> f64 {
-    let (a, b) = (
-        &a.as_slice()[i * N..(i + 1) * N],
-        &b.as_slice()[j * N..(j + 1) * N],
-    );
-    let mut sum = 0.0;
-    for l in 0..N {
-        sum += a[l] * b[l];
+pub(super) fn columns<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> &[[f64; R]; C] {
+    &m.data.0
+}
+
+/// a·b, the products summed in two interleaved lanes (even and odd rows), which the compiler
+/// maps onto packed SIMD registers instead of one serial chain of additions.
+#[inline(always)]
+pub(super) fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    match N {
+        0 => 0.0,
+        1 => a[0] * b[0],
+        _ => {
+            let (mut even, mut odd) = (a[0] * b[0], a[1] * b[1]);
+            let mut l = 2;
+            while l + 1 < N {
+                even += a[l] * b[l];
+                odd += a[l + 1] * b[l + 1];
+                l += 2;
+            }
+            if l < N {
+                even += a[l] * b[l];
+            }
+            even + odd
+        }
     }
-    sum
+}
+
+/// M·f as the sum of M's columns scaled by f's entries: every row of the result accumulates
+/// independently, so the rows share packed SIMD registers.
+#[inline(always)]
+fn matrix_vector<const N: usize>(m: &[[f64; N]; N], f: &[f64; N]) -> [f64; N] {
+    let mut w = [0.0; N];
+    if N == 0 {
+        return w;
+    }
+    for i in 0..N {
+        w[i] = m[0][i] * f[0];
+    }
+    for l in 1..N {
+        for i in 0..N {
+            w[i] += m[l][i] * f[l];
+        }
+    }
+    w
 }
 
 /// Q's expansion from the cost's derivatives `c`, the linearisation `lin` and the next knot's
-/// value gradient `v_x` and (symmetric) Hessian `v_xx`. The cost Hessian's off-diagonal
-/// pairs enter as their mean, as a symmetrised Q_xx would have them.
+/// value gradient `v_x` and (symmetric) Hessian `v_xx`. V'_xx·f_x and V'_xx·f_u are formed a
+/// column at a time and each column is used at once: Q_xx's upper triangle, Q_ux, Q_uu's
+/// upper triangle. The cost Hessians' off-diagonal pairs enter as their mean, as a
+/// symmetrised Q_xx, Q_uu would have them.
 #[inline(always)]
 pub(super) fn expand<const NX: usize, const NU: usize>(
     c: &CostDerivatives<NX, NU>,
@@ -50,26 +81,40 @@ pub(super) fn expand<const NX: usize, const NU: usize>(
     v_x: &SVector<f64, NX>,
     v_xx: &SMatrix<f64, NX, NX>,
 ) -> QExpansion<NX, NU> {
-    let (f_x, f_u) = (&lin.f_x, &lin.f_u);
-    let v_xx_f_x = v_xx * f_x;
-    let v_xx_f_u = v_xx * f_u;
+    let (f_x, f_u, v) = (columns(&lin.f_x), columns(&lin.f_u), columns(v_xx));
+    let v_x = &columns(v_x)[0];
     let mut q_xx = SMatrix::<f64, NX, NX>::zeros();
+    let mut q_ux = SMatrix::<f64, NU, NX>::zeros();
     for j in 0..NX {
+        let w = matrix_vector(v, &f_x[j]);
         for i in 0..j {
             let l = 0.5 * (c.l_xx[(i, j)] + c.l_xx[(j, i)]);
-            let q = l + column_dot(f_x, i, &v_xx_f_x, j);
+            let q = l + dot(&f_x[i], &w);
             q_xx[(i, j)] = q;
             q_xx[(j, i)] = q;
         }
-        q_xx[(j, j)] = c.l_xx[(j, j)] + column_dot(f_x, j, &v_xx_f_x, j);
+        q_xx[(j, j)] = c.l_xx[(j, j)] + dot(&f_x[j], &w);
+        for a in 0..NU {
+            q_ux[(a, j)] = c.l_ux[(a, j)] + dot(&f_u[a], &w);
+        }
     }
-    let v_x_matrix = SMatrix::<f64, NX, 1>::from_column_slice(v_x.as_slice());
+    let mut q_uu = SMatrix::<f64, NU, NU>::zeros();
+    for b in 0..NU {
+        let w = matrix_vector(v, &f_u[b]);
+        for a in 0..b {
+            let l = 0.5 * (c.l_uu[(a, b)] + c.l_uu[(b, a)]);
+            let q = l + dot(&f_u[a], &w);
+            q_uu[(a, b)] = q;
+            q_uu[(b, a)] = q;
+        }
+        q_uu[(b, b)] = c.l_uu[(b, b)] + dot(&f_u[b], &w);
+    }
     QExpansion {
-        q_x: SVector::from_fn(|i, _| c.l_x[i] + column_dot(f_x, i, &v_x_matrix, 0)),
-        q_u: SVector::from_fn(|a, _| c.l_u[a] + column_dot(f_u, a, &v_x_matrix, 0)),
+        q_x: SVector::from_fn(|i, _| c.l_x[i] + dot(&f_x[i], v_x)),
+        q_u: SVector::from_fn(|a, _| c.l_u[a] + dot(&f_u[a], v_x)),
         q_xx,
-        q_ux: SMatrix::from_fn(|a, j| c.l_ux[(a, j)] + column_dot(f_u, a, &v_xx_f_x, j)),
-        q_uu: SMatrix::from_fn(|a, b| c.l_uu[(a, b)] + column_dot(f_u, a, &v_xx_f_u, b)),
+        q_ux,
+        q_uu,
     }
 }
 
@@ -86,15 +131,26 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
     v_x: &mut SVector<f64, NX>,
     v_xx: &mut SMatrix<f64, NX, NX>,
 ) {
-    let q_uu_step = q.q_uu * step;
-    expected[0] += step.dot(&q.q_u);
-    expected[1] += 0.5 * step.dot(&q_uu_step);
-    // Q_uu K + Q_ux: what multiplies Kᵀ on the left in V_xx.
-    let left = q.q_uu * gain + q.q_ux;
+    let q_uu = columns(&q.q_uu);
+    // Q_uu k (Q_uu is symmetric: its columns are its rows).
+    let q_uu_step: [f64; NU] = std::array::from_fn(|a| dot(&q_uu[a], &columns(step)[0]));
+    let step_entries = &columns(step)[0];
+    expected[0] += dot(step_entries, &columns(&q.q_u)[0]);
+    expected[1] += 0.5 * dot(step_entries, &q_uu_step);
+    // Q_uu K + Q_ux: what multiplies Kᵀ on the left in V_xx, and Q_uu k + Q_u, what
+    // multiplies it in V_x.
+    let gain_columns = columns(gain);
+    let mut left = q.q_ux;
+    for j in 0..NX {
+        for a in 0..NU {
+            left[(a, j)] += dot(&q_uu[a], &gain_columns[j]);
+        }
+    }
+    let pull: [f64; NU] = std::array::from_fn(|a| q_uu_step[a] + q.q_u[a]);
     for i in 0..NX {
         let mut g = q.q_x[i];
         for a in 0..NU {
-            g += gain[(a, i)] * (q_uu_step[a] + q.q_u[a]) + q.q_ux[(a, i)] * step[a];
+            g += gain[(a, i)] * pull[a] + q.q_ux[(a, i)] * step[a];
         }
         v_x[i] = g;
     }
@@ -131,18 +187,20 @@ mod tests {
     }
 
     /// The loops against the textbook products (eq. 9–13, 15–17 with nalgebra's operators and
-    /// an explicit symmetrisation), for NX = 4 with one and with two controls.
-    fn against_products<const NU: usize>(seed: u64) {
+    /// an explicit symmetrisation), for NX = 4 with one and with two controls and for NX = 3
+    /// with two.
+    fn against_products<const NX: usize, const NU: usize>(seed: u64) {
         let mut r = numbers(seed);
-        let lin = Linearization::<4, NU> {
+        let lin = Linearization::<NX, NU> {
             f: SVector::from_fn(|_, _| r()),
             f_x: SMatrix::from_fn(|_, _| r()),
             f_u: SMatrix::from_fn(|_, _| r()),
         };
-        let a = SMatrix::<f64, 4, 4>::from_fn(|_, _| r());
-        let l_xx = a * a.transpose();
+        let a = SMatrix::<f64, NX, NX>::from_fn(|_, _| r());
+        // An asymmetric cost Hessian l_xx enters as its symmetric part.
+        let l_xx = a * a.transpose() + SMatrix::from_fn(|i, j| if i < j { 0.1 } else { 0.0 });
         let b = SMatrix::<f64, NU, NU>::from_fn(|_, _| r());
-        let c = CostDerivatives::<4, NU> {
+        let c = CostDerivatives::<NX, NU> {
             value: r(),
             l_x: SVector::from_fn(|_, _| r()),
             l_u: SVector::from_fn(|_, _| r()),
@@ -150,21 +208,24 @@ mod tests {
             l_uu: b * b.transpose() + SMatrix::identity(),
             l_ux: SMatrix::from_fn(|_, _| r()),
         };
-        let v = SMatrix::<f64, 4, 4>::from_fn(|_, _| r());
+        let v = SMatrix::<f64, NX, NX>::from_fn(|_, _| r());
         let v_xx = v * v.transpose();
-        let v_x = SVector::<f64, 4>::from_fn(|_, _| r());
+        let v_xx = (v_xx + v_xx.transpose()) * 0.5;
+        let v_x = SVector::<f64, NX>::from_fn(|_, _| r());
         let (f_x, f_u) = (lin.f_x, lin.f_u);
 
         let q = expand(&c, &lin, &v_x, &v_xx);
         close(&q.q_x, &(c.l_x + f_x.transpose() * v_x));
         close(&q.q_u, &(c.l_u + f_u.transpose() * v_x));
-        close(&q.q_xx, &(c.l_xx + f_x.transpose() * v_xx * f_x));
+        let want_q_xx = (c.l_xx + c.l_xx.transpose()) * 0.5 + f_x.transpose() * v_xx * f_x;
+        close(&q.q_xx, &want_q_xx);
         assert_eq!(q.q_xx, q.q_xx.transpose());
         close(&q.q_ux, &(c.l_ux + f_u.transpose() * v_xx * f_x));
         close(&q.q_uu, &(c.l_uu + f_u.transpose() * v_xx * f_u));
+        assert_eq!(q.q_uu, q.q_uu.transpose());
 
         let step = SVector::<f64, NU>::from_fn(|_, _| r());
-        let gain = SMatrix::<f64, NU, 4>::from_fn(|_, _| r());
+        let gain = SMatrix::<f64, NU, NX>::from_fn(|_, _| r());
         let (mut expected, mut new_v_x, mut new_v_xx) = ([0.0; 2], v_x, v_xx);
         value_update(&q, &step, &gain, &mut expected, &mut new_v_x, &mut new_v_xx);
         let (q_uu, q_ux) = (q.q_uu, q.q_ux);
@@ -185,8 +246,34 @@ mod tests {
     #[test]
     fn loops_match_the_matrix_products() {
         for seed in 1..20 {
-            against_products::<1>(seed);
-            against_products::<2>(seed);
+            against_products::<4, 1>(seed);
+            against_products::<4, 2>(seed);
+            against_products::<3, 2>(seed);
+            against_products::<5, 3>(seed);
+        }
+    }
+
+    /// The two-lane dot product and the column-wise matrix–vector product against nalgebra's,
+    /// for odd and even sizes.
+    #[test]
+    fn dot_and_matrix_vector_match_nalgebra() {
+        fn check<const N: usize>(seed: u64) {
+            let mut r = numbers(seed);
+            let m = SMatrix::<f64, N, N>::from_fn(|_, _| r());
+            let (a, b) = (
+                SVector::<f64, N>::from_fn(|_, _| r()),
+                SVector::<f64, N>::from_fn(|_, _| r()),
+            );
+            assert!((dot(&columns(&a)[0], &columns(&b)[0]) - a.dot(&b)).abs() <= 1e-14);
+            let w = SVector::from(matrix_vector(columns(&m), &columns(&a)[0]));
+            close(&w, &(m * a));
+        }
+        for seed in 1..10 {
+            check::<1>(seed);
+            check::<2>(seed);
+            check::<3>(seed);
+            check::<4>(seed);
+            check::<7>(seed);
         }
     }
 }
