@@ -1,20 +1,18 @@
 //! The backward pass's arithmetic at one knot: the Gauss–Newton expansion of Q (paper eq.
 //! 9–13) and the value function (15)–(17) a policy leaves, in fixed-size loops that compute
-//! each symmetric matrix (Q_xx, V_xx) once per entry pair and read columns, which are
-//! contiguous, instead of building transposes.
+//! each symmetric matrix (Q_uu, Q_xx, V_xx) once per entry pair and read columns, which are
+//! contiguous, instead of building transposes. The control part of Q comes first (the step
+//! needs it); Q_x and Q_xx are formed inside the value update, each entry used as it is made,
+//! so that no NX × NX intermediate is held across the step's computation.
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
 use sinew_dynamics::Linearization;
 
-/// The quadratic model of Q(δx, δu) at one knot.
-pub(super) struct QExpansion<const NX: usize, const NU: usize> {
-    /// Q_x = l_x + f_xᵀV'_x.
-    pub(super) q_x: SVector<f64, NX>,
+/// The control part of Q's quadratic model at one knot: what the step and the gains need.
+pub(super) struct ControlExpansion<const NX: usize, const NU: usize> {
     /// Q_u = l_u + f_uᵀV'_x.
     pub(super) q_u: SVector<f64, NU>,
-    /// Q_xx = l_xx + f_xᵀV'_xx f_x, exactly symmetric.
-    pub(super) q_xx: SMatrix<f64, NX, NX>,
     /// Q_ux = l_ux + f_uᵀV'_xx f_x.
     pub(super) q_ux: SMatrix<f64, NU, NX>,
     /// Q_uu = l_uu + f_uᵀV'_xx f_u, exactly symmetric.
@@ -69,38 +67,25 @@ fn matrix_vector<const N: usize>(m: &[[f64; N]; N], f: &[f64; N]) -> [f64; N] {
     w
 }
 
-/// Q's expansion from the cost's derivatives `c`, the linearisation `lin` and the next knot's
-/// value gradient `v_x` and (symmetric) Hessian `v_xx`. V'_xx·f_x and V'_xx·f_u are formed a
-/// column at a time and each column is used at once: Q_xx's upper triangle, Q_ux, Q_uu's
-/// upper triangle. The cost Hessians' off-diagonal pairs enter as their mean, as a
-/// symmetrised Q_xx, Q_uu would have them.
+/// Q's control part from the cost's derivatives `c`, the linearisation `lin` and the next
+/// knot's value gradient `v_x` and (symmetric) Hessian `v_xx`: V'_xx·f_u a column at a time,
+/// each column used at once for Q_ux and Q_uu's upper triangle. l_uu's off-diagonal pairs
+/// enter as their mean, as a symmetrised Q_uu would have them.
 #[inline(always)]
-pub(super) fn expand<const NX: usize, const NU: usize>(
+pub(super) fn expand_control<const NX: usize, const NU: usize>(
     c: &CostDerivatives<NX, NU>,
     lin: &Linearization<NX, NU>,
     v_x: &SVector<f64, NX>,
     v_xx: &SMatrix<f64, NX, NX>,
-) -> QExpansion<NX, NU> {
+) -> ControlExpansion<NX, NU> {
     let (f_x, f_u, v) = (columns(&lin.f_x), columns(&lin.f_u), columns(v_xx));
-    let v_x = &columns(v_x)[0];
-    let mut q_xx = SMatrix::<f64, NX, NX>::zeros();
     let mut q_ux = SMatrix::<f64, NU, NX>::zeros();
-    for j in 0..NX {
-        let w = matrix_vector(v, &f_x[j]);
-        for i in 0..j {
-            let l = 0.5 * (c.l_xx[(i, j)] + c.l_xx[(j, i)]);
-            let q = l + dot(&f_x[i], &w);
-            q_xx[(i, j)] = q;
-            q_xx[(j, i)] = q;
-        }
-        q_xx[(j, j)] = c.l_xx[(j, j)] + dot(&f_x[j], &w);
-        for a in 0..NU {
-            q_ux[(a, j)] = c.l_ux[(a, j)] + dot(&f_u[a], &w);
-        }
-    }
     let mut q_uu = SMatrix::<f64, NU, NU>::zeros();
     for b in 0..NU {
         let w = matrix_vector(v, &f_u[b]);
+        for j in 0..NX {
+            q_ux[(b, j)] = c.l_ux[(b, j)] + dot(&w, &f_x[j]);
+        }
         for a in 0..b {
             let l = 0.5 * (c.l_uu[(a, b)] + c.l_uu[(b, a)]);
             let q = l + dot(&f_u[a], &w);
@@ -109,10 +94,9 @@ pub(super) fn expand<const NX: usize, const NU: usize>(
         }
         q_uu[(b, b)] = c.l_uu[(b, b)] + dot(&f_u[b], &w);
     }
-    QExpansion {
-        q_x: SVector::from_fn(|i, _| c.l_x[i] + dot(&f_x[i], v_x)),
+    let v_x = &columns(v_x)[0];
+    ControlExpansion {
         q_u: SVector::from_fn(|a, _| c.l_u[a] + dot(&f_u[a], v_x)),
-        q_xx,
         q_ux,
         q_uu,
     }
@@ -120,21 +104,27 @@ pub(super) fn expand<const NX: usize, const NU: usize>(
 
 /// The value function at the knot under the policy δu = step + gain·δx, in the form that stays
 /// exact when the step is clamped (Tassa 2014): V_x = Q_x + Kᵀ(Q_uu k + Q_u) + Q_uxᵀk and
-/// V_xx = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK (computed once per symmetric pair). Adds the
-/// step's terms k·Q_u and ½k·Q_uu k to `expected`.
+/// V_xx = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK, with Q_x = l_x + f_xᵀV'_x and
+/// Q_xx = l_xx + f_xᵀV'_xx f_x formed on the way: V'_xx·f_x a column at a time, each column
+/// giving one column of V_xx's upper triangle (mirrored below). l_xx's off-diagonal pairs
+/// enter as their mean. `q` is the knot's [`expand_control`] of the same `v_x`, `v_xx`,
+/// which the result replaces; the step's terms k·Q_u and ½k·Q_uu k are added to `expected`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn value_update<const NX: usize, const NU: usize>(
-    q: &QExpansion<NX, NU>,
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    q: &ControlExpansion<NX, NU>,
     step: &SVector<f64, NU>,
     gain: &SMatrix<f64, NU, NX>,
     expected: &mut [f64; 2],
     v_x: &mut SVector<f64, NX>,
     v_xx: &mut SMatrix<f64, NX, NX>,
 ) {
-    let q_uu = columns(&q.q_uu);
-    // Q_uu k (Q_uu is symmetric: its columns are its rows).
-    let q_uu_step: [f64; NU] = std::array::from_fn(|a| dot(&q_uu[a], &columns(step)[0]));
+    let (f_x, q_uu) = (columns(&lin.f_x), columns(&q.q_uu));
     let step_entries = &columns(step)[0];
+    // Q_uu k (Q_uu is symmetric: its columns are its rows).
+    let q_uu_step: [f64; NU] = std::array::from_fn(|a| dot(&q_uu[a], step_entries));
     expected[0] += dot(step_entries, &columns(&q.q_u)[0]);
     expected[1] += 0.5 * dot(step_entries, &q_uu_step);
     // Q_uu K + Q_ux: what multiplies Kᵀ on the left in V_xx, and Q_uu k + Q_u, what
@@ -147,23 +137,31 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
     }
     let pull: [f64; NU] = std::array::from_fn(|a| q_uu_step[a] + q.q_u[a]);
-    for i in 0..NX {
-        let mut g = q.q_x[i];
+    let next_v_x = &columns(v_x)[0];
+    let new_v_x = SVector::<f64, NX>::from_fn(|i, _| {
+        let mut g = c.l_x[i] + dot(&f_x[i], next_v_x);
         for a in 0..NU {
             g += gain[(a, i)] * pull[a] + q.q_ux[(a, i)] * step[a];
         }
-        v_x[i] = g;
-    }
+        g
+    });
+    let mut new_v_xx = SMatrix::<f64, NX, NX>::zeros();
+    let (v, q_ux) = (columns(v_xx), columns(&q.q_ux));
     for j in 0..NX {
-        for i in 0..=j {
-            let mut h = q.q_xx[(i, j)];
-            for a in 0..NU {
-                h += gain[(a, i)] * left[(a, j)] + q.q_ux[(a, i)] * gain[(a, j)];
-            }
-            v_xx[(i, j)] = h;
-            v_xx[(j, i)] = h;
+        let w = matrix_vector(v, &f_x[j]);
+        // The policy's terms of V_xx(i, j): K_iᵀ(Q_uu K + Q_ux)_j + Q_ux,iᵀK_j.
+        let (left_j, gain_j) = (&columns(&left)[j], &gain_columns[j]);
+        let policy = |i: usize| dot(&gain_columns[i], left_j) + dot(&q_ux[i], gain_j);
+        for i in 0..j {
+            let l = 0.5 * (c.l_xx[(i, j)] + c.l_xx[(j, i)]);
+            let h = l + dot(&f_x[i], &w) + policy(i);
+            new_v_xx[(i, j)] = h;
+            new_v_xx[(j, i)] = h;
         }
+        new_v_xx[(j, j)] = c.l_xx[(j, j)] + dot(&f_x[j], &w) + policy(j);
     }
+    *v_x = new_v_x;
+    *v_xx = new_v_xx;
 }
 
 #[cfg(test)]
@@ -214,12 +212,8 @@ mod tests {
         let v_x = SVector::<f64, NX>::from_fn(|_, _| r());
         let (f_x, f_u) = (lin.f_x, lin.f_u);
 
-        let q = expand(&c, &lin, &v_x, &v_xx);
-        close(&q.q_x, &(c.l_x + f_x.transpose() * v_x));
+        let q = expand_control(&c, &lin, &v_x, &v_xx);
         close(&q.q_u, &(c.l_u + f_u.transpose() * v_x));
-        let want_q_xx = (c.l_xx + c.l_xx.transpose()) * 0.5 + f_x.transpose() * v_xx * f_x;
-        close(&q.q_xx, &want_q_xx);
-        assert_eq!(q.q_xx, q.q_xx.transpose());
         close(&q.q_ux, &(c.l_ux + f_u.transpose() * v_xx * f_x));
         close(&q.q_uu, &(c.l_uu + f_u.transpose() * v_xx * f_u));
         assert_eq!(q.q_uu, q.q_uu.transpose());
@@ -227,15 +221,26 @@ mod tests {
         let step = SVector::<f64, NU>::from_fn(|_, _| r());
         let gain = SMatrix::<f64, NU, NX>::from_fn(|_, _| r());
         let (mut expected, mut new_v_x, mut new_v_xx) = ([0.0; 2], v_x, v_xx);
-        value_update(&q, &step, &gain, &mut expected, &mut new_v_x, &mut new_v_xx);
+        value_update(
+            &c,
+            &lin,
+            &q,
+            &step,
+            &gain,
+            &mut expected,
+            &mut new_v_x,
+            &mut new_v_xx,
+        );
+        let q_x = c.l_x + f_x.transpose() * v_x;
+        let q_xx = (c.l_xx + c.l_xx.transpose()) * 0.5 + f_x.transpose() * v_xx * f_x;
         let (q_uu, q_ux) = (q.q_uu, q.q_ux);
         let q_uu_step = q_uu * step;
-        let want_v_x = q.q_x
+        let want_v_x = q_x
             + gain.transpose() * q_uu_step
             + gain.transpose() * q.q_u
             + q_ux.transpose() * step;
         let cross = gain.transpose() * q_ux;
-        let want_v_xx = q.q_xx + gain.transpose() * q_uu * gain + cross + cross.transpose();
+        let want_v_xx = q_xx + gain.transpose() * q_uu * gain + cross + cross.transpose();
         close(&new_v_x, &want_v_x);
         close(&new_v_xx, &((want_v_xx + want_v_xx.transpose()) * 0.5));
         assert_eq!(new_v_xx, new_v_xx.transpose());

@@ -4,9 +4,10 @@
 //! One [`Solver`] type, its methods grouped by idea: [`state`] holds the struct and its
 //! accessors, [`solve`] the entry point, [`outer`] the augmented-Lagrangian loop around
 //! [`iterate`] (one DDP iteration after another), whose steps are the derivative pass
-//! ([`derivatives`]), the backward pass ([`backward`]), the stopping tests ([`stopping`]), the
-//! line search ([`line_search`]) over the forward rollouts ([`rollout`]) and the
-//! regularisation schedule ([`regularization`]).
+//! ([`derivatives`]), the backward pass ([`backward`], knot by knot in [`sweep`] with the
+//! arithmetic of [`expansion`]), the stopping tests ([`stopping`]), the line search
+//! ([`line_search`]) over the forward rollouts ([`rollout`]) and the regularisation schedule
+//! ([`regularization`]).
 
 mod backward;
 mod carried;
@@ -20,6 +21,7 @@ mod rollout;
 mod solve;
 mod state;
 mod stopping;
+mod sweep;
 
 pub use rollout::WarmStart;
 pub use state::Solver;

@@ -1,0 +1,473 @@
+//! The backward pass's recursion from knot to knot: what it carries (V_x, V_xx, the gap
+//! gradient, the expected reduction) and one knot's step, gain and value update.
+//!
+//! Most passes are Gauss–Newton with box bounds at most, and at most knots the Newton step is
+//! inside the box: those knots take a lean path with no call in it, so that the value
+//! function stays in registers from one knot to the next. A knot whose step needs the box-QP
+//! finishes in a separate cold function, and full DDP or general linear constraints take the
+//! general path for the whole pass.
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+use sinew_costs::CostDerivatives;
+use sinew_dynamics::{Dynamics, Linearization, SecondOrder};
+
+use super::expansion::{columns, dot, expand_control, value_update, ControlExpansion};
+use crate::error::non_finite;
+use crate::linear_qp::LinearQp;
+use crate::{solve_box_qp, BoxQpOptions, ControlBounds, Quantity, SolveError};
+
+/// What every knot of one backward pass reads: the options hoisted out of the loop, the
+/// problem's dynamics and bounds, and the stage QP of general linear constraints.
+pub(super) struct PassSetup<'a, D, const NX: usize, const NU: usize> {
+    pub(super) dynamics: &'a D,
+    pub(super) bounds: &'a ControlBounds<NU>,
+    pub(super) box_qp: &'a BoxQpOptions,
+    pub(super) linear_qp: &'a mut Option<LinearQp<NU>>,
+    /// λ.
+    pub(super) lambda: f64,
+    pub(super) full_ddp: bool,
+    /// λ goes into V'_xx inside Q_uu and Q_ux instead of onto Q_uu.
+    pub(super) state_regularization: bool,
+    pub(super) bounded: bool,
+    /// A carried tick's gap is open: the gap gradient is taken along.
+    pub(super) gap: bool,
+}
+
+/// One stretch of knots whose derivatives are contiguous in the solver's buffers (the
+/// receding-horizon ring splits the horizon into at most two): entry i of every slice is knot
+/// `first_knot + i`.
+pub(super) struct KnotRun<'a, const NX: usize, const NU: usize> {
+    pub(super) first_knot: usize,
+    pub(super) linearizations: &'a [Linearization<NX, NU>],
+    pub(super) cost_derivatives: &'a [CostDerivatives<NX, NU>],
+    pub(super) x: &'a [SVector<f64, NX>],
+    pub(super) u: &'a [SVector<f64, NU>],
+    pub(super) feedforward: &'a mut [SVector<f64, NU>],
+    pub(super) gains: &'a mut [SMatrix<f64, NU, NX>],
+}
+
+/// What the pass carries from knot k + 1 to knot k.
+pub(super) struct Sweep<const NX: usize, const NU: usize> {
+    /// V_x of knot k + 1.
+    pub(super) v_x: SVector<f64, NX>,
+    /// V_xx of knot k + 1.
+    pub(super) v_xx: SMatrix<f64, NX, NX>,
+    /// The gap gradient of knot k + 1 (see `KnotZeroValue`), zero while no gap is open.
+    pub(super) hold_v_x: SVector<f64, NX>,
+    /// Σ k·Q_u and Σ ½k·Q_uu k over the knots so far.
+    pub(super) expected: [f64; 2],
+    /// max |k_i| / (|u_i| + 1) over the knots so far.
+    pub(super) gradient_norm: f64,
+    /// The step of knot k + 1 (the previous pass's last step at k = T − 1): the box-QP's
+    /// warm start.
+    pub(super) warm: SVector<f64, NU>,
+}
+
+/// One knot's inputs to the backward pass.
+struct Knot<'a, const NX: usize, const NU: usize> {
+    k: usize,
+    lin: &'a Linearization<NX, NU>,
+    c: &'a CostDerivatives<NX, NU>,
+    x: &'a SVector<f64, NX>,
+    u: &'a SVector<f64, NU>,
+}
+
+/// A stage policy: the step k and the gain K.
+type Policy<const NX: usize, const NU: usize> = (SVector<f64, NU>, SMatrix<f64, NU, NX>);
+
+impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
+    /// The knots of `run`, last first, their policy into the run's buffers: the lean path
+    /// when `setup` has neither full DDP nor general linear constraints, else the general
+    /// one. False when Q_uu is not positive definite, a stage QP fails or a step or gain is
+    /// not finite.
+    pub(super) fn run<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        run: KnotRun<'_, NX, NU>,
+    ) -> Result<bool, SolveError> {
+        if setup.full_ddp || setup.linear_qp.is_some() {
+            return self.run_knots::<D, true>(setup, run);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, which is all `run_lean_avx` requires.
+            return Ok(unsafe { self.run_lean_avx(setup, run) });
+        }
+        self.run_knots::<D, false>(setup, run)
+    }
+
+    /// The lean path compiled for AVX: three-operand instructions and 256-bit registers,
+    /// which hold a column of V_xx each for NX = 4, without the register copies and
+    /// spills of the 128-bit SSE2 baseline. No fused multiply-add: the results are the
+    /// baseline's, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn run_lean_avx<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        run: KnotRun<'_, NX, NU>,
+    ) -> bool {
+        // The lean path returns no error.
+        self.run_knots::<D, false>(setup, run).unwrap_or(false)
+    }
+
+    /// [`run`](Self::run) with the path fixed at compile time.
+    #[inline(always)]
+    fn run_knots<D: Dynamics<NX, NU>, const GENERAL: bool>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        run: KnotRun<'_, NX, NU>,
+    ) -> Result<bool, SolveError> {
+        let n = run.linearizations.len();
+        let (cost_derivatives, x, u) = (
+            &run.cost_derivatives[..n],
+            &run.x[..n],
+            &run.u[..n],
+        );
+        let (feedforward, gains) = (&mut run.feedforward[..n], &mut run.gains[..n]);
+        for i in (0..n).rev() {
+            let knot = Knot {
+                k: run.first_knot + i,
+                lin: &run.linearizations[i],
+                c: &cost_derivatives[i],
+                x: &x[i],
+                u: &u[i],
+            };
+            let (step, gain) = (&mut feedforward[i], &mut gains[i]);
+            let done = if GENERAL {
+                self.general_knot(setup, knot, step, gain)?
+            } else {
+                self.lean_knot(setup, knot, step, gain)
+            };
+            if !done {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    /// One knot, Gauss–Newton, box bounds at most: (9)–(17) with the Newton step when it is
+    /// inside the box, else [`box_qp_knot`](Self::box_qp_knot). A non-finite Newton step or
+    /// gain is not tested here: it makes V_xx (a gain), V_x and the expected reduction (a
+    /// step) non-finite, which the end of the pass tests.
+    #[inline(always)]
+    fn lean_knot<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &PassSetup<'_, D, NX, NU>,
+        knot: Knot<'_, NX, NU>,
+        step: &mut SVector<f64, NU>,
+        gain: &mut SMatrix<f64, NU, NX>,
+    ) -> bool {
+        let q = expand_control(knot.c, knot.lin, &self.v_x, &self.v_xx);
+        let (q_uu_reg, q_ux_reg) = regularized(setup, knot.lin, &q);
+        match interior_newton_step(
+            setup.bounded,
+            &q_uu_reg,
+            &q.q_u,
+            &q_ux_reg,
+            knot.u,
+            setup.bounds,
+        ) {
+            Some(policy) => {
+                self.finish(setup.gap, &knot, &q, policy, step, gain);
+                true
+            }
+            None => self.box_qp_knot(setup, &knot, &q, &q_uu_reg, &q_ux_reg, step, gain),
+        }
+    }
+
+    /// The rest of a lean knot whose Newton step is not inside the box, or whose Q_uu is not
+    /// positive definite: the box-QP's step (14) and the value update. False when the pass
+    /// fails here.
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn box_qp_knot<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &PassSetup<'_, D, NX, NU>,
+        knot: &Knot<'_, NX, NU>,
+        q: &ControlExpansion<NX, NU>,
+        q_uu_reg: &SMatrix<f64, NU, NU>,
+        q_ux_reg: &SMatrix<f64, NU, NX>,
+        step: &mut SVector<f64, NU>,
+        gain: &mut SMatrix<f64, NU, NX>,
+    ) -> bool {
+        if !setup.bounded || !qp_inputs_finite(q_uu_reg, &q.q_u, q_ux_reg) {
+            return false;
+        }
+        let Some(policy) = self.box_qp_step(setup, knot.u, q_uu_reg, &q.q_u, q_ux_reg) else {
+            return false;
+        };
+        self.finish(setup.gap, knot, q, policy, step, gain);
+        true
+    }
+
+    /// The box-QP's step within [u_lo − u, u_hi − u], warm-started at knot k + 1's, and its
+    /// gain on the free controls; `None` when the QP fails or its result is not finite.
+    fn box_qp_step<D>(
+        &self,
+        setup: &PassSetup<'_, D, NX, NU>,
+        u: &SVector<f64, NU>,
+        q_uu_reg: &SMatrix<f64, NU, NU>,
+        q_u: &SVector<f64, NU>,
+        q_ux_reg: &SMatrix<f64, NU, NX>,
+    ) -> Option<Policy<NX, NU>> {
+        let bounds = setup.bounds;
+        let qp = solve_box_qp(
+            q_uu_reg,
+            q_u,
+            &(bounds.lower - u),
+            &(bounds.upper - u),
+            &self.warm,
+            setup.box_qp,
+        );
+        if !qp.status.is_success() {
+            return None;
+        }
+        let policy = (qp.x, qp.free_solve(q_ux_reg));
+        policy_finite(&policy).then_some(policy)
+    }
+
+    /// One knot with every option: full DDP's second-order terms, the stage QP of general
+    /// linear constraints; the step and gain tested finite at the knot.
+    #[inline(always)]
+    fn general_knot<D: Dynamics<NX, NU>>(
+        &mut self,
+        setup: &mut PassSetup<'_, D, NX, NU>,
+        knot: Knot<'_, NX, NU>,
+        step: &mut SVector<f64, NU>,
+        gain: &mut SMatrix<f64, NU, NX>,
+    ) -> Result<bool, SolveError> {
+        let full;
+        let c = if setup.full_ddp {
+            // The tensor contractions V'_x·f_xx, V'_x·f_ux, V'_x·f_uu of (11)–(13), added to
+            // the cost's Hessians (symmetrised: the expansion reads them so).
+            let mut second_order = SecondOrder::<NX, NU>::default();
+            setup
+                .dynamics
+                .contract_second_order(knot.x, knot.u, &self.v_x, &mut second_order);
+            if !second_order.is_finite() {
+                return Err(non_finite(
+                    knot.k,
+                    Quantity::DynamicsSecondOrder,
+                    "backward pass",
+                ));
+            }
+            let c = knot.c;
+            full = CostDerivatives {
+                l_xx: c.l_xx + (second_order.xx + second_order.xx.transpose()) * 0.5,
+                l_ux: c.l_ux + second_order.ux,
+                l_uu: c.l_uu + (second_order.uu + second_order.uu.transpose()) * 0.5,
+                ..*c
+            };
+            &full
+        } else {
+            knot.c
+        };
+        let q = expand_control(c, knot.lin, &self.v_x, &self.v_xx);
+        let (q_uu_reg, q_ux_reg) = regularized(setup, knot.lin, &q);
+        let policy = if let Some(qp) = setup.linear_qp {
+            if !qp_inputs_finite(&q_uu_reg, &q.q_u, &q_ux_reg) {
+                return Ok(false);
+            }
+            qp.solve(&q_uu_reg, &q.q_u, &q_ux_reg, knot.u)
+        } else {
+            match interior_newton_step(
+                setup.bounded,
+                &q_uu_reg,
+                &q.q_u,
+                &q_ux_reg,
+                knot.u,
+                setup.bounds,
+            ) {
+                Some(policy) => Some(policy),
+                None if setup.bounded && qp_inputs_finite(&q_uu_reg, &q.q_u, &q_ux_reg) => {
+                    self.box_qp_step(setup, knot.u, &q_uu_reg, &q.q_u, &q_ux_reg)
+                }
+                None => None,
+            }
+        };
+        // V_x feeds the next knot's contraction: test here, not at the end of the pass.
+        let Some(policy) = policy.filter(policy_finite) else {
+            return Ok(false);
+        };
+        let knot = Knot { c, ..knot };
+        self.finish(setup.gap, &knot, &q, policy, step, gain);
+        Ok(true)
+    }
+
+    /// A knot's policy taken: the gap gradient, (11) and (15)–(17) in the form that stays
+    /// exact when the step is clamped (Tassa 2014), the gradient norm, and the policy into
+    /// `step`, `gain`.
+    #[inline(always)]
+    fn finish(
+        &mut self,
+        gap: bool,
+        knot: &Knot<'_, NX, NU>,
+        q: &ControlExpansion<NX, NU>,
+        (knot_step, knot_gain): Policy<NX, NU>,
+        step: &mut SVector<f64, NU>,
+        gain: &mut SMatrix<f64, NU, NX>,
+    ) {
+        if gap {
+            self.hold_v_x = hold_gradient(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
+        }
+        value_update(
+            knot.c,
+            knot.lin,
+            q,
+            &knot_step,
+            &knot_gain,
+            &mut self.expected,
+            &mut self.v_x,
+            &mut self.v_xx,
+        );
+        for (s, u) in knot_step.iter().zip(knot.u.iter()) {
+            // NaN compares false: a non-finite step fails the pass at its end instead.
+            let relative = s.abs() / (u.abs() + 1.0);
+            if relative > self.gradient_norm {
+                self.gradient_norm = relative;
+            }
+        }
+        self.warm = knot_step;
+        *step = knot_step;
+        *gain = knot_gain;
+    }
+}
+
+/// Q_uu and Q_ux with λ: λI onto Q_uu, or (state regularisation) λ·f_uᵀf_u onto Q_uu and
+/// λ·f_uᵀf_x onto Q_ux. Q_uu stays exactly symmetric.
+#[inline(always)]
+fn regularized<D, const NX: usize, const NU: usize>(
+    setup: &PassSetup<'_, D, NX, NU>,
+    lin: &Linearization<NX, NU>,
+    q: &ControlExpansion<NX, NU>,
+) -> (SMatrix<f64, NU, NU>, SMatrix<f64, NU, NX>) {
+    let (mut q_uu, mut q_ux) = (q.q_uu, q.q_ux);
+    if setup.state_regularization {
+        let (f_x, f_u) = (columns(&lin.f_x), columns(&lin.f_u));
+        for a in 0..NU {
+            for b in 0..NU {
+                q_uu[(a, b)] += setup.lambda * dot(&f_u[a], &f_u[b]);
+            }
+            for j in 0..NX {
+                q_ux[(a, j)] += setup.lambda * dot(&f_u[a], &f_x[j]);
+            }
+        }
+    } else {
+        for a in 0..NU {
+            q_uu[(a, a)] += setup.lambda;
+        }
+    }
+    (q_uu, q_ux)
+}
+
+/// Every input of a stage QP is finite: a non-finite entry carried from an earlier knot's
+/// untested Newton step ends the pass before a QP sees it.
+fn qp_inputs_finite<const NX: usize, const NU: usize>(
+    q_uu: &SMatrix<f64, NU, NU>,
+    q_u: &SVector<f64, NU>,
+    q_ux: &SMatrix<f64, NU, NX>,
+) -> bool {
+    q_uu.iter()
+        .chain(q_u.iter())
+        .chain(q_ux.iter())
+        .all(|v| v.is_finite())
+}
+
+/// Every entry of the step and the gain is finite.
+fn policy_finite<const NX: usize, const NU: usize>((step, gain): &Policy<NX, NU>) -> bool {
+    step.iter().chain(gain.iter()).all(|v| v.is_finite())
+}
+
+/// The gap gradient one knot earlier: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next).
+#[inline(always)]
+fn hold_gradient<const NX: usize, const NU: usize>(
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    gain: &SMatrix<f64, NU, NX>,
+    next: &SVector<f64, NX>,
+) -> SVector<f64, NX> {
+    let (f_x, f_u, next) = (columns(&lin.f_x), columns(&lin.f_u), &columns(next)[0]);
+    let control: [f64; NU] = std::array::from_fn(|a| c.l_u[a] + dot(&f_u[a], next));
+    SVector::from_fn(|i, _| {
+        let mut g = c.l_x[i] + dot(&f_x[i], next);
+        for (a, control) in control.iter().enumerate() {
+            g += gain[(a, i)] * control;
+        }
+        g
+    })
+}
+
+/// The Newton step −Q_uu⁻¹Q_u and gain −Q_uu⁻¹Q_ux when Q_uu is positive definite and (with
+/// bounds) the step stays inside the box [lower − u, upper − u]: then it is the box-QP's
+/// minimiser with every row free, which the projected-Newton iteration would reach in its first
+/// step, so the QP is skipped (most knots of a tracking MPC). `None` when Q_uu is not positive
+/// definite, or when a bound is hit (the box-QP decides).
+#[inline]
+fn interior_newton_step<const NX: usize, const NU: usize>(
+    bounded: bool,
+    q_uu: &SMatrix<f64, NU, NU>,
+    q_u: &SVector<f64, NU>,
+    q_ux: &SMatrix<f64, NU, NX>,
+    u: &SVector<f64, NU>,
+    bounds: &ControlBounds<NU>,
+) -> Option<(SVector<f64, NU>, SMatrix<f64, NU, NX>)> {
+    if NU == 1 {
+        // One control: Q_uu is a number, positive definite when > 0 (false for NaN), and one
+        // division serves the step and every gain.
+        let curvature = q_uu[(0, 0)];
+        if curvature.is_nan() || curvature <= 0.0 {
+            return None;
+        }
+        let scale = -1.0 / curvature;
+        let step = q_u * scale;
+        let inside =
+            !bounded || (bounds.lower[0] - u[0] <= step[0] && step[0] <= bounds.upper[0] - u[0]);
+        return inside.then(|| (step, q_ux * scale));
+    }
+    let factor = Cholesky::new(*q_uu)?;
+    let step = -factor.solve(q_u);
+    let inside = !bounded
+        || (0..NU).all(|i| bounds.lower[i] - u[i] <= step[i] && step[i] <= bounds.upper[i] - u[i]);
+    inside.then(|| (step, -factor.solve(q_ux)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One control takes the scalar branch; it must agree with the Cholesky solve of the
+    /// general one, and refuse Q_uu ≤ 0 and NaN as Cholesky does.
+    #[test]
+    fn scalar_newton_step_matches_cholesky() {
+        let bounds = ControlBounds::symmetric(SVector::from([10.0]));
+        let q_ux = SMatrix::<f64, 1, 4>::from([[0.3], [-1.7], [2.5e3], [4e-4]]);
+        for (curvature, gradient) in [(2.0, 0.7), (3.1e-6, -2e-6), (7.5e4, 1.2e3)] {
+            let q_uu = SMatrix::<f64, 1, 1>::from([[curvature]]);
+            let q_u = SVector::from([gradient]);
+            let (step, gain) =
+                interior_newton_step(true, &q_uu, &q_u, &q_ux, &SVector::zeros(), &bounds)
+                    .expect("inside the box");
+            let factor = Cholesky::new(q_uu).unwrap();
+            let want_step = -factor.solve(&q_u);
+            let want_gain = -factor.solve(&q_ux);
+            assert!((step - want_step).amax() <= 1e-15 * want_step.amax());
+            assert!((gain - want_gain).amax() <= 1e-15 * want_gain.amax());
+        }
+        let q_u = SVector::from([1.0]);
+        for curvature in [0.0, -1.0, f64::NAN] {
+            let q_uu = SMatrix::<f64, 1, 1>::from([[curvature]]);
+            assert!(
+                interior_newton_step(false, &q_uu, &q_u, &q_ux, &SVector::zeros(), &bounds)
+                    .is_none()
+            );
+        }
+        // Outside the box: the box-QP decides.
+        let q_uu = SMatrix::<f64, 1, 1>::from([[1.0]]);
+        let far = SVector::from([-20.0]);
+        assert!(
+            interior_newton_step(true, &q_uu, &far, &q_ux, &SVector::zeros(), &bounds).is_none()
+        );
+    }
+}
