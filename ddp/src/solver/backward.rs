@@ -111,8 +111,9 @@ where
                 return Ok(BackwardPass::Failed);
             }
         }
-        // A non-finite step or gain on the Newton path is not tested at its knot: it makes
-        // V_xx (a gain), V_x and the expected reduction (a step) non-finite from there on.
+        if !sweep.value_finite() {
+            return Ok(BackwardPass::Failed);
+        }
         let Sweep {
             v_x,
             v_xx,
@@ -121,14 +122,6 @@ where
             gradient_norm,
             ..
         } = sweep;
-        if !v_xx
-            .iter()
-            .chain(v_x.iter())
-            .chain(expected.iter())
-            .all(|v| v.is_finite())
-        {
-            return Ok(BackwardPass::Failed);
-        }
         Ok(BackwardPass::Done {
             expected,
             gradient_norm,
@@ -174,4 +167,3 @@ where
         Ok(())
     }
 }
-

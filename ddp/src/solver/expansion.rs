@@ -235,10 +235,8 @@ mod tests {
         let q_xx = (c.l_xx + c.l_xx.transpose()) * 0.5 + f_x.transpose() * v_xx * f_x;
         let (q_uu, q_ux) = (q.q_uu, q.q_ux);
         let q_uu_step = q_uu * step;
-        let want_v_x = q_x
-            + gain.transpose() * q_uu_step
-            + gain.transpose() * q.q_u
-            + q_ux.transpose() * step;
+        let want_v_x =
+            q_x + gain.transpose() * q_uu_step + gain.transpose() * q.q_u + q_ux.transpose() * step;
         let cross = gain.transpose() * q_ux;
         let want_v_xx = q_xx + gain.transpose() * q_uu * gain + cross + cross.transpose();
         close(&new_v_x, &want_v_x);

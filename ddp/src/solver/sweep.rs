@@ -76,6 +76,17 @@ struct Knot<'a, const NX: usize, const NU: usize> {
 type Policy<const NX: usize, const NU: usize> = (SVector<f64, NU>, SMatrix<f64, NU, NX>);
 
 impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
+    /// The value model and the expected reduction are finite. A non-finite Newton step or
+    /// gain of the lean path is not tested at its knot: it makes V_xx (a gain), V_x and the
+    /// expected reduction (a step) non-finite from there on, which this tests once.
+    pub(super) fn value_finite(&self) -> bool {
+        self.v_xx
+            .iter()
+            .chain(self.v_x.iter())
+            .chain(self.expected.iter())
+            .all(|v| v.is_finite())
+    }
+
     /// The knots of `run`, last first, their policy into the run's buffers: the lean path
     /// when `setup` has neither full DDP nor general linear constraints, else the general
     /// one. False when Q_uu is not positive definite, a stage QP fails or a step or gain is
@@ -89,19 +100,19 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             return self.run_knots::<D, true>(setup, run);
         }
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU has AVX, which is all `run_lean_avx` requires.
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, which is all `run_lean_avx` requires.
             return Ok(unsafe { self.run_lean_avx(setup, run) });
         }
         self.run_knots::<D, false>(setup, run)
     }
 
-    /// The lean path compiled for AVX: three-operand instructions and 256-bit registers,
-    /// which hold a column of V_xx each for NX = 4, without the register copies and
-    /// spills of the 128-bit SSE2 baseline. No fused multiply-add: the results are the
+    /// The lean path compiled for AVX2: three-operand instructions, broadcasts and 256-bit
+    /// registers, without the register copies and spills of the SSE2 baseline (a third fewer
+    /// instructions for NX = 4, NU = 1). No fused multiply-add: the results are the
     /// baseline's, bit for bit.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx2")]
     fn run_lean_avx<D: Dynamics<NX, NU>>(
         &mut self,
         setup: &mut PassSetup<'_, D, NX, NU>,
@@ -119,11 +130,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         run: KnotRun<'_, NX, NU>,
     ) -> Result<bool, SolveError> {
         let n = run.linearizations.len();
-        let (cost_derivatives, x, u) = (
-            &run.cost_derivatives[..n],
-            &run.x[..n],
-            &run.u[..n],
-        );
+        let (cost_derivatives, x, u) = (&run.cost_derivatives[..n], &run.x[..n], &run.u[..n]);
         let (feedforward, gains) = (&mut run.feedforward[..n], &mut run.gains[..n]);
         for i in (0..n).rev() {
             let knot = Knot {
@@ -172,7 +179,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
                 self.finish(setup.gap, &knot, &q, policy, step, gain);
                 true
             }
-            None => self.box_qp_knot(setup, &knot, &q, &q_uu_reg, &q_ux_reg, step, gain),
+            None => self.box_qp_knot(setup, knot, &q, &q_uu_reg, &q_ux_reg, step, gain),
         }
     }
 
@@ -185,7 +192,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
     fn box_qp_knot<D: Dynamics<NX, NU>>(
         &mut self,
         setup: &PassSetup<'_, D, NX, NU>,
-        knot: &Knot<'_, NX, NU>,
+        knot: Knot<'_, NX, NU>,
         q: &ControlExpansion<NX, NU>,
         q_uu_reg: &SMatrix<f64, NU, NU>,
         q_ux_reg: &SMatrix<f64, NU, NX>,
@@ -198,7 +205,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         let Some(policy) = self.box_qp_step(setup, knot.u, q_uu_reg, &q.q_u, q_ux_reg) else {
             return false;
         };
-        self.finish(setup.gap, knot, q, policy, step, gain);
+        self.finish(setup.gap, &knot, q, policy, step, gain);
         true
     }
 
@@ -436,6 +443,230 @@ fn interior_newton_step<const NX: usize, const NU: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sinew_dynamics::models::LinearDynamics;
+
+    /// Deterministic, well-scaled test numbers in (−1, 1).
+    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A horizon of random knots: stable-ish linearisations, convex costs, a trajectory.
+    struct Knots<const NX: usize, const NU: usize> {
+        linearizations: Vec<Linearization<NX, NU>>,
+        cost_derivatives: Vec<CostDerivatives<NX, NU>>,
+        x: Vec<SVector<f64, NX>>,
+        u: Vec<SVector<f64, NU>>,
+        terminal: SMatrix<f64, NX, NX>,
+        terminal_gradient: SVector<f64, NX>,
+    }
+
+    fn knots<const NX: usize, const NU: usize>(seed: u64, t: usize) -> Knots<NX, NU> {
+        let mut r = numbers(seed);
+        let mut linearizations = Vec::new();
+        let mut cost_derivatives = Vec::new();
+        for _ in 0..t {
+            linearizations.push(Linearization {
+                f: SVector::from_fn(|_, _| r()),
+                f_x: SMatrix::identity() + SMatrix::from_fn(|_, _| 0.1 * r()),
+                f_u: SMatrix::from_fn(|_, _| r()),
+            });
+            let a = SMatrix::<f64, NX, NX>::from_fn(|_, _| r());
+            let b = SMatrix::<f64, NU, NU>::from_fn(|_, _| r());
+            cost_derivatives.push(CostDerivatives {
+                value: r(),
+                l_x: SVector::from_fn(|_, _| r()),
+                l_u: SVector::from_fn(|_, _| r()),
+                l_xx: a * a.transpose() + SMatrix::identity(),
+                l_uu: b * b.transpose() + SMatrix::identity() * 0.1,
+                l_ux: SMatrix::from_fn(|_, _| 0.1 * r()),
+            });
+        }
+        let a = SMatrix::<f64, NX, NX>::from_fn(|_, _| r());
+        Knots {
+            linearizations,
+            cost_derivatives,
+            x: (0..t).map(|_| SVector::from_fn(|_, _| r())).collect(),
+            u: (0..t).map(|_| SVector::from_fn(|_, _| r())).collect(),
+            terminal: a * a.transpose() + SMatrix::identity(),
+            terminal_gradient: SVector::from_fn(|_, _| r()),
+        }
+    }
+
+    /// What a sweep leaves: the carried state and the policy.
+    type Outcome<const NX: usize, const NU: usize> = (
+        bool,
+        Sweep<NX, NU>,
+        Vec<SVector<f64, NU>>,
+        Vec<SMatrix<f64, NU, NX>>,
+    );
+
+    /// The knots swept with bounds ±`limit` and λ, in runs split at `split` (the ring's two
+    /// stretches), on the lean path compiled for the baseline or (`avx`) for AVX2.
+    fn sweep<const NX: usize, const NU: usize>(
+        knots: &Knots<NX, NU>,
+        limit: f64,
+        lambda: f64,
+        split: usize,
+        avx: bool,
+    ) -> Outcome<NX, NU> {
+        let t = knots.u.len();
+        let dynamics = LinearDynamics::new(SMatrix::zeros(), SMatrix::zeros(), SVector::zeros());
+        let bounds = ControlBounds::symmetric(SVector::repeat(limit));
+        let box_qp = BoxQpOptions::default();
+        let mut linear_qp = None;
+        let mut setup = PassSetup {
+            dynamics: &dynamics,
+            bounds: &bounds,
+            box_qp: &box_qp,
+            linear_qp: &mut linear_qp,
+            lambda,
+            full_ddp: false,
+            state_regularization: false,
+            bounded: bounds.is_active(),
+            gap: true,
+        };
+        let mut sweep = Sweep {
+            v_x: knots.terminal_gradient,
+            v_xx: knots.terminal,
+            hold_v_x: knots.terminal_gradient,
+            expected: [0.0; 2],
+            gradient_norm: 0.0,
+            warm: SVector::zeros(),
+        };
+        let mut feedforward = vec![SVector::zeros(); t];
+        let mut gains = vec![SMatrix::zeros(); t];
+        let (ff_early, ff_late) = feedforward.split_at_mut(split);
+        let (gains_early, gains_late) = gains.split_at_mut(split);
+        let run = |first: usize, feedforward, gains| KnotRun {
+            first_knot: first,
+            linearizations: &knots.linearizations[first..first + ff_len(&feedforward)],
+            cost_derivatives: &knots.cost_derivatives[first..first + ff_len(&feedforward)],
+            x: &knots.x[first..first + ff_len(&feedforward)],
+            u: &knots.u[first..first + ff_len(&feedforward)],
+            feedforward,
+            gains,
+        };
+        let mut done = true;
+        for run in [
+            run(split, ff_late, gains_late),
+            run(0, ff_early, gains_early),
+        ] {
+            done &= if avx {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    // SAFETY: the callers test for AVX2 first.
+                    unsafe { sweep.run_lean_avx(&mut setup, run) }
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                unreachable!("AVX2 on x86-64 only")
+            } else {
+                sweep.run_knots::<_, false>(&mut setup, run).unwrap()
+            };
+        }
+        (done, sweep, feedforward, gains)
+    }
+
+    fn ff_len<T>(slice: &&mut [T]) -> usize {
+        slice.len()
+    }
+
+    /// The lean path's result, bit for bit, whatever the ring's split and whether the CPU's
+    /// AVX2 build runs it: for NX = 4 with one control and NX = 3 with two, with the box
+    /// tight enough that some knots go through the box-QP.
+    fn same_bits<const NX: usize, const NU: usize>(seed: u64) {
+        let knots = knots::<NX, NU>(seed, 30);
+        for limit in [f64::INFINITY, 0.3] {
+            let (done, base, feedforward, gains) = sweep(&knots, limit, 1e-6, 30, false);
+            assert!(done && base.value_finite());
+            let clamped = feedforward
+                .iter()
+                .flat_map(|k| k.iter())
+                .filter(|k| k.abs() >= 0.3 - 1e-12)
+                .count();
+            assert!(limit.is_infinite() || clamped > 0, "no knot hit the box");
+            let mut variants = vec![sweep(&knots, limit, 1e-6, 11, false)];
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                variants.push(sweep(&knots, limit, 1e-6, 30, true));
+                variants.push(sweep(&knots, limit, 1e-6, 7, true));
+            }
+            for (done, other, other_feedforward, other_gains) in variants {
+                assert!(done);
+                assert_eq!(other.v_x, base.v_x);
+                assert_eq!(other.v_xx, base.v_xx);
+                assert_eq!(other.hold_v_x, base.hold_v_x);
+                assert_eq!(other.expected, base.expected);
+                assert_eq!(other.gradient_norm, base.gradient_norm);
+                assert_eq!(other_feedforward, feedforward);
+                assert_eq!(other_gains, gains);
+            }
+        }
+    }
+
+    #[test]
+    fn lean_path_is_the_same_on_every_build_and_split() {
+        for seed in 1..6 {
+            same_bits::<4, 1>(seed);
+            same_bits::<3, 2>(seed);
+        }
+    }
+
+    /// Without bounds the sweep is the Riccati recursion: against nalgebra's products and
+    /// inverses (λ on Q_uu), knot by knot from the last.
+    #[test]
+    fn unbounded_sweep_is_the_riccati_recursion() {
+        let knots = knots::<4, 2>(3, 20);
+        let lambda = 0.01;
+        let (done, swept, feedforward, gains) = sweep(&knots, f64::INFINITY, lambda, 20, false);
+        assert!(done);
+        let (mut v_x, mut v_xx) = (knots.terminal_gradient, knots.terminal);
+        for k in (0..20).rev() {
+            let (lin, c) = (&knots.linearizations[k], &knots.cost_derivatives[k]);
+            let (f_x, f_u) = (lin.f_x, lin.f_u);
+            let q_x = c.l_x + f_x.transpose() * v_x;
+            let q_u = c.l_u + f_u.transpose() * v_x;
+            let q_xx = c.l_xx + f_x.transpose() * v_xx * f_x;
+            let q_ux = c.l_ux + f_u.transpose() * v_xx * f_x;
+            let q_uu = c.l_uu + f_u.transpose() * v_xx * f_u;
+            let inverse = (q_uu + SMatrix::<f64, 2, 2>::identity() * lambda)
+                .try_inverse()
+                .unwrap();
+            let (step, gain) = (-inverse * q_u, -inverse * q_ux);
+            let scale = step.amax().max(1.0);
+            assert!((feedforward[k] - step).amax() <= 1e-10 * scale, "knot {k}");
+            assert!((gains[k] - gain).amax() <= 1e-10 * gain.amax().max(1.0));
+            let k_t = gain.transpose();
+            v_x = q_x + k_t * q_uu * step + k_t * q_u + q_ux.transpose() * step;
+            v_xx = q_xx + k_t * q_uu * gain + k_t * q_ux + q_ux.transpose() * gain;
+            v_xx = (v_xx + v_xx.transpose()) * 0.5;
+        }
+        assert!((swept.v_xx - v_xx).amax() <= 1e-9 * v_xx.amax());
+        assert!((swept.v_x - v_x).amax() <= 1e-9 * v_x.amax().max(1.0));
+    }
+
+    /// A Newton step that overflows is not tested at its knot but leaves the value model
+    /// non-finite, which fails the pass at its end (knot 0) or at the next knot, whose Q_uu
+    /// is then not finite.
+    #[test]
+    fn overflowing_step_fails_the_pass() {
+        for knot in [0, 6] {
+            let mut knots = knots::<4, 1>(5, 10);
+            knots.linearizations[knot].f_u = SMatrix::zeros();
+            knots.cost_derivatives[knot].l_uu = SMatrix::from([[1e-300]]);
+            knots.cost_derivatives[knot].l_u = SVector::from([1e300]);
+            let (done, swept, feedforward, _) = sweep(&knots, f64::INFINITY, 0.0, 10, false);
+            assert!(feedforward[knot][0].is_infinite());
+            assert!(!(done && swept.value_finite()), "knot {knot}");
+            // Knot 0 has no knot after it: the end of the pass tests it.
+            assert_eq!(done, knot == 0);
+        }
+    }
 
     /// One control takes the scalar branch; it must agree with the Cholesky solve of the
     /// general one, and refuse Q_uu ≤ 0 and NaN as Cholesky does.
