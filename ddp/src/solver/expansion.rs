@@ -9,7 +9,8 @@ use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
 use sinew_dynamics::Linearization;
 
-/// The control part of Q's quadratic model at one knot: what the step and the gains need.
+/// The control part of Q's quadratic model at one knot, what the step and the gains need, and
+/// the product the value update forms Q_xx from.
 pub(super) struct ControlExpansion<const NX: usize, const NU: usize> {
     /// Q_u = l_u + f_uᵀV'_x.
     pub(super) q_u: SVector<f64, NU>,
@@ -17,6 +18,8 @@ pub(super) struct ControlExpansion<const NX: usize, const NU: usize> {
     pub(super) q_ux: SMatrix<f64, NU, NX>,
     /// Q_uu = l_uu + f_uᵀV'_xx f_u, exactly symmetric.
     pub(super) q_uu: SMatrix<f64, NU, NU>,
+    /// The columns of (V'_xx f_x)ᵀ = f_xᵀV'_xx.
+    pub(super) f_x_t_v_xx: [[f64; NX]; NX],
 }
 
 /// The columns of a fixed-size matrix, each contiguous (nalgebra stores them so).
@@ -25,8 +28,7 @@ pub(super) fn columns<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) ->
     &m.data.0
 }
 
-/// a·b, the products summed in two interleaved lanes (even and odd rows), which the compiler
-/// maps onto packed SIMD registers instead of one serial chain of additions.
+/// a·b, the products summed in two interleaved lanes (even and odd rows).
 #[inline(always)]
 pub(super) fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     match N {
@@ -48,29 +50,34 @@ pub(super) fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     }
 }
 
-/// M·f as the sum of M's columns scaled by f's entries: every row of the result accumulates
-/// independently, so the rows share packed SIMD registers.
+/// Σ_l m[l]·y[l]: M·y from M's columns `m`, every row accumulating independently.
 #[inline(always)]
-fn matrix_vector<const N: usize>(m: &[[f64; N]; N], f: &[f64; N]) -> [f64; N] {
+fn combine<const N: usize, const C: usize>(m: &[[f64; N]; C], y: &[f64; C]) -> [f64; N] {
     let mut w = [0.0; N];
-    if N == 0 {
+    if C == 0 {
         return w;
     }
     for i in 0..N {
-        w[i] = m[0][i] * f[0];
+        w[i] = m[0][i] * y[0];
     }
-    for l in 1..N {
+    for l in 1..C {
         for i in 0..N {
-            w[i] += m[l][i] * f[l];
+            w[i] += m[l][i] * y[l];
         }
     }
     w
 }
 
+/// The columns of the transpose of the matrix whose columns are `m`.
+#[inline(always)]
+fn transpose<const R: usize, const C: usize>(m: &[[f64; R]; C]) -> [[f64; C]; R] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[j][i]))
+}
+
 /// Q's control part from the cost's derivatives `c`, the linearisation `lin` and the next
-/// knot's value gradient `v_x` and (symmetric) Hessian `v_xx`: V'_xx·f_u a column at a time,
-/// each column used at once for Q_ux and Q_uu's upper triangle. l_uu's off-diagonal pairs
-/// enter as their mean, as a symmetrised Q_uu would have them.
+/// knot's value gradient `v_x` and (symmetric) Hessian `v_xx`: Q_ux = l_ux + ((V'_xx f_x)ᵀf_u)ᵀ,
+/// and Q_uu from V'_xx f_u, its upper triangle mirrored. l_uu's off-diagonal pairs enter as
+/// their mean, as a symmetrised Q_uu would have them.
 #[inline(always)]
 pub(super) fn expand_control<const NX: usize, const NU: usize>(
     c: &CostDerivatives<NX, NU>,
@@ -79,13 +86,16 @@ pub(super) fn expand_control<const NX: usize, const NU: usize>(
     v_xx: &SMatrix<f64, NX, NX>,
 ) -> ControlExpansion<NX, NU> {
     let (f_x, f_u, v) = (columns(&lin.f_x), columns(&lin.f_u), columns(v_xx));
+    let v_f_x: [[f64; NX]; NX] = std::array::from_fn(|j| combine(v, &f_x[j]));
+    let f_x_t_v_xx = transpose(&v_f_x);
     let mut q_ux = SMatrix::<f64, NU, NX>::zeros();
     let mut q_uu = SMatrix::<f64, NU, NU>::zeros();
     for b in 0..NU {
-        let w = matrix_vector(v, &f_u[b]);
-        for j in 0..NX {
-            q_ux[(b, j)] = c.l_ux[(b, j)] + dot(&w, &f_x[j]);
+        let q_xu = combine(&f_x_t_v_xx, &f_u[b]);
+        for i in 0..NX {
+            q_ux[(b, i)] = c.l_ux[(b, i)] + q_xu[i];
         }
+        let w = combine(v, &f_u[b]);
         for a in 0..b {
             let l = 0.5 * (c.l_uu[(a, b)] + c.l_uu[(b, a)]);
             let q = l + dot(&f_u[a], &w);
@@ -99,16 +109,17 @@ pub(super) fn expand_control<const NX: usize, const NU: usize>(
         q_u: SVector::from_fn(|a, _| c.l_u[a] + dot(&f_u[a], v_x)),
         q_ux,
         q_uu,
+        f_x_t_v_xx,
     }
 }
 
 /// The value function at the knot under the policy δu = step + gain·δx, in the form that stays
 /// exact when the step is clamped (Tassa 2014): V_x = Q_x + Kᵀ(Q_uu k + Q_u) + Q_uxᵀk and
 /// V_xx = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK, with Q_x = l_x + f_xᵀV'_x and
-/// Q_xx = l_xx + f_xᵀV'_xx f_x formed on the way: V'_xx·f_x a column at a time, each column
-/// giving one column of V_xx's upper triangle (mirrored below). l_xx's off-diagonal pairs
-/// enter as their mean. `q` is the knot's [`expand_control`] of the same `v_x`, `v_xx`,
-/// which the result replaces; the step's terms k·Q_u and ½k·Q_uu k are added to `expected`.
+/// Q_xx = l_xx + (f_xᵀV'_xx) f_x formed on the way, V_xx column by column and then its
+/// symmetric part (which also takes l_xx's). `q` is the knot's [`expand_control`] of the same
+/// `v_x`, `v_xx`, which the result replaces; the step's terms k·Q_u and ½k·Q_uu k are added
+/// to `expected`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn value_update<const NX: usize, const NU: usize>(
@@ -137,31 +148,32 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
     }
     let pull: [f64; NU] = std::array::from_fn(|a| q_uu_step[a] + q.q_u[a]);
-    let next_v_x = &columns(v_x)[0];
-    let new_v_x = SVector::<f64, NX>::from_fn(|i, _| {
-        let mut g = c.l_x[i] + dot(&f_x[i], next_v_x);
-        for a in 0..NU {
-            g += gain[(a, i)] * pull[a] + q.q_ux[(a, i)] * step[a];
-        }
-        g
-    });
-    let mut new_v_xx = SMatrix::<f64, NX, NX>::zeros();
-    let (v, q_ux) = (columns(v_xx), columns(&q.q_ux));
-    for j in 0..NX {
-        let w = matrix_vector(v, &f_x[j]);
-        // The policy's terms of V_xx(i, j): K_iᵀ(Q_uu K + Q_ux)_j + Q_ux,iᵀK_j.
-        let (left_j, gain_j) = (&columns(&left)[j], &gain_columns[j]);
-        let policy = |i: usize| dot(&gain_columns[i], left_j) + dot(&q_ux[i], gain_j);
-        for i in 0..j {
-            let l = 0.5 * (c.l_xx[(i, j)] + c.l_xx[(j, i)]);
-            let h = l + dot(&f_x[i], &w) + policy(i);
-            new_v_xx[(i, j)] = h;
-            new_v_xx[(j, i)] = h;
-        }
-        new_v_xx[(j, j)] = c.l_xx[(j, j)] + dot(&f_x[j], &w) + policy(j);
+    // The rows of K and Q_ux: the columns of Kᵀ and Q_uxᵀ.
+    let (gain_rows, q_ux_rows) = (transpose(gain_columns), transpose(columns(&q.q_ux)));
+    let mut new_v_x = combine(&transpose(f_x), &columns(v_x)[0]);
+    for i in 0..NX {
+        new_v_x[i] += c.l_x[i];
     }
-    *v_x = new_v_x;
-    *v_xx = new_v_xx;
+    for a in 0..NU {
+        for i in 0..NX {
+            new_v_x[i] += gain_rows[a][i] * pull[a] + q_ux_rows[a][i] * step[a];
+        }
+    }
+    let l_xx = columns(&c.l_xx);
+    let whole: [[f64; NX]; NX] = std::array::from_fn(|j| {
+        let mut column = combine(&q.f_x_t_v_xx, &f_x[j]);
+        for i in 0..NX {
+            column[i] += l_xx[j][i];
+        }
+        for a in 0..NU {
+            for i in 0..NX {
+                column[i] += gain_rows[a][i] * left[(a, j)] + q_ux_rows[a][i] * gain[(a, j)];
+            }
+        }
+        column
+    });
+    *v_x = SVector::from(new_v_x);
+    *v_xx = SMatrix::from_fn(|i, j| 0.5 * (whole[j][i] + whole[i][j]));
 }
 
 #[cfg(test)]
@@ -268,7 +280,7 @@ mod tests {
                 SVector::<f64, N>::from_fn(|_, _| r()),
             );
             assert!((dot(&columns(&a)[0], &columns(&b)[0]) - a.dot(&b)).abs() <= 1e-14);
-            let w = SVector::from(matrix_vector(columns(&m), &columns(&a)[0]));
+            let w = SVector::from(combine(columns(&m), &columns(&a)[0]));
             close(&w, &(m * a));
         }
         for seed in 1..10 {

@@ -9,6 +9,8 @@
 //! ([`line_search`]) over the forward rollouts ([`rollout`]) and the regularisation schedule
 //! ([`regularization`]).
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
 mod backward;
 mod carried;
 mod derivatives;

@@ -11,6 +11,8 @@ use nalgebra::{Cholesky, SMatrix, SVector};
 use sinew_costs::CostDerivatives;
 use sinew_dynamics::{Dynamics, Linearization, SecondOrder};
 
+#[cfg(target_arch = "x86_64")]
+use super::avx;
 use super::expansion::{columns, dot, expand_control, value_update, ControlExpansion};
 use crate::error::non_finite;
 use crate::linear_qp::LinearQp;
@@ -97,14 +99,14 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         run: KnotRun<'_, NX, NU>,
     ) -> Result<bool, SolveError> {
         if setup.full_ddp || setup.linear_qp.is_some() {
-            return self.run_knots::<D, true>(setup, run);
+            return self.run_knots::<D, true, false>(setup, run);
         }
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, which is all `run_lean_avx` requires.
             return Ok(unsafe { self.run_lean_avx(setup, run) });
         }
-        self.run_knots::<D, false>(setup, run)
+        self.run_knots::<D, false, false>(setup, run)
     }
 
     /// The lean path compiled for AVX2: three-operand instructions, broadcasts and 256-bit
@@ -119,12 +121,13 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         run: KnotRun<'_, NX, NU>,
     ) -> bool {
         // The lean path returns no error.
-        self.run_knots::<D, false>(setup, run).unwrap_or(false)
+        self.run_knots::<D, false, true>(setup, run)
+            .unwrap_or(false)
     }
 
     /// [`run`](Self::run) with the path fixed at compile time.
     #[inline(always)]
-    fn run_knots<D: Dynamics<NX, NU>, const GENERAL: bool>(
+    fn run_knots<D: Dynamics<NX, NU>, const GENERAL: bool, const AVX: bool>(
         &mut self,
         setup: &mut PassSetup<'_, D, NX, NU>,
         run: KnotRun<'_, NX, NU>,
@@ -144,7 +147,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             let done = if GENERAL {
                 self.general_knot(setup, knot, step, gain)?
             } else {
-                self.lean_knot(setup, knot, step, gain)
+                self.lean_knot::<D, AVX>(setup, knot, step, gain)
             };
             if !done {
                 return Ok(false);
@@ -158,14 +161,14 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
     /// gain is not tested here: it makes V_xx (a gain), V_x and the expected reduction (a
     /// step) non-finite, which the end of the pass tests.
     #[inline(always)]
-    fn lean_knot<D: Dynamics<NX, NU>>(
+    fn lean_knot<D: Dynamics<NX, NU>, const AVX: bool>(
         &mut self,
         setup: &PassSetup<'_, D, NX, NU>,
         knot: Knot<'_, NX, NU>,
         step: &mut SVector<f64, NU>,
         gain: &mut SMatrix<f64, NU, NX>,
     ) -> bool {
-        let q = expand_control(knot.c, knot.lin, &self.v_x, &self.v_xx);
+        let q = expand::<NX, NU, AVX>(knot.c, knot.lin, &self.v_x, &self.v_xx);
         let (q_uu_reg, q_ux_reg) = regularized(setup, knot.lin, &q);
         match interior_newton_step(
             setup.bounded,
@@ -176,36 +179,35 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             setup.bounds,
         ) {
             Some(policy) => {
-                self.finish(setup.gap, &knot, &q, policy, step, gain);
+                self.finish::<AVX>(setup.gap, &knot, &q, policy, step, gain);
                 true
             }
-            None => self.box_qp_knot(setup, knot, &q, &q_uu_reg, &q_ux_reg, step, gain),
+            None => self.box_qp_knot(setup, knot, step, gain),
         }
     }
 
-    /// The rest of a lean knot whose Newton step is not inside the box, or whose Q_uu is not
-    /// positive definite: the box-QP's step (14) and the value update. False when the pass
-    /// fails here.
+    /// A lean knot whose Newton step is not inside the box, or whose Q_uu is not positive
+    /// definite: the box-QP's step (14) and the value update. Q is formed again here, so that
+    /// the lean path holds none of it in memory for this rare call. False when the pass fails
+    /// here.
     #[cold]
     #[inline(never)]
-    #[allow(clippy::too_many_arguments)]
     fn box_qp_knot<D: Dynamics<NX, NU>>(
         &mut self,
         setup: &PassSetup<'_, D, NX, NU>,
         knot: Knot<'_, NX, NU>,
-        q: &ControlExpansion<NX, NU>,
-        q_uu_reg: &SMatrix<f64, NU, NU>,
-        q_ux_reg: &SMatrix<f64, NU, NX>,
         step: &mut SVector<f64, NU>,
         gain: &mut SMatrix<f64, NU, NX>,
     ) -> bool {
-        if !setup.bounded || !qp_inputs_finite(q_uu_reg, &q.q_u, q_ux_reg) {
+        let q = expand_control(knot.c, knot.lin, &self.v_x, &self.v_xx);
+        let (q_uu_reg, q_ux_reg) = regularized(setup, knot.lin, &q);
+        if !setup.bounded || !qp_inputs_finite(&q_uu_reg, &q.q_u, &q_ux_reg) {
             return false;
         }
-        let Some(policy) = self.box_qp_step(setup, knot.u, q_uu_reg, &q.q_u, q_ux_reg) else {
+        let Some(policy) = self.box_qp_step(setup, knot.u, &q_uu_reg, &q.q_u, &q_ux_reg) else {
             return false;
         };
-        self.finish(setup.gap, &knot, q, policy, step, gain);
+        self.finish::<false>(setup.gap, &knot, &q, policy, step, gain);
         true
     }
 
@@ -299,7 +301,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             return Ok(false);
         };
         let knot = Knot { c, ..knot };
-        self.finish(setup.gap, &knot, &q, policy, step, gain);
+        self.finish::<false>(setup.gap, &knot, &q, policy, step, gain);
         Ok(true)
     }
 
@@ -307,7 +309,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
     /// exact when the step is clamped (Tassa 2014), the gradient norm, and the policy into
     /// `step`, `gain`.
     #[inline(always)]
-    fn finish(
+    fn finish<const AVX: bool>(
         &mut self,
         gap: bool,
         knot: &Knot<'_, NX, NU>,
@@ -319,6 +321,25 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         if gap {
             self.hold_v_x = hold_gradient(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
         }
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
+            let done = unsafe {
+                avx::value_update(
+                    knot.c,
+                    knot.lin,
+                    q,
+                    &knot_step,
+                    &knot_gain,
+                    &mut self.expected,
+                    &mut self.v_x,
+                    &mut self.v_xx,
+                )
+            };
+            if done {
+                return self.take_policy(knot, knot_step, knot_gain, step, gain);
+            }
+        }
         value_update(
             knot.c,
             knot.lin,
@@ -329,6 +350,19 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             &mut self.v_x,
             &mut self.v_xx,
         );
+        self.take_policy(knot, knot_step, knot_gain, step, gain);
+    }
+
+    /// The gradient norm and the policy into `step`, `gain`.
+    #[inline(always)]
+    fn take_policy(
+        &mut self,
+        knot: &Knot<'_, NX, NU>,
+        knot_step: SVector<f64, NU>,
+        knot_gain: SMatrix<f64, NU, NX>,
+        step: &mut SVector<f64, NU>,
+        gain: &mut SMatrix<f64, NU, NX>,
+    ) {
         for (s, u) in knot_step.iter().zip(knot.u.iter()) {
             // NaN compares false: a non-finite step fails the pass at its end instead.
             let relative = s.abs() / (u.abs() + 1.0);
@@ -340,6 +374,24 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         *step = knot_step;
         *gain = knot_gain;
     }
+}
+
+/// [`expand_control`], in AVX2 registers when `AVX` is set and the sizes are the kernel's.
+#[inline(always)]
+fn expand<const NX: usize, const NU: usize, const AVX: bool>(
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    v_x: &SVector<f64, NX>,
+    v_xx: &SMatrix<f64, NX, NX>,
+) -> ControlExpansion<NX, NU> {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
+        if let Some(q) = unsafe { avx::expand_control(c, lin, v_x, v_xx) } {
+            return q;
+        }
+    }
+    expand_control(c, lin, v_x, v_xx)
 }
 
 /// Q_uu and Q_ux with λ: λI onto Q_uu, or (state regularisation) λ·f_uᵀf_u onto Q_uu and
@@ -566,7 +618,7 @@ mod tests {
                 #[cfg(not(target_arch = "x86_64"))]
                 unreachable!("AVX2 on x86-64 only")
             } else {
-                sweep.run_knots::<_, false>(&mut setup, run).unwrap()
+                sweep.run_knots::<_, false, false>(&mut setup, run).unwrap()
             };
         }
         (done, sweep, feedforward, gains)
