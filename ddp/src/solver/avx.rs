@@ -6,9 +6,9 @@
 
 use std::arch::x86_64::{
     __m256d, _mm256_add_pd, _mm256_broadcast_sd, _mm256_castpd256_pd128, _mm256_extractf128_pd,
-    _mm256_loadu_pd, _mm256_mul_pd, _mm256_permute2f128_pd, _mm256_permute4x64_pd, _mm256_set1_pd,
-    _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _mm_add_pd, _mm_cvtsd_f64,
-    _mm_unpackhi_pd,
+    _mm256_hadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_permute2f128_pd, _mm256_permute4x64_pd,
+    _mm256_set1_pd, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _mm_add_pd,
+    _mm_cvtsd_f64, _mm_unpackhi_pd,
 };
 
 use nalgebra::{SMatrix, SVector};
@@ -62,14 +62,21 @@ fn combine(m: &Columns, y: &[f64]) -> __m256d {
     _mm256_add_pd(w, _mm256_mul_pd(m[3], _mm256_broadcast_sd(&y[3])))
 }
 
-/// Σ_l m[l]·y_l with y in a register, left to right.
+/// [m₀·y, m₁·y, m₂·y, m₃·y], each dot product as [`dot`]'s.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn combine_lanes(m: &Columns, y: __m256d) -> __m256d {
-    let mut w = _mm256_mul_pd(m[0], _mm256_permute4x64_pd::<0x00>(y));
-    w = _mm256_add_pd(w, _mm256_mul_pd(m[1], _mm256_permute4x64_pd::<0x55>(y)));
-    w = _mm256_add_pd(w, _mm256_mul_pd(m[2], _mm256_permute4x64_pd::<0xAA>(y)));
-    _mm256_add_pd(w, _mm256_mul_pd(m[3], _mm256_permute4x64_pd::<0xFF>(y)))
+fn dots(m: &Columns, y: __m256d) -> __m256d {
+    let p: Columns = std::array::from_fn(|i| _mm256_mul_pd(m[i], y));
+    // [a₀b₀ + a₂b₂, a₁b₁ + a₃b₃] for columns 0 and 2, then for 1 and 3.
+    let even_odd_02 = _mm256_add_pd(
+        _mm256_permute2f128_pd::<0x20>(p[0], p[2]),
+        _mm256_permute2f128_pd::<0x31>(p[0], p[2]),
+    );
+    let even_odd_13 = _mm256_add_pd(
+        _mm256_permute2f128_pd::<0x20>(p[1], p[3]),
+        _mm256_permute2f128_pd::<0x31>(p[1], p[3]),
+    );
+    _mm256_hadd_pd(even_odd_02, even_odd_13)
 }
 
 /// a·b as (a₀b₀ + a₂b₂) + (a₁b₁ + a₃b₃).
@@ -182,11 +189,8 @@ pub(super) unsafe fn value_update<const NX: usize, const NU: usize>(
     let (gain, q_ux) = (load(gain_flat), load(q_ux_flat));
     let left = _mm256_add_pd(q_ux, _mm256_mul_pd(_mm256_set1_pd(q_uu), gain));
     let pull = q_uu_step + q_u;
-    let f_x_columns = load_columns(f_x);
-    let mut new_v_x = combine_lanes(&transpose(&f_x_columns), load(v_x_flat));
-    new_v_x = _mm256_add_pd(new_v_x, load(l_x));
-    new_v_x = _mm256_add_pd(
-        new_v_x,
+    let new_v_x = _mm256_add_pd(
+        _mm256_add_pd(load(l_x), dots(&load_columns(f_x), load(v_x_flat))),
         _mm256_add_pd(
             _mm256_mul_pd(gain, _mm256_set1_pd(pull)),
             _mm256_mul_pd(q_ux, _mm256_set1_pd(step)),
@@ -230,4 +234,34 @@ pub(super) unsafe fn value_update<const NX: usize, const NU: usize>(
     v_x.as_mut_slice().copy_from_slice(&store(new_v_x));
     v_xx.as_mut_slice().copy_from_slice(&new_v_xx);
     true
+}
+
+/// [`hold_gradient`](super::sweep::hold_gradient) for NX = 4, NU = 1: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next);
+/// `None` for other sizes.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn hold_gradient<const NX: usize, const NU: usize>(
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    gain: &SMatrix<f64, NU, NX>,
+    next: &SVector<f64, NX>,
+) -> Option<SVector<f64, NX>> {
+    let (f_x, f_u, l_x) = (
+        flat::<NX, NX, 16>(&lin.f_x)?,
+        flat::<NX, NU, 4>(&lin.f_u)?,
+        flat::<NX, 1, 4>(&c.l_x)?,
+    );
+    let (gain, next) = (
+        load(flat::<NU, NX, 4>(gain)?),
+        load(flat::<NX, 1, 4>(next)?),
+    );
+    let control = c.l_u[0] + dot(load(f_u), next);
+    let hold = _mm256_add_pd(
+        _mm256_add_pd(load(l_x), dots(&load_columns(f_x), next)),
+        _mm256_mul_pd(gain, _mm256_set1_pd(control)),
+    );
+    Some(SVector::from_column_slice(&store(hold)))
 }

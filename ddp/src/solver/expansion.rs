@@ -148,17 +148,16 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
     }
     let pull: [f64; NU] = std::array::from_fn(|a| q_uu_step[a] + q.q_u[a]);
+    let next_v_x = &columns(v_x)[0];
+    let new_v_x = SVector::<f64, NX>::from_fn(|i, _| {
+        let mut g = c.l_x[i] + dot(&f_x[i], next_v_x);
+        for a in 0..NU {
+            g += gain[(a, i)] * pull[a] + q.q_ux[(a, i)] * step[a];
+        }
+        g
+    });
     // The rows of K and Q_ux: the columns of Kᵀ and Q_uxᵀ.
     let (gain_rows, q_ux_rows) = (transpose(gain_columns), transpose(columns(&q.q_ux)));
-    let mut new_v_x = combine(&transpose(f_x), &columns(v_x)[0]);
-    for i in 0..NX {
-        new_v_x[i] += c.l_x[i];
-    }
-    for a in 0..NU {
-        for i in 0..NX {
-            new_v_x[i] += gain_rows[a][i] * pull[a] + q_ux_rows[a][i] * step[a];
-        }
-    }
     let l_xx = columns(&c.l_xx);
     let whole: [[f64; NX]; NX] = std::array::from_fn(|j| {
         let mut column = combine(&q.f_x_t_v_xx, &f_x[j]);
@@ -172,7 +171,7 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
         column
     });
-    *v_x = SVector::from(new_v_x);
+    *v_x = new_v_x;
     *v_xx = SMatrix::from_fn(|i, j| 0.5 * (whole[j][i] + whole[i][j]));
 }
 

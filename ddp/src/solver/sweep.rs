@@ -319,7 +319,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         gain: &mut SMatrix<f64, NU, NX>,
     ) {
         if gap {
-            self.hold_v_x = hold_gradient(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
+            self.hold_v_x = hold::<NX, NU, AVX>(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
         }
         #[cfg(target_arch = "x86_64")]
         if AVX {
@@ -394,6 +394,24 @@ fn expand<const NX: usize, const NU: usize, const AVX: bool>(
     expand_control(c, lin, v_x, v_xx)
 }
 
+/// [`hold_gradient`], in AVX2 registers when `AVX` is set and the sizes are the kernel's.
+#[inline(always)]
+fn hold<const NX: usize, const NU: usize, const AVX: bool>(
+    c: &CostDerivatives<NX, NU>,
+    lin: &Linearization<NX, NU>,
+    gain: &SMatrix<f64, NU, NX>,
+    next: &SVector<f64, NX>,
+) -> SVector<f64, NX> {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
+        if let Some(hold) = unsafe { avx::hold_gradient(c, lin, gain, next) } {
+            return hold;
+        }
+    }
+    hold_gradient(c, lin, gain, next)
+}
+
 /// Q_uu and Q_ux with λ: λI onto Q_uu, or (state regularisation) λ·f_uᵀf_u onto Q_uu and
 /// λ·f_uᵀf_x onto Q_ux. Q_uu stays exactly symmetric.
 #[inline(always)]
@@ -441,7 +459,7 @@ fn policy_finite<const NX: usize, const NU: usize>((step, gain): &Policy<NX, NU>
 
 /// The gap gradient one knot earlier: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next).
 #[inline(always)]
-fn hold_gradient<const NX: usize, const NU: usize>(
+pub(super) fn hold_gradient<const NX: usize, const NU: usize>(
     c: &CostDerivatives<NX, NU>,
     lin: &Linearization<NX, NU>,
     gain: &SMatrix<f64, NU, NX>,
