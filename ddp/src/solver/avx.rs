@@ -236,7 +236,7 @@ pub(super) unsafe fn value_update<const NX: usize, const NU: usize>(
     true
 }
 
-/// [`hold_gradient`](super::sweep::hold_gradient) for NX = 4, NU = 1: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next);
+/// The gap gradient of the sweep for NX = 4, NU = 1: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next);
 /// `None` for other sizes.
 ///
 /// # Safety

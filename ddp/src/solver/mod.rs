@@ -17,6 +17,7 @@ mod derivatives;
 mod expansion;
 mod iterate;
 mod line_search;
+mod newton;
 mod outer;
 mod regularization;
 mod rollout;
