@@ -18,7 +18,8 @@ pub(super) enum BackwardPass<const NX: usize> {
         gradient_norm: f64,
         value: KnotZeroValue<NX>,
     },
-    /// Q_uu not positive definite, or the stage QP failed, at this knot.
+    /// Q_uu not positive definite or a stage QP failed at a knot, or a step, a gain or the
+    /// value model is not finite.
     Failed,
 }
 

@@ -2,10 +2,11 @@
 //! gradient, the expected reduction) and one knot's step, gain and value update.
 //!
 //! Most passes are Gauss–Newton with box bounds at most, and at most knots the Newton step is
-//! inside the box: those knots take a lean path with no call in it, so that the value
-//! function stays in registers from one knot to the next. A knot whose step needs the box-QP
-//! finishes in a separate cold function, and full DDP or general linear constraints take the
-//! general path for the whole pass.
+//! inside the box: those knots take a lean path with no call in it, so that no value is
+//! spilled around one. A knot whose step needs the box-QP finishes in a separate cold
+//! function, and full DDP or general linear constraints take the general path for the whole
+//! pass. On CPUs with AVX2 the lean path is compiled for it, with the kernels of `avx` for
+//! four states and one control; its results are the baseline's bit for bit.
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
@@ -111,9 +112,9 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
     }
 
     /// The lean path compiled for AVX2: three-operand instructions, broadcasts and 256-bit
-    /// registers, without the register copies and spills of the SSE2 baseline (a third fewer
-    /// instructions for NX = 4, NU = 1). No fused multiply-add: the results are the
-    /// baseline's, bit for bit.
+    /// registers instead of the SSE2 baseline's register copies and spills, and for NX = 4,
+    /// NU = 1 the kernels of `avx`. No fused multiply-add: the results are the baseline's,
+    /// bit for bit.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn run_lean_avx<D: Dynamics<NX, NU>>(
@@ -460,7 +461,7 @@ fn policy_finite<const NX: usize, const NU: usize>((step, gain): &Policy<NX, NU>
 
 /// The gap gradient one knot earlier: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next).
 #[inline(always)]
-pub(super) fn hold_gradient<const NX: usize, const NU: usize>(
+fn hold_gradient<const NX: usize, const NU: usize>(
     c: &CostDerivatives<NX, NU>,
     lin: &Linearization<NX, NU>,
     gain: &SMatrix<f64, NU, NX>,
