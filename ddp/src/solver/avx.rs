@@ -1,8 +1,9 @@
-//! The lean backward pass's arithmetic for four states and one control (the SEAs' MPC) in
-//! AVX2 registers: a column of V_xx, f_x or Q_xx is one 256-bit register. Every operation is
-//! the one [`expansion`](super::expansion) performs, in the same order (its sums of columns
-//! run left to right, its dot products add the even and the odd products first), so the
-//! results are the generic code's bit for bit; there is no fused multiply-add.
+//! A lean backward-pass knot of four states and one control (the SEAs' MPC) in AVX2
+//! registers: a column of V_xx, f_x or Q_xx is one 256-bit register. Every operation is the
+//! one the generic code ([`expansion`](super::expansion), the sweep's Newton step and gap
+//! gradient) performs, in the same order (its sums of columns run left to right, its dot
+//! products add the even and the odd products first), so the results are the generic code's
+//! bit for bit; there is no fused multiply-add.
 
 use std::arch::x86_64::{
     __m256d, _mm256_add_pd, _mm256_broadcast_sd, _mm256_castpd256_pd128, _mm256_extractf128_pd,
@@ -15,7 +16,7 @@ use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
 use sinew_dynamics::Linearization;
 
-use super::expansion::ControlExpansion;
+use crate::ControlBounds;
 
 /// Four columns of a 4 × 4 matrix.
 type Columns = [__m256d; 4];
@@ -108,28 +109,64 @@ fn transpose(m: &Columns) -> Columns {
     ]
 }
 
-/// [`expand_control`](super::expansion::expand_control) for NX = 4, NU = 1; `None` for other
-/// sizes.
+/// What one lean knot leaves: its policy, the value model, the gap gradient and the step's
+/// terms of the expected reduction.
+pub(super) struct LeanKnot<const NX: usize, const NU: usize> {
+    /// k.
+    pub(super) step: SVector<f64, NU>,
+    /// K.
+    pub(super) gain: SMatrix<f64, NU, NX>,
+    /// V_x.
+    pub(super) v_x: SVector<f64, NX>,
+    /// V_xx, exactly symmetric.
+    pub(super) v_xx: SMatrix<f64, NX, NX>,
+    /// The gap gradient (the next knot's, unchanged, while no gap is open).
+    pub(super) hold_v_x: SVector<f64, NX>,
+    /// k·Q_u and ½k·Q_uu k.
+    pub(super) expected: [f64; 2],
+}
+
+/// The inputs of one lean knot: the knot's derivatives and control, the next knot's value
+/// model and gap gradient, and the pass's λ (on Q_uu), bounds and gap.
+pub(super) struct LeanInputs<'a, const NX: usize, const NU: usize> {
+    pub(super) c: &'a CostDerivatives<NX, NU>,
+    pub(super) lin: &'a Linearization<NX, NU>,
+    pub(super) u: &'a SVector<f64, NU>,
+    pub(super) v_x: &'a SVector<f64, NX>,
+    pub(super) v_xx: &'a SMatrix<f64, NX, NX>,
+    pub(super) hold_v_x: &'a SVector<f64, NX>,
+    pub(super) lambda: f64,
+    pub(super) bounds: Option<&'a ControlBounds<NU>>,
+    pub(super) gap: bool,
+}
+
+/// One lean knot for NX = 4, NU = 1, the sweep's with λ on Q_uu: Q's control part
+/// ([`expand_control`](super::expansion::expand_control)), the Newton step when it is
+/// inside the box, the gap gradient and the value update
+/// ([`value_update`](super::expansion::value_update)). `None` for other sizes, or when the
+/// Newton step is not the knot's (Q_uu not positive definite, a bound hit).
 ///
 /// # Safety
 /// The CPU must have AVX2.
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(super) unsafe fn expand_control<const NX: usize, const NU: usize>(
-    c: &CostDerivatives<NX, NU>,
-    lin: &Linearization<NX, NU>,
-    v_x: &SVector<f64, NX>,
-    v_xx: &SMatrix<f64, NX, NX>,
-) -> Option<ControlExpansion<NX, NU>> {
-    let (f_x, f_u, v_x_flat) = (
-        flat::<NX, NX, 16>(&lin.f_x)?,
-        flat::<NX, NU, 4>(&lin.f_u)?,
-        flat::<NX, 1, 4>(v_x)?,
+pub(super) unsafe fn lean_knot<const NX: usize, const NU: usize>(
+    knot: LeanInputs<'_, NX, NU>,
+) -> Option<LeanKnot<NX, NU>> {
+    let (c, lin) = (knot.c, knot.lin);
+    let (f_x, f_u) = (flat::<NX, NX, 16>(&lin.f_x)?, flat::<NX, NU, 4>(&lin.f_u)?);
+    let (l_x, l_xx, l_ux) = (
+        load(flat::<NX, 1, 4>(&c.l_x)?),
+        flat::<NX, NX, 16>(&c.l_xx)?,
+        load(flat::<NU, NX, 4>(&c.l_ux)?),
     );
-    let (v, l_ux) = (
-        load_columns(flat::<NX, NX, 16>(v_xx)?),
-        flat::<NU, NX, 4>(&c.l_ux)?,
+    let (v_x, v) = (
+        load(flat::<NX, 1, 4>(knot.v_x)?),
+        load_columns(flat::<NX, NX, 16>(knot.v_xx)?),
     );
+    let next_hold = load(flat::<NX, 1, 4>(knot.hold_v_x)?);
+
+    // Q's control part.
     let v_f_x = [
         combine(&v, &f_x[0..4]),
         combine(&v, &f_x[4..8]),
@@ -137,66 +174,49 @@ pub(super) unsafe fn expand_control<const NX: usize, const NU: usize>(
         combine(&v, &f_x[12..16]),
     ];
     let t = transpose(&v_f_x);
-    let q_ux = _mm256_add_pd(load(l_ux), combine(&t, f_u));
+    let q_ux = _mm256_add_pd(l_ux, combine(&t, f_u));
     let f_u_v = load(f_u);
-    let w = combine(&v, f_u);
-    let q_uu = c.l_uu[(0, 0)] + dot(f_u_v, w);
-    let q_u = c.l_u[0] + dot(f_u_v, load(v_x_flat));
-    let t: [[f64; 4]; 4] = [store(t[0]), store(t[1]), store(t[2]), store(t[3])];
-    Some(ControlExpansion {
-        q_u: SVector::from_element(q_u),
-        q_ux: SMatrix::from_column_slice(&store(q_ux)),
-        q_uu: SMatrix::from_element(q_uu),
-        f_x_t_v_xx: std::array::from_fn(|m| std::array::from_fn(|i| t[m % 4][i % 4])),
-    })
-}
+    let q_uu = c.l_uu[(0, 0)] + dot(f_u_v, combine(&v, f_u));
+    let q_u = c.l_u[0] + dot(f_u_v, v_x);
 
-/// [`value_update`](super::expansion::value_update) for NX = 4, NU = 1; false (and nothing
-/// written) for other sizes.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[allow(clippy::too_many_arguments)]
-#[target_feature(enable = "avx2")]
-#[inline]
-pub(super) unsafe fn value_update<const NX: usize, const NU: usize>(
-    c: &CostDerivatives<NX, NU>,
-    lin: &Linearization<NX, NU>,
-    q: &ControlExpansion<NX, NU>,
-    step: &SVector<f64, NU>,
-    gain: &SMatrix<f64, NU, NX>,
-    expected: &mut [f64; 2],
-    v_x: &mut SVector<f64, NX>,
-    v_xx: &mut SMatrix<f64, NX, NX>,
-) -> bool {
-    let (Some(f_x), Some(l_x), Some(l_xx), Some(gain_flat), Some(q_ux_flat), Some(v_x_flat)) = (
-        flat::<NX, NX, 16>(&lin.f_x),
-        flat::<NX, 1, 4>(&c.l_x),
-        flat::<NX, NX, 16>(&c.l_xx),
-        flat::<NU, NX, 4>(gain),
-        flat::<NU, NX, 4>(&q.q_ux),
-        flat::<NX, 1, 4>(v_x),
-    ) else {
-        return false;
-    };
-    if NX != 4 || NU != 1 {
-        return false;
+    // The Newton step (`interior_newton_step` with one control).
+    let curvature = q_uu + knot.lambda;
+    if curvature.is_nan() || curvature <= 0.0 {
+        return None;
     }
-    let (step, q_uu, q_u) = (step[0], q.q_uu[(0, 0)], q.q_u[0]);
+    let scale = -1.0 / curvature;
+    let step = q_u * scale;
+    if let Some(bounds) = knot.bounds {
+        let u = knot.u[0];
+        if !(bounds.lower[0] - u <= step && step <= bounds.upper[0] - u) {
+            return None;
+        }
+    }
+    let gain = _mm256_mul_pd(q_ux, _mm256_set1_pd(scale));
+
+    let f_x_columns = load_columns(f_x);
+    let hold_v_x = if knot.gap {
+        let control = c.l_u[0] + dot(f_u_v, next_hold);
+        _mm256_add_pd(
+            _mm256_add_pd(l_x, dots(&f_x_columns, next_hold)),
+            _mm256_mul_pd(gain, _mm256_set1_pd(control)),
+        )
+    } else {
+        next_hold
+    };
+
+    // The value update.
     let q_uu_step = q_uu * step;
-    expected[0] += step * q_u;
-    expected[1] += 0.5 * (step * q_uu_step);
-    let (gain, q_ux) = (load(gain_flat), load(q_ux_flat));
+    let expected = [step * q_u, 0.5 * (step * q_uu_step)];
     let left = _mm256_add_pd(q_ux, _mm256_mul_pd(_mm256_set1_pd(q_uu), gain));
     let pull = q_uu_step + q_u;
     let new_v_x = _mm256_add_pd(
-        _mm256_add_pd(load(l_x), dots(&load_columns(f_x), load(v_x_flat))),
+        _mm256_add_pd(l_x, dots(&f_x_columns, v_x)),
         _mm256_add_pd(
             _mm256_mul_pd(gain, _mm256_set1_pd(pull)),
             _mm256_mul_pd(q_ux, _mm256_set1_pd(step)),
         ),
     );
-    let t: Columns = std::array::from_fn(|m| load(&q.f_x_t_v_xx[m % NX]));
     let lanes = [
         (
             _mm256_permute4x64_pd::<0x00>(left),
@@ -231,37 +251,12 @@ pub(super) unsafe fn value_update<const NX: usize, const NU: usize>(
         let column = store(_mm256_mul_pd(half, _mm256_add_pd(whole[j], whole_t[j])));
         new_v_xx[4 * j..4 * j + 4].copy_from_slice(&column);
     }
-    v_x.as_mut_slice().copy_from_slice(&store(new_v_x));
-    v_xx.as_mut_slice().copy_from_slice(&new_v_xx);
-    true
-}
-
-/// The gap gradient of the sweep for NX = 4, NU = 1: l_x + f_xᵀ·next + Kᵀ(l_u + f_uᵀ·next);
-/// `None` for other sizes.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[target_feature(enable = "avx2")]
-#[inline]
-pub(super) unsafe fn hold_gradient<const NX: usize, const NU: usize>(
-    c: &CostDerivatives<NX, NU>,
-    lin: &Linearization<NX, NU>,
-    gain: &SMatrix<f64, NU, NX>,
-    next: &SVector<f64, NX>,
-) -> Option<SVector<f64, NX>> {
-    let (f_x, f_u, l_x) = (
-        flat::<NX, NX, 16>(&lin.f_x)?,
-        flat::<NX, NU, 4>(&lin.f_u)?,
-        flat::<NX, 1, 4>(&c.l_x)?,
-    );
-    let (gain, next) = (
-        load(flat::<NU, NX, 4>(gain)?),
-        load(flat::<NX, 1, 4>(next)?),
-    );
-    let control = c.l_u[0] + dot(load(f_u), next);
-    let hold = _mm256_add_pd(
-        _mm256_add_pd(load(l_x), dots(&load_columns(f_x), next)),
-        _mm256_mul_pd(gain, _mm256_set1_pd(control)),
-    );
-    Some(SVector::from_column_slice(&store(hold)))
+    Some(LeanKnot {
+        step: SVector::from_element(step),
+        gain: SMatrix::from_column_slice(&store(gain)),
+        v_x: SVector::from_column_slice(&store(new_v_x)),
+        v_xx: SMatrix::from_column_slice(&new_v_xx),
+        hold_v_x: SVector::from_column_slice(&store(hold_v_x)),
+        expected,
+    })
 }

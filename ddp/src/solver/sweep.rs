@@ -5,8 +5,8 @@
 //! inside the box: those knots take a lean path with no call in it, so that no value is
 //! spilled around one. A knot whose step needs the box-QP finishes in a separate cold
 //! function, and full DDP or general linear constraints take the general path for the whole
-//! pass. On CPUs with AVX2 the lean path is compiled for it, with the kernels of `avx` for
-//! four states and one control; its results are the baseline's bit for bit.
+//! pass. On CPUs with AVX2 the lean path is compiled for it, and a knot of four states and one
+//! control is `avx`'s kernel; the results are the baseline's bit for bit.
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
@@ -113,7 +113,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
 
     /// The lean path compiled for AVX2: three-operand instructions, broadcasts and 256-bit
     /// registers instead of the SSE2 baseline's register copies and spills, and for NX = 4,
-    /// NU = 1 the kernels of `avx`. No fused multiply-add: the results are the baseline's,
+    /// NU = 1 the kernel of `avx`. No fused multiply-add: the results are the baseline's,
     /// bit for bit.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
@@ -170,7 +170,31 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         step: &mut SVector<f64, NU>,
         gain: &mut SMatrix<f64, NU, NX>,
     ) -> bool {
-        let q = expand::<NX, NU, AVX>(knot.c, knot.lin, &self.v_x, &self.v_xx);
+        #[cfg(target_arch = "x86_64")]
+        if AVX && !setup.state_regularization {
+            let inputs = avx::LeanInputs {
+                c: knot.c,
+                lin: knot.lin,
+                u: knot.u,
+                v_x: &self.v_x,
+                v_xx: &self.v_xx,
+                hold_v_x: &self.hold_v_x,
+                lambda: setup.lambda,
+                bounds: setup.bounded.then_some(setup.bounds),
+                gap: setup.gap,
+            };
+            // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
+            if let Some(done) = unsafe { avx::lean_knot(inputs) } {
+                self.v_x = done.v_x;
+                self.v_xx = done.v_xx;
+                self.hold_v_x = done.hold_v_x;
+                self.expected[0] += done.expected[0];
+                self.expected[1] += done.expected[1];
+                self.take_policy(&knot, done.step, done.gain, step, gain);
+                return true;
+            }
+        }
+        let q = expand_control(knot.c, knot.lin, &self.v_x, &self.v_xx);
         let (q_uu_reg, q_ux_reg) = regularized(setup, knot.lin, &q);
         match interior_newton_step(
             setup.bounded,
@@ -181,7 +205,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             setup.bounds,
         ) {
             Some(policy) => {
-                self.finish::<AVX>(setup.gap, &knot, &q, policy, step, gain);
+                self.finish(setup.gap, &knot, &q, policy, step, gain);
                 true
             }
             None => self.box_qp_knot(setup, knot, step, gain),
@@ -209,7 +233,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         let Some(policy) = self.box_qp_step(setup, knot.u, &q_uu_reg, &q.q_u, &q_ux_reg) else {
             return false;
         };
-        self.finish::<false>(setup.gap, &knot, &q, policy, step, gain);
+        self.finish(setup.gap, &knot, &q, policy, step, gain);
         true
     }
 
@@ -303,7 +327,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
             return Ok(false);
         };
         let knot = Knot { c, ..knot };
-        self.finish::<false>(setup.gap, &knot, &q, policy, step, gain);
+        self.finish(setup.gap, &knot, &q, policy, step, gain);
         Ok(true)
     }
 
@@ -311,7 +335,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
     /// exact when the step is clamped (Tassa 2014), the gradient norm, and the policy into
     /// `step`, `gain`.
     #[inline(always)]
-    fn finish<const AVX: bool>(
+    fn finish(
         &mut self,
         gap: bool,
         knot: &Knot<'_, NX, NU>,
@@ -321,26 +345,7 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         gain: &mut SMatrix<f64, NU, NX>,
     ) {
         if gap {
-            self.hold_v_x = hold::<NX, NU, AVX>(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
-        }
-        #[cfg(target_arch = "x86_64")]
-        if AVX {
-            // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
-            let done = unsafe {
-                avx::value_update(
-                    knot.c,
-                    knot.lin,
-                    q,
-                    &knot_step,
-                    &knot_gain,
-                    &mut self.expected,
-                    &mut self.v_x,
-                    &mut self.v_xx,
-                )
-            };
-            if done {
-                return self.take_policy(knot, knot_step, knot_gain, step, gain);
-            }
+            self.hold_v_x = hold_gradient(knot.c, knot.lin, &knot_gain, &self.hold_v_x);
         }
         value_update(
             knot.c,
@@ -376,42 +381,6 @@ impl<const NX: usize, const NU: usize> Sweep<NX, NU> {
         *step = knot_step;
         *gain = knot_gain;
     }
-}
-
-/// [`expand_control`], in AVX2 registers when `AVX` is set and the sizes are the kernel's.
-#[inline(always)]
-fn expand<const NX: usize, const NU: usize, const AVX: bool>(
-    c: &CostDerivatives<NX, NU>,
-    lin: &Linearization<NX, NU>,
-    v_x: &SVector<f64, NX>,
-    v_xx: &SMatrix<f64, NX, NX>,
-) -> ControlExpansion<NX, NU> {
-    #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
-        if let Some(q) = unsafe { avx::expand_control(c, lin, v_x, v_xx) } {
-            return q;
-        }
-    }
-    expand_control(c, lin, v_x, v_xx)
-}
-
-/// [`hold_gradient`], in AVX2 registers when `AVX` is set and the sizes are the kernel's.
-#[inline(always)]
-fn hold<const NX: usize, const NU: usize, const AVX: bool>(
-    c: &CostDerivatives<NX, NU>,
-    lin: &Linearization<NX, NU>,
-    gain: &SMatrix<f64, NU, NX>,
-    next: &SVector<f64, NX>,
-) -> SVector<f64, NX> {
-    #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: AVX is set on the path `run_lean_avx` takes, after testing for AVX2.
-        if let Some(hold) = unsafe { avx::hold_gradient(c, lin, gain, next) } {
-            return hold;
-        }
-    }
-    hold_gradient(c, lin, gain, next)
 }
 
 /// Q_uu and Q_ux with λ: λI onto Q_uu, or (state regularisation) λ·f_uᵀf_u onto Q_uu and
