@@ -30,6 +30,7 @@ fn flat<const R: usize, const C: usize, const N: usize>(
     m.as_slice().try_into().ok()
 }
 
+/// The first four entries of `a`.
 #[target_feature(enable = "avx2")]
 #[inline]
 fn load(a: &[f64]) -> __m256d {
@@ -38,6 +39,7 @@ fn load(a: &[f64]) -> __m256d {
     unsafe { _mm256_loadu_pd(a.as_ptr()) }
 }
 
+/// The four lanes of `v`.
 #[target_feature(enable = "avx2")]
 #[inline]
 fn store(v: __m256d) -> [f64; 4] {
@@ -47,6 +49,7 @@ fn store(v: __m256d) -> [f64; 4] {
     out
 }
 
+/// The columns of a 4 × 4 matrix from its column-major entries.
 #[target_feature(enable = "avx2")]
 #[inline]
 fn load_columns(a: &[f64; 16]) -> Columns {
