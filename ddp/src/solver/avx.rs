@@ -211,7 +211,10 @@ pub(super) unsafe fn lean_knot<const NX: usize, const NU: usize>(
     // The value update.
     let q_uu_step = q_uu * step;
     let expected = [step * q_u, 0.5 * (step * q_uu_step)];
-    let left = _mm256_add_pd(q_ux, _mm256_mul_pd(_mm256_set1_pd(q_uu), gain));
+    let r = _mm256_add_pd(
+        _mm256_add_pd(q_ux, q_ux),
+        _mm256_mul_pd(_mm256_set1_pd(q_uu), gain),
+    );
     let pull = q_uu_step + q_u;
     let new_v_x = _mm256_add_pd(
         _mm256_add_pd(l_x, dots(&f_x_columns, v_x)),
@@ -220,39 +223,35 @@ pub(super) unsafe fn lean_knot<const NX: usize, const NU: usize>(
             _mm256_mul_pd(q_ux, _mm256_set1_pd(step)),
         ),
     );
+    let whole: Columns = std::array::from_fn(|j| {
+        _mm256_add_pd(combine(&t, &f_x[4 * j..4 * j + 4]), load(&l_xx[4 * j..]))
+    });
+    let whole_t = transpose(&whole);
     let lanes = [
         (
-            _mm256_permute4x64_pd::<0x00>(left),
+            _mm256_permute4x64_pd::<0x00>(r),
             _mm256_permute4x64_pd::<0x00>(gain),
         ),
         (
-            _mm256_permute4x64_pd::<0x55>(left),
+            _mm256_permute4x64_pd::<0x55>(r),
             _mm256_permute4x64_pd::<0x55>(gain),
         ),
         (
-            _mm256_permute4x64_pd::<0xAA>(left),
+            _mm256_permute4x64_pd::<0xAA>(r),
             _mm256_permute4x64_pd::<0xAA>(gain),
         ),
         (
-            _mm256_permute4x64_pd::<0xFF>(left),
+            _mm256_permute4x64_pd::<0xFF>(r),
             _mm256_permute4x64_pd::<0xFF>(gain),
         ),
     ];
-    let whole: Columns = std::array::from_fn(|j| {
-        let (left_j, gain_j) = lanes[j];
-        let mut column = combine(&t, &f_x[4 * j..4 * j + 4]);
-        column = _mm256_add_pd(column, load(&l_xx[4 * j..]));
-        _mm256_add_pd(
-            column,
-            _mm256_add_pd(_mm256_mul_pd(gain, left_j), _mm256_mul_pd(q_ux, gain_j)),
-        )
-    });
-    let whole_t = transpose(&whole);
     let half = _mm256_set1_pd(0.5);
     let mut new_v_xx = [0.0; 16];
     for j in 0..4 {
-        let column = store(_mm256_mul_pd(half, _mm256_add_pd(whole[j], whole_t[j])));
-        new_v_xx[4 * j..4 * j + 4].copy_from_slice(&column);
+        let (r_j, gain_j) = lanes[j];
+        let policy = _mm256_add_pd(_mm256_mul_pd(gain, r_j), _mm256_mul_pd(r, gain_j));
+        let sum = _mm256_add_pd(_mm256_add_pd(whole[j], whole_t[j]), policy);
+        new_v_xx[4 * j..4 * j + 4].copy_from_slice(&store(_mm256_mul_pd(half, sum)));
     }
     Some(LeanKnot {
         step: SVector::from_element(step),

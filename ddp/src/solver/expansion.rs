@@ -141,12 +141,6 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
     // Q_uu K + Q_ux: what multiplies Kᵀ on the left in V_xx, and Q_uu k + Q_u, what
     // multiplies it in V_x.
     let gain_columns = columns(gain);
-    let mut left = q.q_ux;
-    for j in 0..NX {
-        for a in 0..NU {
-            left[(a, j)] += dot(&q_uu[a], &gain_columns[j]);
-        }
-    }
     let pull: [f64; NU] = std::array::from_fn(|a| q_uu_step[a] + q.q_u[a]);
     let next_v_x = &columns(v_x)[0];
     let new_v_x = SVector::<f64, NX>::from_fn(|i, _| {
@@ -156,23 +150,28 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
         }
         g
     });
-    // The rows of K and Q_ux: the columns of Kᵀ and Q_uxᵀ.
-    let (gain_rows, q_ux_rows) = (transpose(gain_columns), transpose(columns(&q.q_ux)));
+    // KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK = ½(KᵀR + RᵀK) with R = 2Q_ux + Q_uu K: symmetric as it is
+    // formed, so only l_xx + f_xᵀV'_xx f_x needs its symmetric part taken, and that does not
+    // wait for the step.
+    let r: [[f64; NU]; NX] = std::array::from_fn(|j| {
+        std::array::from_fn(|a| (q.q_ux[(a, j)] + q.q_ux[(a, j)]) + dot(&q_uu[a], &gain_columns[j]))
+    });
     let l_xx = columns(&c.l_xx);
     let whole: [[f64; NX]; NX] = std::array::from_fn(|j| {
         let mut column = combine(&q.f_x_t_v_xx, &f_x[j]);
         for i in 0..NX {
             column[i] += l_xx[j][i];
         }
-        for a in 0..NU {
-            for i in 0..NX {
-                column[i] += gain_rows[a][i] * left[(a, j)] + q_ux_rows[a][i] * gain[(a, j)];
-            }
-        }
         column
     });
     *v_x = new_v_x;
-    *v_xx = SMatrix::from_fn(|i, j| 0.5 * (whole[j][i] + whole[i][j]));
+    *v_xx = SMatrix::from_fn(|i, j| {
+        let policy = (0..NU)
+            .map(|a| gain[(a, i)] * r[j][a] + r[i][a] * gain[(a, j)])
+            .reduce(|sum, term| sum + term)
+            .unwrap_or(0.0);
+        0.5 * ((whole[j][i] + whole[i][j]) + policy)
+    });
 }
 
 #[cfg(test)]
