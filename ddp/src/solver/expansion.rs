@@ -1,9 +1,10 @@
 //! The backward pass's arithmetic at one knot: the Gauss–Newton expansion of Q (paper eq.
-//! 9–13) and the value function (15)–(17) a policy leaves, in fixed-size loops that compute
-//! each symmetric matrix (Q_uu, Q_xx, V_xx) once per entry pair and read columns, which are
-//! contiguous, instead of building transposes. The control part of Q comes first (the step
-//! needs it); Q_x and Q_xx are formed inside the value update, each entry used as it is made,
-//! so that no NX × NX intermediate is held across the step's computation.
+//! 9–13) and the value function (15)–(17) a policy leaves, in fixed-size loops over columns
+//! (contiguous in nalgebra's storage). Products are linear combinations of columns, each row
+//! accumulating on its own, so that a column fills SIMD registers; f_xᵀV'_xx is formed once
+//! per knot (as the transpose of V'_xx f_x) and serves Q_ux and Q_xx. The control part of Q
+//! comes first (the step needs it); Q_x and Q_xx are formed in the value update. `avx`'s
+//! kernel performs the same operations in the same order.
 
 use nalgebra::{SMatrix, SVector};
 use sinew_costs::CostDerivatives;
@@ -116,10 +117,10 @@ pub(super) fn expand_control<const NX: usize, const NU: usize>(
 /// The value function at the knot under the policy δu = step + gain·δx, in the form that stays
 /// exact when the step is clamped (Tassa 2014): V_x = Q_x + Kᵀ(Q_uu k + Q_u) + Q_uxᵀk and
 /// V_xx = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK, with Q_x = l_x + f_xᵀV'_x and
-/// Q_xx = l_xx + (f_xᵀV'_xx) f_x formed on the way, V_xx column by column and then its
-/// symmetric part (which also takes l_xx's). `q` is the knot's [`expand_control`] of the same
-/// `v_x`, `v_xx`, which the result replaces; the step's terms k·Q_u and ½k·Q_uu k are added
-/// to `expected`.
+/// Q_xx = l_xx + (f_xᵀV'_xx) f_x formed on the way. V_xx is Q_xx's symmetric part (l_xx's
+/// asymmetric part drops) plus the policy's terms as ½(KᵀR + RᵀK), R = 2Q_ux + Q_uu K,
+/// exactly symmetric. `q` is the knot's [`expand_control`] of the same `v_x`, `v_xx`, which
+/// the result replaces; the step's terms k·Q_u and ½k·Q_uu k are added to `expected`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn value_update<const NX: usize, const NU: usize>(
