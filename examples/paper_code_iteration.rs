@@ -9,7 +9,8 @@
 //! and the joint velocity (0.01), R = 1e-4, target q = 1 rad; no control bounds (the code's
 //! box-QP off).
 //!
-//! It prints and writes to `--out` (`summary.json`, `controls.csv`): the time of one whole
+//! It prints and writes to `--out` (`summary.json`; `first_iteration.csv`; the MPC's closed loop
+//! on the model, `mpc_closed_loop.csv` and `.svg`): the time of one whole
 //! iteration (rollout with the derivatives, backward pass, the line search's rollout; fastest
 //! of 400 batches of 50, wall time) and of one MPC tick on the same problem, and the controls
 //! after the first iteration from zero controls (for this linear-quadratic problem, its
@@ -32,6 +33,7 @@ use sinew::costs::QuadraticCost;
 use sinew::ddp::{Mpc, Options, Problem, Regularization, Solver, WarmStart};
 use sinew::dynamics::models::LinearDynamics;
 use sinew::dynamics::{SVector, Sampled};
+use sinew_cli::report::{self, ReportError, Series, XAxis};
 
 const DT: f64 = 1e-3;
 const HORIZON: usize = 100;
@@ -39,7 +41,7 @@ const HORIZON: usize = 100;
 #[derive(Parser)]
 #[command(about = "One DDP iteration on the paper code's problem, timed; controls compared")]
 struct Args {
-    /// Directory for summary.json and controls.csv.
+    /// Directory for summary.json, the CSV files and the figure.
     #[arg(long, default_value = "target/paper-code")]
     out: PathBuf,
 }
@@ -52,8 +54,8 @@ enum RunError {
     Problem(#[from] sinew::ddp::ProblemError),
     #[error("solver: {0}")]
     Solve(#[from] sinew::ddp::SolveError),
-    #[error("{file}: {reason}")]
-    File { file: PathBuf, reason: String },
+    #[error(transparent)]
+    Report(#[from] ReportError),
 }
 
 /// The code's problem: its linear model, exactly discretised, and its quadratic cost.
@@ -105,10 +107,16 @@ fn run(args: &Args) -> Result<(), RunError> {
     let mut converged = Solver::new(problem()?, Options::default())?;
     let optimum = converged.solve(&x0, WarmStart::Zeros)?.cost;
     let optimality_gap = (first_cost - optimum).abs() / optimum.abs();
-    let iteration = fastest(|| {
-        let s = solver.solve(&x0, WarmStart::Controls(&zeros)).unwrap();
-        black_box(s.cost);
+    let mut failure = None;
+    let iteration = fastest(|| match solver.solve(&x0, WarmStart::Controls(&zeros)) {
+        Ok(s) => {
+            black_box(s.cost);
+        }
+        Err(error) => failure = Some(error),
     });
+    if let Some(error) = failure.take() {
+        return Err(error.into());
+    }
 
     // The MPC on the same problem, one iteration per tick as the paper's MPC (the published
     // policy is the last backward pass's), in its closed loop on the model.
@@ -120,49 +128,69 @@ fn run(args: &Args) -> Result<(), RunError> {
     mpc.initialize(0.0, &x0)?;
     let plant = problem()?;
     let mut x = x0;
+    let mut joint_angle = Vec::new();
     let mut tick = || {
         let u = mpc.solution().u[0];
         x = sinew::dynamics::Dynamics::step(plant.dynamics(), &x, &u);
         let t = mpc.t0() + DT;
-        black_box(mpc.update(t, &x).unwrap().cost);
+        if joint_angle.len() < 2000 {
+            joint_angle.push((t, x[2]));
+        }
+        match mpc.update(t, &x) {
+            Ok(s) => {
+                black_box(s.cost);
+            }
+            Err(error) => failure = Some(error),
+        }
     };
     (0..2000).for_each(|_| tick());
     let tick_time = fastest(tick);
+    if let Some(error) = failure {
+        return Err(error.into());
+    }
 
-    std::fs::create_dir_all(&args.out).map_err(|e| RunError::File {
-        file: args.out.clone(),
-        reason: e.to_string(),
-    })?;
-    let csv: String = std::iter::once("knot,current_a\n".to_string())
-        .chain(
-            controls
-                .iter()
-                .enumerate()
-                .map(|(k, u)| format!("{k},{u:e}\n")),
-        )
+    report::create_dir(&args.out)?;
+    let rows: Vec<Vec<f64>> = controls
+        .iter()
+        .enumerate()
+        .map(|(k, u)| vec![k as f64 * DT, *u])
         .collect();
-    let write = |name: &str, text: &str| {
-        let file = args.out.join(name);
-        std::fs::write(&file, text).map_err(|e| RunError::File {
-            file,
-            reason: e.to_string(),
-        })
-    };
-    write("controls.csv", &csv)?;
-
-    let summary = serde_json::json!({
-        "problem": "paper code's romeo_actuator: linear eq. (1), exact 1 ms discretisation, T = 100",
-        "iteration_us": iteration * 1e6,
-        "iteration": "rollout with derivatives, backward pass, line search rollout (from zero controls)",
-        "first_iteration_step_length": step_length,
-        "first_iteration_cost": first_cost,
-        "first_iteration_relative_gap_to_optimum": optimality_gap,
-        "mpc_tick_us": tick_time * 1e6,
-        "timing": "fastest of 400 batches of 50 calls, wall time",
-    });
-    write(
-        "summary.json",
-        &serde_json::to_string_pretty(&summary).expect("plain numbers"),
+    report::write_csv(
+        &args.out.join("first_iteration.csv"),
+        &["t_s", "current_a"],
+        &rows,
+    )?;
+    let rows: Vec<Vec<f64>> = joint_angle.iter().map(|&(t, q)| vec![t, q]).collect();
+    report::write_csv(
+        &args.out.join("mpc_closed_loop.csv"),
+        &["t_s", "joint_angle_rad"],
+        &rows,
+    )?;
+    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    report::line_plot(
+        &args.out.join("mpc_closed_loop.svg"),
+        "MPC on the paper code's problem: joint angle (target 1 rad)",
+        "t (s)",
+        "q (rad)",
+        XAxis::Linear,
+        &[Series {
+            name: "q",
+            points: &points,
+        }],
+    )?;
+    report::write_json(
+        &args.out.join("summary.json"),
+        &serde_json::json!({
+            "problem": "paper code's romeo_actuator: linear eq. (1), exact 1 ms discretisation, T = 100",
+            "iteration_us": iteration * 1e6,
+            "iteration": "rollout with derivatives, backward pass, line search rollout (from zero controls)",
+            "first_iteration_step_length": step_length,
+            "first_iteration_cost": first_cost,
+            "first_iteration_relative_gap_to_optimum": optimality_gap,
+            "mpc_tick_us": tick_time * 1e6,
+            "mpc_joint_angle_after_2_s_rad": points.last().map(|p| p.1),
+            "timing": "fastest of 400 batches of 50 calls, wall time",
+        }),
     )?;
     println!("paper code's problem (linear eq. (1), exact 1 ms steps, T = {HORIZON}):");
     println!(
