@@ -13,7 +13,7 @@
 
 use nalgebra::SVector;
 
-use crate::{ContinuousDynamics, Dynamics, Linearization, Scalar, SecondOrder};
+use crate::{ContinuousDynamics, Dynamics, Linearization, SecondOrder};
 
 /// f, f_x, f_u by central differences with step `h` (relative to max(1, |x_i|)).
 pub fn finite_difference_linearization<D, const NX: usize, const NU: usize>(
@@ -131,21 +131,12 @@ pub fn continuous_jacobian_error<M, const NX: usize, const NU: usize>(
 where
     M: ContinuousDynamics<NX, NU> + ?Sized,
 {
-    /// ẋ = f(x, u) seen as a "step", so that the AD default differentiates f itself.
-    struct Rate<'a, M: ?Sized>(&'a M);
-    impl<M: ContinuousDynamics<NX, NU> + ?Sized, const NX: usize, const NU: usize> Dynamics<NX, NU>
-        for Rate<'_, M>
-    {
-        fn step<S: Scalar>(&self, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NX> {
-            self.0.derivative(x, u)
-        }
-    }
     let mut analytic = Linearization::default();
     if !model.jacobian(x, u, &mut analytic) {
         return None;
     }
     let mut ad = Linearization::default();
-    crate::dynamics::linearize(&Rate(model), x, u, &mut ad);
+    crate::continuous::rate_expansion_by_ad(model, x, u, &mut ad);
     let mut error = max_relative_error(analytic.f.as_slice(), ad.f.as_slice())
         .max(max_relative_error(
             analytic.f_x.as_slice(),

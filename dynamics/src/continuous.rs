@@ -85,6 +85,28 @@ impl<const NX: usize, const NU: usize, M: ContinuousDynamics<NX, NU> + ?Sized>
     }
 }
 
+/// ẋ, ∂ẋ/∂x and ∂ẋ/∂u at (x, u) by forward-mode AD of the model's `derivative` (its analytic
+/// [`jacobian`](ContinuousDynamics::jacobian) is not consulted).
+pub(crate) fn rate_expansion_by_ad<M, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    out: &mut Linearization<NX, NU>,
+) where
+    M: ContinuousDynamics<NX, NU> + ?Sized,
+{
+    /// ẋ = f(x, u) seen as a "step", so that the AD default differentiates f itself.
+    struct Rate<'a, M: ?Sized>(&'a M);
+    impl<M: ContinuousDynamics<NX, NU> + ?Sized, const NX: usize, const NU: usize> Dynamics<NX, NU>
+        for Rate<'_, M>
+    {
+        fn step<S: Scalar>(&self, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NX> {
+            self.0.derivative(x, u)
+        }
+    }
+    Rate(model).linearize(x, u, out);
+}
+
 /// A one-step integration rule for a [`ContinuousDynamics`], with u held constant over the step.
 pub trait Integrator {
     /// x(t + dt) from x(t), for a step `dt` in seconds.

@@ -85,8 +85,7 @@ impl Integrator for SemiImplicitEuler {
     where
         M: ContinuousDynamics<NX, NU> + ?Sized,
     {
-        out.f = *x;
-        semi_implicit_steps(model, u, dt, 1, true, out)
+        self.linearize_steps(model, x, u, dt, 1, out)
     }
 
     /// The tangents through the two stages. Stage 1 moves the velocity rows,

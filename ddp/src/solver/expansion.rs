@@ -176,11 +176,11 @@ pub(super) fn value_update<const NX: usize, const NU: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    /// Deterministic, well-scaled test numbers in (−1, 1).
-    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+    /// Deterministic, well-scaled test numbers in (−1, 1) (also the sweep's tests').
+    pub(in crate::solver) fn numbers(seed: u64) -> impl FnMut() -> f64 {
         let mut state = seed;
         move || {
             state = state

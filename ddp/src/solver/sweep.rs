@@ -450,18 +450,8 @@ fn hold_gradient<const NX: usize, const NU: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::expansion::tests::numbers;
     use sinew_dynamics::models::LinearDynamics;
-
-    /// Deterministic, well-scaled test numbers in (−1, 1).
-    fn numbers(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
-    }
 
     /// A horizon of random knots: stable-ish linearisations, convex costs, a trajectory.
     struct Knots<const NX: usize, const NU: usize> {

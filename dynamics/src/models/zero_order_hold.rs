@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
-use crate::{ContinuousDynamics, Dynamics, Linearization, Scalar};
+use crate::{ContinuousDynamics, Linearization};
 
 use super::LinearDynamics;
 
@@ -134,7 +134,7 @@ impl<const NX: usize, const NU: usize> LinearDynamics<NX, NU> {
     {
         let mut expansion = Linearization::default();
         if !model.jacobian(x_op, u_op, &mut expansion) {
-            crate::dynamics::linearize(&Rate(model), x_op, u_op, &mut expansion);
+            crate::continuous::rate_expansion_by_ad(model, x_op, u_op, &mut expansion);
         }
         let Linearization { f, f_x, f_u } = expansion;
         let drift = f - f_x * x_op - f_u * u_op;
@@ -142,21 +142,10 @@ impl<const NX: usize, const NU: usize> LinearDynamics<NX, NU> {
     }
 }
 
-/// ẋ = f(x, u) seen as a "step", so that the AD default differentiates f itself.
-struct Rate<'a, M: ?Sized>(&'a M);
-
-impl<M: ContinuousDynamics<NX, NU> + ?Sized, const NX: usize, const NU: usize> Dynamics<NX, NU>
-    for Rate<'_, M>
-{
-    fn step<S: Scalar>(&self, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NX> {
-        self.0.derivative(x, u)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{models::Pendulum, Discretized, Rk4};
+    use crate::{models::Pendulum, Discretized, Dynamics, Rk4, Scalar};
 
     /// A two-mass spring (motor and load joined by a spring, both damped, the motor driven),
     /// affine with a constant load torque: ẋ = A x + B u + c.
